@@ -1,0 +1,40 @@
+"""Errors that reach the user as one line and an exit status.
+
+InputError (exit 2): something the user gave is wrong (scene file, mesh,
+option). DeviceError (exit 3): the Vulkan device, driver, validation layer
+or shader compiler failed. The command line prints ``polyshade: <message>``
+and never a traceback for either.
+"""
+
+
+class PolyshadeError(Exception):
+    """Base class; ``exit_status`` is what the command line returns."""
+
+    exit_status = 1
+
+
+class InputError(PolyshadeError, ValueError):
+    """Bad user input: the message names the key, file or value at fault."""
+
+    exit_status = 2
+
+
+class DeviceError(PolyshadeError, RuntimeError):
+    """Vulkan, driver, validation or shader-compiler failure."""
+
+    exit_status = 3
+
+
+class ShaderCompileError(DeviceError):
+    """glslangValidator rejected a shader; the message has file:line: text."""
+
+
+class ValidationError(DeviceError):
+    """The Khronos validation layer reported messages during a render."""
+
+    def __init__(self, messages):
+        self.messages = list(messages)
+        first = self.messages[0] if self.messages else "?"
+        super().__init__(
+            f"{len(self.messages)} Vulkan validation message(s); first: {first}"
+        )
