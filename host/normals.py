@@ -1,0 +1,107 @@
+"""Vertex normals in object space (shared/SCENE.md, "Vertex normals").
+
+Vertices at exactly the same position are one vertex here, so a mesh whose
+file splits vertices along seams (as OBJ files with texture coordinates do)
+still gets smooth normals across the seam. A facet whose cross product
+``(v1 - v0) x (v2 - v0)`` is exactly zero is left out. Everything is float64.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+METHODS = ("average", "area", "angle")
+
+
+def unit_rows(v: np.ndarray) -> np.ndarray:
+    """Rows of ``v`` (N, 3) scaled to unit length; zero rows stay zero.
+
+    Dividing by the largest component first keeps the squared length from
+    underflowing (or overflowing) for vectors of size 1e-200 (or 1e200).
+    """
+    v = np.asarray(v, dtype=np.float64)
+    scale = np.max(np.abs(v), axis=-1, keepdims=True)
+    nonzero = scale > 0
+    m = v / np.where(nonzero, scale, 1.0)
+    length = np.sqrt(np.sum(m * m, axis=-1, keepdims=True))
+    return np.where(nonzero, m / np.where(nonzero, length, 1.0), 0.0)
+
+
+def facet_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(F, 3) float64 cross products (v1 - v0) x (v2 - v0): twice the area times the unit normal."""
+    p = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
+    return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+
+
+def _corner_angles(p: np.ndarray) -> np.ndarray:
+    """(F, 3) interior angles in radians of triangles p (F, 3, 3) at each corner."""
+    e1 = np.roll(p, -1, axis=1) - p  # corner k -> k + 1
+    e2 = np.roll(p, -2, axis=1) - p  # corner k -> k + 2
+    # atan2 does not care about scale, so unit-ise by the largest component to
+    # keep tiny meshes out of underflow; it also stays accurate near 0 and pi
+    # where acos(dot) does not.
+    e1 = e1 / np.maximum(np.max(np.abs(e1), axis=-1, keepdims=True), np.finfo(float).tiny)
+    e2 = e2 / np.maximum(np.max(np.abs(e2), axis=-1, keepdims=True), np.finfo(float).tiny)
+    sin = np.linalg.norm(np.cross(e1, e2), axis=-1)
+    cos = np.sum(e1 * e2, axis=-1)
+    return np.arctan2(sin, cos)
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray, method: str = "average") -> np.ndarray:
+    """Unit object-space vertex normals (V, 3) float64; a zero row = no normal.
+
+    vertices: (V, 3) object-space positions; faces: (F, 3) vertex indices,
+    counter-clockwise seen from outside. method: "average" (unit facet
+    normals summed), "area" (weighted by facet area) or "angle" (weighted by
+    the facet's angle at the vertex). Where the weighted sum is zero the
+    vertex takes the unit normal of its lowest-index non-zero-area facet; a
+    vertex with only zero-area facets (or none) gets a zero row.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown normal method {method!r}; expected one of {METHODS}")
+    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    n_vertices = len(vertices)
+    if n_vertices == 0:
+        return np.zeros((0, 3))
+
+    # + 0.0 turns -0.0 into +0.0: np.unique compares rows bytewise, but the
+    # two zeros are the same position.
+    _, welded = np.unique(vertices + 0.0, axis=0, return_inverse=True)
+    welded = welded.reshape(-1)
+    n_welded = int(welded.max()) + 1
+
+    cross = facet_cross(vertices, faces)
+    good = np.any(cross != 0.0, axis=1)
+    face_index = np.nonzero(good)[0]
+    cross = cross[good]
+    unit = unit_rows(cross)
+    corners = welded[faces[good]]  # (G, 3) welded vertex of each corner
+
+    if method == "average":
+        weights = np.repeat(unit[:, None, :], 3, axis=1)
+    elif method == "area":
+        # the raw cross product is the normal times twice the area; scale it by
+        # the largest facet so that huge or tiny meshes neither overflow nor
+        # lose the weights to underflow
+        big = np.max(np.abs(cross)) if len(cross) else 1.0
+        weights = np.repeat((cross / big)[:, None, :], 3, axis=1)
+    else:
+        angles = _corner_angles(vertices[faces[good]])
+        weights = unit[:, None, :] * angles[:, :, None]
+
+    flat = corners.reshape(-1)
+    w = weights.reshape(-1, 3)
+    summed = np.stack([np.bincount(flat, weights=w[:, c], minlength=n_welded) for c in range(3)], axis=1)
+    normals = unit_rows(summed)
+
+    # fallback for a zero sum: the lowest-index non-degenerate facet
+    first = np.full(n_welded, len(faces), dtype=np.int64)
+    np.minimum.at(first, flat, np.repeat(face_index, 3))
+    has_facet = first < len(faces)
+    cancelled = has_facet & ~np.any(normals != 0.0, axis=1)
+    if np.any(cancelled):
+        unit_by_face = np.zeros((len(faces), 3))
+        unit_by_face[face_index] = unit
+        normals[cancelled] = unit_by_face[first[cancelled]]
+    return normals[welded]
