@@ -30,7 +30,9 @@ def unit_rows(v: np.ndarray) -> np.ndarray:
 def facet_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(F, 3) float64 cross products (v1 - v0) x (v2 - v0): twice the area times the unit normal."""
     p = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
-    return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    # only "exactly zero or not" is read from this, so overflow to inf is harmless
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
 
 
 def _corner_angles(p: np.ndarray) -> np.ndarray:
@@ -74,20 +76,27 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, method: str = "avera
     cross = facet_cross(vertices, faces)
     good = np.any(cross != 0.0, axis=1)
     face_index = np.nonzero(good)[0]
-    cross = cross[good]
-    unit = unit_rows(cross)
+    # Directions come from edges divided by their largest component, so a
+    # mesh of size 1e200 (whose raw cross products overflow) or 1e-160 (whose
+    # squared lengths underflow) gets the same normals as a unit-sized one.
+    p = vertices[faces[good]]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    s1 = np.max(np.abs(e1), axis=1, keepdims=True)
+    s2 = np.max(np.abs(e2), axis=1, keepdims=True)
+    scaled_cross = np.cross(e1 / s1, e2 / s2)
+    unit = unit_rows(scaled_cross)
     corners = welded[faces[good]]  # (G, 3) welded vertex of each corner
 
     if method == "average":
         weights = np.repeat(unit[:, None, :], 3, axis=1)
     elif method == "area":
-        # the raw cross product is the normal times twice the area; scale it by
-        # the largest facet so that huge or tiny meshes neither overflow nor
-        # lose the weights to underflow
-        big = np.max(np.abs(cross)) if len(cross) else 1.0
-        weights = np.repeat((cross / big)[:, None, :], 3, axis=1)
+        # raw cross = s1 s2 scaled_cross = normal * twice the area; dividing
+        # by the largest edge scale keeps s1 s2 in range
+        big = np.max(np.maximum(s1, s2)) if len(p) else 1.0
+        area_cross = scaled_cross * ((s1 / big) * (s2 / big))
+        weights = np.repeat(area_cross[:, None, :], 3, axis=1)
     else:
-        angles = _corner_angles(vertices[faces[good]])
+        angles = _corner_angles(p)
         weights = unit[:, None, :] * angles[:, :, None]
 
     flat = corners.reshape(-1)

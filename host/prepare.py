@@ -111,8 +111,9 @@ def prepare(scene: Scene) -> Prepared:
             n = _NORMAL_CACHE[nkey]
 
         m, t, normal_matrix = object_transform(obj)
-        world = v @ m.T + t
-        world_normals = unit_rows(n @ normal_matrix.T)
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below
+            world = v @ m.T + t
+            world_normals = unit_rows(n @ normal_matrix.T)
         if not (np.isfinite(world).all() and np.isfinite(world_normals).all()):
             raise InputError(f"{where}: the transform (scale, rotate, translate) gives non-finite positions")
 
