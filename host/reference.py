@@ -476,7 +476,8 @@ def _shade(prep, mode, f, sign, b) -> np.ndarray:
         P = np.einsum("nk,nkc->nc", b, prep.positions[vid])
         N = np.einsum("nk,nkc->nc", b, prep.normals[vid])
         length = np.sqrt(np.einsum("nc,nc->n", N, N))[:, None]
-        Nf = _face_normals(prep, f)
+        uf, inv = np.unique(f, return_inverse=True)
+        Nf = _face_normals(prep, uf)[inv]
         N = np.where(length < 1e-6, Nf, N / np.where(length < 1e-6, 1.0, length)) * sign[:, None]
         return _light_points(prep, P, N, _view_dirs(prep, P, N), obj)
     raise ValueError(f"unknown mode {mode!r}")
@@ -505,26 +506,27 @@ def render(prep: Prepared, *, mode: str | None = None, interpolation: str | None
     pieces, parent = _guard_band(tris.screen, W, H)
     best = _rasterize(pieces, W, H)
 
-    pix = np.nonzero(best != _NO_HIT)[0]
-    key = best[pix]
-    tri = parent[key & 0xFFFFFFFF]
-    depth_hit = (key >> 32).astype(np.uint32).view(np.float32)
-    row, col = pix // W, pix % W
-    f = tris.face[tri]
-    b = _weights(prep, interpolation, clip, tris, tri, col, row)
-    sign = np.where(det[f] < 0, -1.0, 1.0)  # two-sided back faces light their other side
-    colors = _shade(prep, mode, f, sign, b)
-
     color = np.tile(np.asarray(prep.background, np.float64), (H * W, 1))
-    color[pix] = colors
     triangle = np.full(H * W, -1, np.int64)
-    triangle[pix] = np.asarray(prep.face_ids, np.int64)[f]
     depth = np.full(H * W, np.inf, np.float32)
-    depth[pix] = depth_hit
     fan = np.full(H * W, -1, np.int8)
-    fan[pix] = tris.fan[tri]
     weights = np.full((H * W, 3), np.nan)
-    weights[pix] = b
+    covered = np.nonzero(best != _NO_HIT)[0]
+    face_ids = np.asarray(prep.face_ids, np.int64)
+    # Shading temporaries are ~1 kB a pixel: bound them like the raster chunks.
+    for s in range(0, len(covered), CHUNK // 4):
+        pix = covered[s : s + CHUNK // 4]
+        key = best[pix]
+        tri = parent[key & 0xFFFFFFFF]
+        row, col = pix // W, pix % W
+        f = tris.face[tri]
+        b = _weights(prep, interpolation, clip, tris, tri, col, row)
+        sign = np.where(det[f] < 0, -1.0, 1.0)  # two-sided back faces light their other side
+        color[pix] = _shade(prep, mode, f, sign, b)
+        triangle[pix] = face_ids[f]
+        depth[pix] = (key >> 32).astype(np.uint32).view(np.float32)
+        fan[pix] = tris.fan[tri]
+        weights[pix] = b
     return ReferenceImage(
         color=np.clip(color, 0.0, 1.0).reshape(H, W, 3),
         triangle=triangle.reshape(H, W),

@@ -580,3 +580,44 @@ def test_no_nan_anywhere_with_a_light_at_a_vertex():
         img = render(prep)
         assert np.isfinite(img.color).all()
         assert ((img.color >= 0) & (img.color <= 1)).all()
+
+
+def test_empty_and_invisible_scenes_draw_background():
+    bg = (0.25, 0.5, 0.75)
+    empty = _prep(np.zeros((0, 3)), np.zeros((0, 3), np.int64), width=5, height=4, background=bg)
+    behind = _prep([(-1, -1, 5), (1, -1, 5), (0, 1, 5)], [(0, 1, 2)], width=5, height=4, background=bg)
+    for prep in (empty, behind):  # the second lies wholly behind the eye at z = 3
+        img = render(prep)
+        assert (img.triangle == -1).all() and (img.fan == -1).all()
+        assert np.isinf(img.depth).all() and np.isnan(img.weights).all()
+        np.testing.assert_array_equal(img.color, np.broadcast_to(bg, (4, 5, 3)))
+
+
+def test_triangle_map_holds_global_face_ids():
+    # Faces left out upstream (zero area) leave gaps in face_ids; the map reports the ids.
+    pos, faces = quad(-4, -4, 4, 4)
+    prep = _prep(pos, faces, width=8, height=8, ortho_height=8.0)
+    prep.face_ids = np.array([3, 7])
+    prep.total_faces = 8
+    img = render(prep)
+    assert set(np.unique(img.triangle)) == {3, 7}
+
+
+def test_huge_floor_in_perspective_covers_exactly_the_lower_half():
+    # A floor y = -1 reaching 1e7 in every direction, eye at the origin looking down -z.
+    # Near clipping cuts it at z = -0.01, where it projects ~1e4 image heights below the
+    # image, through the guard band. Its far edge z = -1e7 projects to yn = -1e-7, so every
+    # pixel centre below the horizon (yn < 0: rows H/2..H-1) is covered, none above.
+    W, H = 24, 16
+    r = 1e7
+    pos, faces = quad(-r, -r, r, r)
+    pos = [(x, -1.0, -y) for x, y, _ in pos]  # the xy quad laid onto the floor, facing +y
+    prep = _prep(pos, faces, normals=np.tile([0, 1, 0], (4, 1)), width=W, height=H, eye=(0, 0, 0),
+                 target=(0, 0, -1), near=0.01, far=1e9, dir_lights=[((0, 1, 0), (1, 1, 1))], mode="phong")
+    img = render(prep)
+    expect = np.zeros((H, W), bool)
+    expect[H // 2 :] = True
+    np.testing.assert_array_equal(img.triangle >= 0, expect)
+    assert np.isfinite(img.color).all()
+    # kd * N.L * Cd + ka * Cd = (0.7 + 0.1) * 0.8 everywhere on the floor
+    np.testing.assert_allclose(img.color[expect], 0.64, atol=1e-9)
