@@ -1,0 +1,35 @@
+// Provides: the GPU structs shared by host and shaders; host/layouts.py
+// mirrors every one of them byte for byte (tests/test_layouts.py checks).
+//   struct FrameData, struct Piece, struct Counters, PIECE_TILE
+#ifndef LAYOUTS_GLSL
+#define LAYOUTS_GLSL
+
+// Constants of one frame (std140 uniform).
+struct FrameData {
+    dmat4 clip_from_eye;  // eye-relative world position -> clip (projection * view rotation)
+    dvec4 view_vector;    // orthographic V (unit, world); w = 1 for orthographic
+    dvec4 ambient;        // I_ambient (rgb)
+    dvec4 background;     // linear rgb
+    ivec4 size;           // width, height, face count, vertex count
+};
+
+// A triangle (or piece of one) too large to rasterize in the facet pass,
+// waiting for one workgroup per PIECE_TILE x PIECE_TILE screen tile.
+struct Piece {
+    dvec4 z;     // depth of the three vertices (w unused)
+    ivec4 a;     // snapped x0, y0, x1, y1 (1/256 px)
+    ivec4 b;     // snapped x2, y2, first tile column, first tile row
+    uvec4 info;  // visibility key, tiles per row, first pair index, tile rows
+};
+
+// Append counters; dispatch is read by vkCmdDispatchIndirect.
+struct Counters {
+    uint64_t pieces_pairs;  // (pieces << 40) | tile pairs, bumped by one atomicAdd
+    uint fan_count;         // fan-table entries used
+    uint overflow;          // 1: a list ran out of room, the host grows it and renders again
+    uvec4 dispatch;         // x, y, z workgroups for the large-triangle pass
+};
+
+const int PIECE_TILE = 16;
+
+#endif

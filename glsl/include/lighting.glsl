@@ -1,0 +1,60 @@
+// Provides: the Phong lighting model of SCENE.md for one light, in `real`.
+//   real3 light_term(real3 N, real3 L, real3 V, real3 I, real kd, real ks,
+//                    real shininess, real3 Cd, real3 Cs)
+//   real specular_power(real x, real n)          max(0, x)^n with 0^0 = 1
+//   real3 attenuated(real3 I, real3 abc, real d) I / (c + l d + q d^2)
+// Requires real.glsl.
+#ifndef LIGHTING_GLSL
+#define LIGHTING_GLSL
+
+#if PRECISION == 64
+// GLSL has no double pow/exp/log: x^n = 2^(n log2 x) with both halves
+// evaluated in double by series (|error| < 4 ulp on [2^-1022, 1]).
+double log2_d(double x) {
+    int e;
+    double m = frexp(x, e);  // x = m 2^e, m in [0.5, 1)
+    if (m < 0.70710678118654752lf) { m *= 2.0lf; e -= 1; }
+    double s = (m - 1.0lf) / (m + 1.0lf);
+    double s2 = s * s;
+    double term = s, sum = 0.0lf;
+    for (int k = 0; k < 14; ++k) { sum += term / double(2 * k + 1); term *= s2; }
+    return double(e) + 2.0lf * sum * 1.44269504088896340736lf;
+}
+
+double exp2_d(double y) {
+    if (y < -1075.0lf) return 0.0lf;
+    double k = floor(y);
+    double f = (y - k) * 0.69314718055994530942lf;  // 2^(y-k) = e^f, f in [0, ln 2)
+    double term = 1.0lf, sum = 1.0lf;
+    for (int i = 1; i < 20; ++i) { term *= f / double(i); sum += term; }
+    return ldexp(sum, int(k));
+}
+
+double specular_power(double x, double n) {
+    if (n == 0.0lf) return 1.0lf;
+    if (x <= 0.0lf) return 0.0lf;
+    if (x >= 1.0lf) return 1.0lf;
+    return exp2_d(n * log2_d(x));
+}
+#else
+real specular_power(real x, real n) {
+    if (n == R(0)) return R(1);
+    if (x <= R(0)) return R(0);
+    if (x >= R(1)) return R(1);
+    return pow(x, n);
+}
+#endif
+
+real3 light_term(real3 N, real3 L, real3 V, real3 I, real kd, real ks, real shininess, real3 Cd, real3 Cs) {
+    real ndl = dot(N, L);
+    if (ndl <= R(0)) return R3(0);
+    real3 Rv = R(2) * ndl * N - L;
+    real spec = specular_power(dot(Rv, V), shininess);
+    return I * (kd * ndl * Cd + ks * spec * Cs);
+}
+
+real3 attenuated(real3 I, real3 abc, real d) {
+    return I / (abc.x + abc.y * d + abc.z * d * d);
+}
+
+#endif

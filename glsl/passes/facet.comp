@@ -1,0 +1,215 @@
+#version 460
+// Facet pass: one lane per triangle. Facing and culling, near/far clipping,
+// the interpolation weights the shade pass needs, the guard band, snapping
+// to 1/256 px, bounding boxes; small triangles are rasterized right here,
+// large ones are appended to the piece list for raster_large.comp. With
+// FLAT, the lighting model runs here, once per facet.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_EXT_shader_atomic_int64 : require
+#include "real.glsl"
+#include "layouts.glsl"
+#include "geometry.glsl"
+#include "raster.glsl"
+#include "lighting.glsl"
+#include "vectors.glsl"
+#if FLAT
+#include "lights.glsl"
+#endif
+
+layout(local_size_x = 64) in;
+
+layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
+// vertex indices and (object | two_sided << 31)
+layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
+layout(std430, binding = 3) readonly buffer Clip { dvec4 clip[]; };
+#if NEED_WEIGHTS
+// three rows of interpolation weights per triangle; row0.w, row1.w = pixel origin
+layout(std430, binding = 9) writeonly buffer TriShade { sreal4 tri_shade[]; };
+#endif
+// bit 0 drawn, bit 1 back face (two-sided), bits 2.. fan-table base + 1
+layout(std430, binding = 10) writeonly buffer TriFlags { uint tri_flags[]; };
+#if SCREEN_INTERPOLATION
+layout(std430, binding = 11) writeonly buffer FanShade { sreal4 fan_shade[]; };
+#endif
+layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
+layout(std430, binding = 14) writeonly buffer Pieces { Piece pieces[]; };
+layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
+#if FLAT
+layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
+layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[]; };
+#endif
+
+layout(push_constant) uniform Push {
+    int band_y0;
+    int band_rows;
+    uint piece_capacity;
+    uint fan_capacity;
+} pc;
+
+// Bounding boxes up to this many pixels on a side are rasterized by the
+// facet lane itself (at most SMALL*SMALL iterations, far below lavapipe's
+// 65,535-iteration limit); larger ones are split into tiles.
+const int SMALL = 16;
+
+#if NEED_WEIGHTS
+void write_rows(uint slot, dmat3 m, dvec2 origin, bool fan_table) {
+    // rows of m (column-major storage): row k = (m[0][k], m[1][k], m[2][k]);
+    // a common scale keeps fp16/fp32 entries in range and b = e / sum(e)
+    // does not see it
+    double s = 0.0lf;
+    for (int k = 0; k < 3; ++k) s = max(s, max(abs(m[0][k]), max(abs(m[1][k]), abs(m[2][k]))));
+    s = s > 0.0lf ? 1.0lf / s : 1.0lf;
+    for (int k = 0; k < 3; ++k) {
+        double extra = k == 0 ? origin.x : (k == 1 ? origin.y : 0.0lf);
+        sreal4 row = sreal4(dvec4(m[0][k] * s, m[1][k] * s, m[2][k] * s, extra));
+#if SCREEN_INTERPOLATION
+        if (fan_table) { fan_shade[3 * slot + k] = row; continue; }
+#endif
+        tri_shade[3 * slot + k] = row;
+    }
+}
+
+#endif
+
+// Screen-space weights of a fan triangle, mapped back to the original
+// vertices through the clipping weights: b = Bt * inverse(S) * (dx, dy, 1).
+dmat3 screen_weights(dvec3 s0, dvec3 s1, dvec3 s2, dvec3 b0, dvec3 b1, dvec3 b2, dvec2 origin) {
+    dmat3 S = dmat3(dvec3(s0.xy - origin, 1.0lf), dvec3(s1.xy - origin, 1.0lf), dvec3(s2.xy - origin, 1.0lf));
+    if (determinant(S) == 0.0lf) return dmat3(0.0lf);
+    return dmat3(b0, b1, b2) * inverse(S);
+}
+
+void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box) {
+    int64_t bias0 = edge_bias(b, c), bias1 = edge_bias(c, a), bias2 = edge_bias(a, b);
+    int width = frame.size.x;
+    for (int y = box.y; y <= box.w; ++y) {
+        for (int x = box.x; x <= box.z; ++x) {
+            ivec2 p = pixel_centre(x, y);
+            int64_t w0 = edge(b, c, p), w1 = edge(c, a, p), w2 = edge(a, b, p);
+            if (w0 + bias0 < 0 || w1 + bias1 < 0 || w2 + bias2 < 0) continue;
+            uint64_t k = visibility_key(interpolate_depth(w0, w1, w2, area, z), key);
+            uint idx = uint(y - pc.band_y0) * uint(width) + uint(x);
+            // a plain read first: atomics are scalar loops on lavapipe
+            if (vis[idx] > k) atomicMin(vis[idx], k);
+        }
+    }
+}
+
+void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
+    ivec2 a = snap(s0.xy), b = snap(s1.xy), c = snap(s2.xy);
+    dvec3 z = dvec3(s0.z, s1.z, s2.z);
+    int64_t area = edge(a, b, c);
+    if (area == 0l) return;
+    if (area < 0l) { ivec2 t = b; b = c; c = t; z = z.xzy; area = -area; }
+    // pixel i is a candidate when its centre 256 i + 128 lies in [min, max]
+    int minx = min(a.x, min(b.x, c.x)), maxx = max(a.x, max(b.x, c.x));
+    int miny = min(a.y, min(b.y, c.y)), maxy = max(a.y, max(b.y, c.y));
+    ivec4 box = ivec4((minx - 128 + 255) >> 8, (miny - 128 + 255) >> 8, (maxx - 128) >> 8, (maxy - 128) >> 8);
+    box = ivec4(max(box.x, 0), max(box.y, pc.band_y0),
+                min(box.z, frame.size.x - 1), min(box.w, pc.band_y0 + pc.band_rows - 1));
+    if (box.x > box.z || box.y > box.w) return;
+    if (box.z - box.x < SMALL && box.w - box.y < SMALL) {
+        raster_small(a, b, c, area, z, key, box);
+        return;
+    }
+    int tx0 = box.x >> 4, ty0 = (box.y - pc.band_y0) >> 4;
+    uint tiles_x = uint((box.z >> 4) - tx0 + 1), tiles_y = uint(((box.w - pc.band_y0) >> 4) - ty0 + 1);
+    uint64_t old = atomicAdd(counters.pieces_pairs, (uint64_t(1) << 40) + uint64_t(tiles_x * tiles_y));
+    uint index = uint(old >> 40);
+    if (index >= pc.piece_capacity) { atomicOr(counters.overflow, 1u); return; }
+    Piece piece;
+    piece.z = dvec4(z, 0.0lf);
+    piece.a = ivec4(a, b);
+    piece.b = ivec4(c, tx0, ty0);
+    piece.info = uvec4(key, tiles_x, uint(old & 0xFFFFFFFFFFul), tiles_y);
+    pieces[index] = piece;
+}
+
+void emit_fan_triangle(dvec3 s0, dvec3 s1, dvec3 s2, uint key, dvec2 size) {
+    if (!(beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size))) {
+        emit_piece(s0, s1, s2, key);
+        return;
+    }
+    dvec3 q[7];
+    int m = clip_guard(s0, s1, s2, size, q);
+    for (int j = 1; j < 6; ++j) {
+        if (j + 1 >= m) break;
+        emit_piece(q[0], q[j], q[j + 1], key);
+    }
+}
+
+bool outside_one_plane(dvec4 c0, dvec4 c1, dvec4 c2) {
+    return (c0.x < -c0.w && c1.x < -c1.w && c2.x < -c2.w) || (c0.x > c0.w && c1.x > c1.w && c2.x > c2.w)
+        || (c0.y < -c0.w && c1.y < -c1.w && c2.y < -c2.w) || (c0.y > c0.w && c1.y > c1.w && c2.y > c2.w)
+        || (c0.z < -c0.w && c1.z < -c1.w && c2.z < -c2.w) || (c0.z > c0.w && c1.z > c1.w && c2.z > c2.w);
+}
+
+void main() {
+    uint t = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    if (t >= uint(frame.size.z)) return;
+    uvec4 f = faces[t];
+    tri_flags[t] = 0u;
+    dvec4 c0 = clip[f.x], c1 = clip[f.y], c2 = clip[f.z];
+    if (outside_one_plane(c0, c1, c2)) return;
+    // homogeneous orientation: valid even with vertices behind the eye
+    double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
+    if (det == 0.0lf) return;
+    bool back = det < 0.0lf;
+    if (back && (f.w >> 31) == 0u) return;
+
+    dvec4 P[5];
+    dvec3 B[5];
+    int n = clip_near_far(c0, c1, c2, P, B);
+    if (n < 3) return;
+    dvec2 size = dvec2(frame.size.xy);
+    dvec3 S[5];
+    dvec2 lo = dvec2(1e300), hi = dvec2(-1e300);
+    for (int i = 0; i < 5; ++i) {
+        if (i >= n) break;
+        S[i] = to_screen(P[i], size);
+        lo = min(lo, S[i].xy);
+        hi = max(hi, S[i].xy);
+    }
+    // weights are stored relative to a pixel near the visible part, so that
+    // fp16/fp32 evaluation does not cancel against huge offsets
+    dvec2 origin = floor(0.5lf * (clamp(lo, dvec2(0), size) + clamp(hi, dvec2(0), size)));
+
+    uint fan_base = 0u;
+#if !NEED_WEIGHTS
+#elif SCREEN_INTERPOLATION
+    write_rows(t, screen_weights(S[0], S[1], S[2], B[0], B[1], B[2], origin), origin, false);
+    if (n > 3) {
+        fan_base = atomicAdd(counters.fan_count, uint(n - 3));
+        if (fan_base + uint(n - 3) > pc.fan_capacity) { atomicOr(counters.overflow, 2u); return; }
+        for (int k = 1; k < 3; ++k) {
+            if (k + 2 >= n) break;
+            write_rows(fan_base + uint(k - 1),
+                       screen_weights(S[0], S[k + 1], S[k + 2], B[0], B[k + 1], B[k + 2], origin), origin, true);
+        }
+        fan_base += 1u;
+    }
+#else
+    // e_k = (r_{k+1} x r_{k+2}) . (xn, yn, 1), and (xn, yn, 1) = T (dx, dy, 1)
+    dvec3 r0 = c0.xyw, r1 = c1.xyw, r2 = c2.xyw;
+    dmat3 T = dmat3(dvec3(2.0lf / size.x, 0, 0), dvec3(0, -2.0lf / size.y, 0),
+                    dvec3(2.0lf * origin.x / size.x - 1.0lf, 1.0lf - 2.0lf * origin.y / size.y, 1));
+    write_rows(t, transpose(dmat3(cross(r1, r2), cross(r2, r0), cross(r0, r1))) * T, origin, false);
+#endif
+    tri_flags[t] = 1u | (back ? 2u : 0u) | (fan_base << 2);
+
+#if FLAT
+    real3 p0 = real3(shade_positions[f.x].xyz), p1 = real3(shade_positions[f.y].xyz), p2 = real3(shade_positions[f.z].xyz);
+    real3 center = (p0 + p1 + p2) / R(3);
+    real3 N = face_normal(p0, p1, p2);
+    if (back) N = -N;
+    real3 V = frame.view_vector.w != 0.0lf ? real3(frame.view_vector.xyz) : safe_normalize(-center);
+    uint object = f.w & 0x7FFFFFFFu;
+    facet_colors[t] = sreal4(clamp(shade_point(center, N, V, object, real3(frame.ambient.xyz)), R(0), R(1)), 0);
+#endif
+
+    for (int k = 0; k < 3; ++k) {
+        if (k + 2 >= n) break;
+        emit_fan_triangle(S[0], S[k + 1], S[k + 2], (t << 2) | uint(k), size);
+    }
+}

@@ -1,0 +1,69 @@
+// Declares what every shade pass reads (frame, visibility, per-triangle
+// weights and flags, the output image) and provides the per-pixel start:
+//   bool visible_triangle(ivec2 pixel_band, out uint tri, out uint fan)
+//   real3 pixel_weights(uint tri, uint fan, ivec2 pixel)     b0 + b1 + b2 = 1
+//   void write_pixel(ivec2 pixel_band, real3 color)
+//   void write_background(ivec2 pixel_band)
+// Requires real.glsl, layouts.glsl, raster.glsl.
+#ifndef SHADE_COMMON_GLSL
+#define SHADE_COMMON_GLSL
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
+layout(std430, binding = 9) readonly buffer TriShade { sreal4 tri_shade[]; };
+layout(std430, binding = 10) readonly buffer TriFlags { uint tri_flags[]; };
+#if SCREEN_INTERPOLATION
+layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
+#endif
+layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
+layout(binding = 16, rgba32f) uniform writeonly image2D color_out;
+
+layout(push_constant) uniform Push {
+    int band_y0;
+    int band_rows;
+    uint piece_capacity;
+    uint fan_capacity;
+} pc;
+
+bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
+    uint64_t k = vis[uint(pb.y) * uint(frame.size.x) + uint(pb.x)];
+    uint key = uint(k & 0xFFFFFFFFul);
+    tri = key >> 2;
+    fan = key & 3u;
+    return k != VIS_EMPTY;
+}
+
+real3 pixel_weights(uint tri, uint fan, ivec2 pixel) {
+    sreal4 r0, r1, r2;
+#if SCREEN_INTERPOLATION
+    if (fan != 0u) {
+        uint slot = 3u * ((tri_flags[tri] >> 2) - 1u + fan - 1u);
+        r0 = fan_shade[slot]; r1 = fan_shade[slot + 1u]; r2 = fan_shade[slot + 2u];
+    } else
+#endif
+    {
+        r0 = tri_shade[3u * tri]; r1 = tri_shade[3u * tri + 1u]; r2 = tri_shade[3u * tri + 2u];
+    }
+    // offsets from the stored origin are small integers + 0.5: exact in float32
+    vec2 d = vec2(pixel) + 0.5 - vec2(float(r0.w), float(r1.w));
+    real3 q = real3(real(d.x), real(d.y), R(1));
+    real3 e = real3(dot(real3(r0.xyz), q), dot(real3(r1.xyz), q), dot(real3(r2.xyz), q));
+    return e / (e.x + e.y + e.z);
+}
+
+void write_pixel(ivec2 pb, real3 color) {
+    imageStore(color_out, pb, vec4(vec3(clamp(color, R(0), R(1))), 1.0));
+}
+
+void write_background(ivec2 pb) {
+    imageStore(color_out, pb, vec4(vec3(frame.background.xyz), 1.0));
+}
+
+bool pixel_in_band(out ivec2 pb, out ivec2 pixel) {
+    pb = ivec2(gl_GlobalInvocationID.xy);
+    pixel = ivec2(pb.x, pb.y + pc.band_y0);
+    return pb.x < frame.size.x && pb.y < pc.band_rows;
+}
+
+#endif

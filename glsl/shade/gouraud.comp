@@ -1,0 +1,26 @@
+#version 460
+// Gouraud shading: the vertex pass's clamped vertex colours, interpolated.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#include "real.glsl"
+#include "layouts.glsl"
+#include "raster.glsl"
+#include "common.glsl"
+
+layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
+layout(std430, binding = 6) readonly buffer Colors { sreal4 colors[]; };
+
+real3 vertex_color(uint v, uint side) {
+    return real3(colors[TWO_SIDED != 0 ? 2u * v + side : v].xyz);
+}
+
+void main() {
+    ivec2 pb, pixel;
+    if (!pixel_in_band(pb, pixel)) return;
+    uint tri, fan;
+    if (!visible_triangle(pb, tri, fan)) { write_background(pb); return; }
+    real3 b = pixel_weights(tri, fan, pixel);
+    uvec4 f = faces[tri];
+    uint side = (tri_flags[tri] >> 1) & 1u;
+    write_pixel(pb, b.x * vertex_color(f.x, side) + b.y * vertex_color(f.y, side) + b.z * vertex_color(f.z, side));
+}

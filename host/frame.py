@@ -1,0 +1,68 @@
+"""A rendered frame: linear colours, the 8-bit image, visibility and timings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+def srgb_encode(linear: np.ndarray) -> np.ndarray:
+    """IEC 61966-2-1 encoding of linear values in [0, 1] (float64 result)."""
+    c = np.asarray(linear, dtype=np.float64)
+    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(np.maximum(c, 0.0031308), 1 / 2.4) - 0.055)
+
+
+def quantize(color: np.ndarray, srgb: bool) -> np.ndarray:
+    """floor(255 c + 0.5) of clamped colours, after sRGB encoding if asked; uint8."""
+    c = np.clip(np.asarray(color, dtype=np.float64), 0.0, 1.0)
+    if srgb:
+        c = srgb_encode(c)
+    return np.floor(255.0 * c + 0.5).astype(np.uint8)
+
+
+@dataclass
+class Frame:
+    """One rendered image.
+
+    color: (H, W, 3) float32 linear colours clamped to [0, 1], the background
+    where nothing was drawn. visibility: (H, W) int64 global triangle index
+    (objects in file order, faces in mesh order), -1 for background.
+    timings: GPU milliseconds per pass (timestamp queries), summed over bands.
+    wall_ms: host wall-clock time of the whole render call.
+    """
+
+    color: np.ndarray
+    visibility: np.ndarray
+    srgb: bool = False
+    timings: dict = field(default_factory=dict)
+    wall_ms: float = 0.0
+    bands: int = 1
+    _image: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def image(self) -> np.ndarray:
+        """(H, W, 3) uint8, quantized as SCENE.md says."""
+        if self._image is None:
+            self._image = quantize(self.color, self.srgb)
+        return self._image
+
+    @property
+    def height(self) -> int:
+        return int(self.color.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.color.shape[1])
+
+    @property
+    def gpu_ms(self) -> float:
+        return float(sum(self.timings.values()))
+
+    def save(self, path, raw=None):
+        """Write the 8-bit RGB PNG to ``path`` (and the float32 colours to ``raw`` .npy)."""
+        from PIL import Image
+
+        Image.fromarray(self.image, "RGB").save(path)
+        if raw is not None:
+            np.save(raw, self.color.astype(np.float32))

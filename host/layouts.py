@@ -1,0 +1,68 @@
+"""Byte layouts of every GPU struct: the numpy mirror of glsl/include/layouts.glsl.
+
+One source of truth per struct: the GLSL include defines it for the shaders,
+this module for the host, and tests/test_layouts.py checks that the two
+agree offset by offset.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# std140 uniform block FrameData (dmat4 is stored column by column)
+FRAME = np.dtype(
+    {
+        "names": ["clip_from_eye_columns", "view_vector", "ambient", "background", "size"],
+        "formats": [("<f8", (4, 4)), ("<f8", 4), ("<f8", 4), ("<f8", 4), ("<i4", 4)],
+        "offsets": [0, 128, 160, 192, 224],
+        "itemsize": 256,  # std140 rounds a struct with dvec4 members up to 32 bytes
+    }
+)
+
+# std430 struct Piece: a triangle waiting for the tiled raster pass
+PIECE = np.dtype(
+    {
+        "names": ["z", "a", "b", "info"],
+        "formats": [("<f8", 4), ("<i4", 4), ("<i4", 4), ("<u4", 4)],
+        "offsets": [0, 32, 48, 64],
+        "itemsize": 96,  # array stride: 80 bytes rounded up to the dvec4 alignment
+    }
+)
+
+# std430 struct Counters
+COUNTERS = np.dtype(
+    {
+        "names": ["pieces_pairs", "fan_count", "overflow", "dispatch"],
+        "formats": ["<u8", "<u4", "<u4", ("<u4", 4)],
+        "offsets": [0, 8, 12, 16],
+        "itemsize": 32,
+    }
+)
+COUNTERS_DISPATCH_OFFSET = 16
+
+# push constants of facet, raster_large and the shade passes
+PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<u4"), ("fan_capacity", "<u4")])
+
+PAIR_BITS = 40  # Counters.pieces_pairs = (pieces << 40) | pairs
+PIECE_TILE = 16
+
+# descriptor bindings, shared by every shader
+BINDINGS = {
+    "frame": 0,
+    "faces": 1,
+    "positions": 2,
+    "clip": 3,
+    "shade_positions": 4,
+    "normals": 5,
+    "colors": 6,
+    "materials": 7,
+    "lights": 8,
+    "tri_shade": 9,
+    "tri_flags": 10,
+    "fan_shade": 11,
+    "facet_colors": 12,
+    "visibility": 13,
+    "pieces": 14,
+    "counters": 15,
+    "color_out": 16,
+}

@@ -1,0 +1,125 @@
+"""Buffers and storage images, each with its own memory, mapped once.
+
+lavapipe exposes a single memory type that is host-visible, coherent and
+cached, so every buffer is mapped at creation and stays mapped: numpy reads
+and writes it in place (``buffer.array(dtype)``) with no staging copy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+STORAGE = "storage"
+UNIFORM = "uniform"
+INDIRECT = "indirect"
+
+
+class Buffer:
+    """A host-visible, persistently mapped VkBuffer of ``size`` bytes."""
+
+    def __init__(self, ctx, size: int, usage: tuple = (STORAGE,), name: str = ""):
+        vk = ctx.vk
+        self.ctx, self.name = ctx, name
+        self.size = max(16, int(size))  # zero-sized buffers are invalid in Vulkan
+        flags = vk.VK_BUFFER_USAGE_TRANSFER_SRC_BIT | vk.VK_BUFFER_USAGE_TRANSFER_DST_BIT
+        for u in usage:
+            flags |= {
+                STORAGE: vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                UNIFORM: vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
+                INDIRECT: vk.VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+            }[u]
+        self.handle = vk.vkCreateBuffer(
+            ctx.device,
+            vk.VkBufferCreateInfo(size=self.size, usage=flags, sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE),
+            None,
+        )
+        req = vk.vkGetBufferMemoryRequirements(ctx.device, self.handle)
+        want = vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | vk.VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+        self.memory = vk.vkAllocateMemory(
+            ctx.device,
+            vk.VkMemoryAllocateInfo(allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, want)),
+            None,
+        )
+        vk.vkBindBufferMemory(ctx.device, self.handle, self.memory, 0)
+        # explicit size: the binding's VK_WHOLE_SIZE overflows
+        self._mapped = vk.vkMapMemory(ctx.device, self.memory, 0, self.size, 0)
+        self._bytes = np.frombuffer(self._mapped, dtype=np.uint8, count=self.size)
+
+    def array(self, dtype, count: int | None = None, offset: int = 0) -> np.ndarray:
+        """A numpy view (no copy) of the mapped memory as ``count`` items of ``dtype``."""
+        dtype = np.dtype(dtype)
+        if count is None:
+            count = (self.size - offset) // dtype.itemsize
+        return self._bytes[offset : offset + count * dtype.itemsize].view(dtype)
+
+    def write(self, data: np.ndarray, offset: int = 0):
+        raw = np.ascontiguousarray(data).view(np.uint8).reshape(-1)
+        if offset + raw.size > self.size:
+            raise ValueError(f"{self.name}: writing {raw.size} bytes at {offset} overflows {self.size}")
+        self._bytes[offset : offset + raw.size] = raw
+
+    def descriptor(self):
+        return self.ctx.vk.VkDescriptorBufferInfo(buffer=self.handle, offset=0, range=self.size)
+
+    def destroy(self):
+        if self.handle is None:
+            return
+        vk, dev = self.ctx.vk, self.ctx.device
+        self._bytes = None
+        vk.vkUnmapMemory(dev, self.memory)
+        vk.vkDestroyBuffer(dev, self.handle, None)
+        vk.vkFreeMemory(dev, self.memory, None)
+        self.handle = None
+
+
+class StorageImage:
+    """A 2D RGBA32F storage image in the GENERAL layout, written by compute shaders."""
+
+    def __init__(self, ctx, width: int, height: int, name: str = ""):
+        vk = ctx.vk
+        self.ctx, self.name, self.width, self.height = ctx, name, int(width), int(height)
+        self.format = vk.VK_FORMAT_R32G32B32A32_SFLOAT
+        info = vk.VkImageCreateInfo(
+            imageType=vk.VK_IMAGE_TYPE_2D,
+            format=self.format,
+            extent=vk.VkExtent3D(width=self.width, height=self.height, depth=1),
+            mipLevels=1,
+            arrayLayers=1,
+            samples=vk.VK_SAMPLE_COUNT_1_BIT,
+            tiling=vk.VK_IMAGE_TILING_OPTIMAL,
+            usage=vk.VK_IMAGE_USAGE_STORAGE_BIT | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+            sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE,
+            initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED,
+        )
+        self.handle = vk.vkCreateImage(ctx.device, info, None)
+        req = vk.vkGetImageMemoryRequirements(ctx.device, self.handle)
+        self.memory = vk.vkAllocateMemory(
+            ctx.device,
+            vk.VkMemoryAllocateInfo(allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, 0)),
+            None,
+        )
+        vk.vkBindImageMemory(ctx.device, self.handle, self.memory, 0)
+        self.range = vk.VkImageSubresourceRange(
+            aspectMask=vk.VK_IMAGE_ASPECT_COLOR_BIT, baseMipLevel=0, levelCount=1, baseArrayLayer=0, layerCount=1
+        )
+        self.view = vk.vkCreateImageView(
+            ctx.device,
+            vk.VkImageViewCreateInfo(
+                image=self.handle, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=self.format, subresourceRange=self.range
+            ),
+            None,
+        )
+        self.byte_size = self.width * self.height * 16
+
+    def descriptor(self):
+        vk = self.ctx.vk
+        return vk.VkDescriptorImageInfo(imageView=self.view, imageLayout=vk.VK_IMAGE_LAYOUT_GENERAL)
+
+    def destroy(self):
+        if self.handle is None:
+            return
+        vk, dev = self.ctx.vk, self.ctx.device
+        vk.vkDestroyImageView(dev, self.view, None)
+        vk.vkDestroyImage(dev, self.handle, None)
+        vk.vkFreeMemory(dev, self.memory, None)
+        self.handle = None

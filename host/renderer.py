@@ -1,0 +1,426 @@
+"""The Renderer: owns the Vulkan context and renders scenes to Frames.
+
+    with polyshade.Renderer() as r:
+        frame = r.render(scene, mode="phong")
+
+A frame is the passes of DESIGN.md, recorded once per scene and resubmitted:
+
+    clear -> vertex -> facet (+ small-triangle raster) -> setup -> raster_large
+          -> shade/<mode> -> copy to the readback buffer
+
+Images whose visibility buffer would pass the storage-buffer limit are
+rendered in horizontal bands, one recording each.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+
+import numpy as np
+
+from . import layouts as L
+from .commands import CommandPool, Recording
+from .context import Context
+from .errors import DeviceError, InputError
+from .frame import Frame
+from .memory import INDIRECT, STORAGE, UNIFORM, Buffer, StorageImage
+from .pipeline import ComputePass
+from .prepared import Prepared
+
+PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
+GROUP = 64  # lanes per workgroup of the vertex and facet passes
+
+
+def _groups_1d(n: int) -> tuple[int, int]:
+    """A 2D grid of 64-lane groups covering n lanes within 65,535 per dimension."""
+    groups = max(1, -(-n // GROUP))
+    gx = min(groups, 65535)
+    return gx, -(-groups // gx)
+
+
+class GpuScene:
+    """Buffers, passes and recordings for one prepared scene (one mode, one size)."""
+
+    def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None):
+        self.ctx, self.pool, self.prep = ctx, pool, prep
+        self._owned: list = []
+        try:
+            self._build(max_band_rows)
+        except Exception:
+            self.destroy()
+            raise
+
+    # -- construction ----------------------------------------------------------
+
+    def _buffer(self, size, usage=(STORAGE,), name=""):
+        b = Buffer(self.ctx, size, usage, name)
+        self._owned.append(b)
+        return b
+
+    def _upload(self, array, name, usage=(STORAGE,)):
+        array = np.ascontiguousarray(array)
+        b = self._buffer(array.nbytes, usage, name)
+        b.write(array)
+        return b
+
+    def _build(self, max_band_rows):
+        ctx, p = self.ctx, self.prep
+        if p.precision == "fp64" and not ctx.info.float64:
+            raise DeviceError(f"precision fp64: {ctx.info.name} has no shaderFloat64")
+        if p.precision == "fp16" and not ctx.info.float16:
+            raise DeviceError(f"precision fp16: {ctx.info.name} has no shaderFloat16")
+        W, H = p.width, p.height
+        self.mode = p.mode
+        real = np.float64 if p.precision == "fp64" else np.float32
+        nv, nf = len(p.positions), len(p.faces)
+        if nf >= 1 << 30:
+            raise InputError(f"scene: {nf} triangles; at most {1 << 30} fit the visibility key")
+        self.n_vertices, self.n_faces = nv, nf
+        two_sided_any = bool(p.two_sided.any()) if p.n_objects else False
+
+        # --- bands: the visibility buffer (8 bytes a pixel) stays within one storage buffer
+        limit = ctx.info.max_storage_buffer_range
+        rows = max(1, min(H, limit // (8 * W)))
+        if max_band_rows:
+            rows = max(1, min(rows, max_band_rows))
+        self.band_rows = rows
+        self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
+
+        # --- scene data, uploaded once (positions relative to the eye: precision
+        # is spent near the camera, and moving scene and camera together
+        # changes nothing)
+        rel = p.positions - p.eye
+        pos = np.zeros((max(nv, 1), 4), np.float64)
+        pos[:nv, :3] = rel
+        pos[:nv, 3] = p.vertex_object
+        faces = np.zeros((max(nf, 1), 4), np.uint32)
+        if nf:
+            faces[:nf, :3] = p.faces
+            faces[:nf, 3] = p.face_object.astype(np.uint32) | (p.two_sided[p.face_object].astype(np.uint32) << 31)
+        self.face_ids = np.asarray(p.face_ids, np.int64)
+
+        frame = np.zeros(1, L.FRAME)
+        R4 = np.eye(4)
+        R4[:3, :3] = p.view[:3, :3]
+        frame["clip_from_eye_columns"][0] = (p.projection @ R4).T
+        frame["view_vector"][0] = [*p.view_vector, 1.0 if p.orthographic else 0.0]
+        frame["ambient"][0, :3] = p.ambient
+        frame["background"][0, :3] = p.background
+        frame["size"][0] = [W, H, nf, nv]
+
+        b = {}
+        b["frame"] = self._upload(frame, "frame", (UNIFORM,))
+        b["faces"] = self._upload(faces, "faces")
+        b["positions"] = self._upload(pos, "positions")
+        b["clip"] = self._buffer(max(nv, 1) * 32, name="clip")
+        needs_shading_positions = p.mode in ("gouraud", "phong", "flat")
+        if needs_shading_positions:
+            b["shade_positions"] = b["positions"] if real is np.float64 else self._upload(pos.astype(real), "shade_positions")
+        if p.mode in ("gouraud", "phong"):
+            nrm = np.zeros((max(nv, 1), 4), real)
+            nrm[:nv, :3] = p.normals
+            b["normals"] = self._upload(nrm, "normals")
+        if p.mode == "gouraud":
+            b["colors"] = self._buffer(max(nv, 1) * (2 if two_sided_any else 1) * 4 * np.dtype(real).itemsize, name="colors")
+        mats = np.zeros((max(p.n_objects, 1), 3, 4), real)
+        mats[: p.n_objects, 0, :3] = p.color
+        mats[: p.n_objects, 0, 3] = p.ka
+        mats[: p.n_objects, 1, :3] = p.specular_color
+        mats[: p.n_objects, 1, 3] = p.kd
+        mats[: p.n_objects, 2, 0] = p.ks
+        mats[: p.n_objects, 2, 1] = p.shininess
+        mats[: p.n_objects, 2, 2] = p.two_sided
+        n_dir, n_point = len(p.dir_to_light), len(p.point_position)
+        lights = np.zeros((max(n_dir + n_point, 1), 3, 4), real)
+        lights[:n_dir, 0, :3] = p.dir_to_light
+        lights[:n_dir, 1, :3] = p.dir_intensity
+        lights[n_dir : n_dir + n_point, 0, :3] = p.point_position - p.eye
+        lights[n_dir : n_dir + n_point, 1, :3] = p.point_intensity
+        lights[n_dir : n_dir + n_point, 2, :3] = p.point_attenuation
+        if p.mode in ("flat", "gouraud", "phong"):
+            b["materials"] = self._upload(mats, "materials")
+            b["lights"] = self._upload(lights, "lights")
+        real4 = 4 * np.dtype(real).itemsize
+        if p.mode != "flat":
+            b["tri_shade"] = self._buffer(max(nf, 1) * 3 * real4, name="tri_shade")
+        b["tri_flags"] = self._buffer(max(nf, 1) * 4, name="tri_flags")
+        if p.mode == "flat":
+            b["facet_colors"] = self._buffer(max(nf, 1) * real4, name="facet_colors")
+        b["visibility"] = self._buffer(W * rows * 8, name="visibility")
+        b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name="counters")
+        self.readback = self._buffer(W * rows * 16, name="readback")
+        self.image = StorageImage(ctx, W, rows, "color")
+        self._owned.append(self.image)
+        self.buffers = b
+        self.screen = p.interpolation == "screen" and p.mode != "flat"
+        self.piece_capacity = max(256, min(nf, 4096))
+        self.fan_capacity = 64 if self.screen else 0
+        self._sized_lists()
+
+        # --- passes
+        defines = {
+            "PRECISION": PRECISION_BITS[p.precision],
+            "FLAT": int(p.mode == "flat"),
+            "GOURAUD": int(p.mode == "gouraud"),
+            "TWO_SIDED": int(two_sided_any),
+            "SCREEN_INTERPOLATION": int(self.screen),
+            "NEED_WEIGHTS": int(p.mode != "flat"),
+        }
+        spec = {0: n_dir, 1: n_point}
+        self.defines = defines
+        B = L.BINDINGS
+        vertex_binds = ["frame", "positions", "clip"]
+        if p.mode == "gouraud":
+            vertex_binds += ["shade_positions", "normals", "colors", "materials", "lights"]
+        facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters"]
+        if p.mode != "flat":
+            facet_binds.append("tri_shade")
+        if self.screen:
+            facet_binds.append("fan_shade")
+        if p.mode == "flat":
+            facet_binds += ["shade_positions", "materials", "lights", "facet_colors"]
+        shade_binds = ["frame", "tri_flags", "visibility", "color_out"]
+        if self.screen:
+            shade_binds.append("fan_shade")
+        shade_binds += {
+            "flat": ["facet_colors"],
+            "gouraud": ["tri_shade", "faces", "colors"],
+            "phong": ["tri_shade", "faces", "shade_positions", "normals", "materials", "lights"],
+        }[p.mode]
+        self._pass_binds = {
+            "vertex": vertex_binds,
+            "facet": facet_binds,
+            "setup": ["counters"],
+            "raster_large": ["frame", "visibility", "pieces", "counters"],
+            "shade": shade_binds,
+        }
+        shaders = {
+            "vertex": "passes/vertex.comp",
+            "facet": "passes/facet.comp",
+            "setup": "passes/setup.comp",
+            "raster_large": "passes/raster_large.comp",
+            "shade": f"shade/{p.mode}.comp",
+        }
+        push = {"facet": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize, "shade": L.PUSH.itemsize}
+        self.passes = {}
+        for name, shader in shaders.items():
+            kinds = {B[k]: ("uniform" if k == "frame" else "image" if k == "color_out" else "storage")
+                     for k in self._pass_binds[name]}
+            cp = ComputePass(ctx, shader, bindings=kinds, defines=defines, push_size=push.get(name, 0),
+                             spec=spec if name in ("vertex", "facet", "shade") else None, name=name)
+            self.passes[name] = cp
+            self._owned.append(cp)
+        self._bind_all()
+        self._record()
+
+    def _sized_lists(self):
+        """(Re)allocate the piece list and fan table at their current capacities."""
+        b = self.buffers
+        for key in ("pieces", "fan_shade"):
+            old = b.pop(key, None)
+            if old is not None:
+                self._owned.remove(old)
+                old.destroy()
+        b["pieces"] = self._buffer(self.piece_capacity * L.PIECE.itemsize, name="pieces")
+        if self.screen:
+            real4 = 4 * (8 if self.prep.precision == "fp64" else 4)
+            b["fan_shade"] = self._buffer(max(self.fan_capacity, 1) * 3 * real4, name="fan_shade")
+
+    def _bind_all(self):
+        B = L.BINDINGS
+        res = dict(self.buffers, color_out=self.image)
+        for name, cp in self.passes.items():
+            cp.bind({B[k]: res[k] for k in self._pass_binds[name]})
+
+    def _record(self):
+        for rec in getattr(self, "recordings", []):
+            rec.destroy()
+        self.recordings = []
+        b, P = self.buffers, self.passes
+        for band, (y0, rows) in enumerate(self.bands):
+            rec = Recording(self.ctx, self.pool)
+            self._owned.append(rec)
+            push = np.array([(y0, rows, self.piece_capacity, self.fan_capacity)], L.PUSH).tobytes()
+            rec.begin()
+            rec.image_for_shaders(self.image)
+            rec.mark("start")
+            rec.fill(b["visibility"], 0xFFFFFFFF)
+            rec.fill(b["counters"], 0)
+            rec.barrier()
+            rec.mark("clear")
+            if band == 0:
+                rec.dispatch(P["vertex"], _groups_1d(self.n_vertices))
+                rec.barrier()
+                rec.mark("vertex")
+            rec.dispatch(P["facet"], _groups_1d(self.n_faces), push)
+            rec.barrier()
+            rec.mark("facet")
+            rec.dispatch(P["setup"], (1, 1, 1))
+            rec.barrier()
+            rec.dispatch_indirect(P["raster_large"], b["counters"], L.COUNTERS_DISPATCH_OFFSET, push)
+            rec.barrier()
+            rec.mark("raster")
+            W = self.prep.width
+            rec.dispatch(P["shade"], (-(-W // 8), -(-rows // 8), 1), push)
+            rec.image_for_copy(self.image)
+            rec.mark("shade")
+            rec.copy_image_to_buffer(self.image, self.readback, rows)
+            rec.barrier()
+            rec.mark("copy")
+            rec.end()
+            self.recordings.append(rec)
+
+    # -- running -------------------------------------------------------------
+
+    def run_band(self, band: int):
+        """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms)."""
+        y0, rows = self.bands[band]
+        W = self.prep.width
+        for _attempt in range(8):
+            rec = self.recordings[band]
+            if band > 0:
+                # the vertex pass runs in band 0 only; later bands reuse its output
+                pass
+            rec.submit()
+            counters = self.buffers["counters"].array(L.COUNTERS, 1)[0]
+            overflow = int(counters["overflow"])
+            if not overflow:
+                break
+            pieces = int(counters["pieces_pairs"]) >> L.PAIR_BITS
+            self.piece_capacity = max(self.piece_capacity, int(pieces * 1.25) + 16)
+            self.fan_capacity = max(self.fan_capacity, int(counters["fan_count"] * 1.25) + 16)
+            self._sized_lists()
+            self._bind_all()
+            self._record()
+            if band > 0:
+                self.recordings[0].submit()  # the vertex pass output is needed again
+        else:
+            raise DeviceError("piece list kept overflowing")
+        ms = rec.timings()
+        color = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)[:, :, :3].copy()
+        keys = self.buffers["visibility"].array(np.uint64, rows * W).reshape(rows, W).copy()
+        return y0, color, keys, ms
+
+    def triangle_ids(self, keys: np.ndarray) -> np.ndarray:
+        """Global face id per pixel from visibility keys; -1 for background."""
+        out = np.full(keys.shape, -1, np.int64)
+        hit = keys != np.uint64(0xFFFFFFFFFFFFFFFF)
+        local = ((keys[hit] & np.uint64(0xFFFFFFFF)) >> np.uint64(2)).astype(np.int64)
+        out[hit] = self.face_ids[local]
+        return out
+
+    def destroy(self):
+        for obj in reversed(self._owned):
+            obj.destroy()
+        self._owned = []
+
+
+class Renderer:
+    """Owns the Vulkan context; renders Scenes (or Prepared scenes) to Frames.
+
+    ``device``: a substring of the Vulkan device name (default lavapipe, or
+    ``POLYSHADE_DEVICE``). ``validation``: enable the Khronos validation layer
+    and raise its messages at the end of each render (default
+    ``POLYSHADE_VALIDATION=1``). Recent scenes keep their buffers, pipelines
+    and recorded command buffers, so rendering a scene again costs only the
+    submit and the readback.
+    """
+
+    def __init__(self, device: str | None = None, validation: bool | None = None, keep_scenes: int = 4):
+        self.ctx = Context(device, validation)
+        self.pool = CommandPool(self.ctx)
+        self._scenes: OrderedDict = OrderedDict()
+        self._keep = keep_scenes
+        self._closed = False
+
+    @property
+    def device_name(self) -> str:
+        return self.ctx.info.name
+
+    def _prepared(self, scene, overrides) -> Prepared:
+        from .prepare import prepare
+
+        if isinstance(scene, Prepared):
+            if overrides:
+                import dataclasses
+
+                scene = dataclasses.replace(scene, **{k: v for k, v in overrides.items()
+                                                      if k in ("mode", "interpolation", "precision")})
+            return scene
+        if overrides:
+            scene = scene.replace(**overrides)
+        return prepare(scene)
+
+    def _gpu_scene(self, scene, overrides, max_band_rows=None) -> GpuScene:
+        key = (id(scene) if isinstance(scene, Prepared) else repr(scene), tuple(sorted(overrides.items())), max_band_rows)
+        gs = self._scenes.get(key)
+        if gs is not None:
+            self._scenes.move_to_end(key)
+            return gs
+        prep = self._prepared(scene, overrides)
+        gs = GpuScene(self.ctx, self.pool, prep, max_band_rows)
+        gs._keep_alive = scene  # an id() key must not be reused while cached
+        self._scenes[key] = gs
+        while len(self._scenes) > self._keep:
+            _, old = self._scenes.popitem(last=False)
+            old.destroy()
+        return gs
+
+    def render_bands(self, scene, *, max_band_rows: int | None = None, **overrides):
+        """Yield ``(y0, Frame)`` band by band, top to bottom, without assembling the image.
+
+        Each band's Frame holds only its rows; for images far larger than
+        memory should hold at once.
+        """
+        overrides = {k: v for k, v in overrides.items() if v is not None}
+        gs = self._gpu_scene(scene, overrides, max_band_rows)
+        for band in range(len(gs.bands)):
+            t0 = time.perf_counter()
+            y0, color, keys, ms = gs.run_band(band)
+            self.ctx.check_validation()
+            yield y0, Frame(color=color, visibility=gs.triangle_ids(keys), srgb=gs.prep.srgb, timings=ms,
+                            wall_ms=1e3 * (time.perf_counter() - t0))
+
+    def render(self, scene, mode: str | None = None, **overrides) -> Frame:
+        """Render ``scene`` (a Scene or Prepared); keyword overrides as on the command line.
+
+        Overrides: mode, interpolation, precision, width, height (Scenes only
+        for width/height).
+        """
+        t0 = time.perf_counter()
+        overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}
+        gs = self._gpu_scene(scene, overrides)
+        H, W = gs.prep.height, gs.prep.width
+        timings: dict = {}
+        if len(gs.bands) == 1:
+            _, color, keys, timings = gs.run_band(0)
+            vis = gs.triangle_ids(keys)
+        else:
+            color = np.empty((H, W, 3), np.float32)
+            vis = np.empty((H, W), np.int64)
+            for band in range(len(gs.bands)):
+                y0, c, k, ms = gs.run_band(band)
+                color[y0 : y0 + len(c)] = c
+                vis[y0 : y0 + len(c)] = gs.triangle_ids(k)
+                for name, t in ms.items():
+                    timings[name] = timings.get(name, 0.0) + t
+        self.ctx.check_validation()
+        return Frame(color=color, visibility=vis, srgb=gs.prep.srgb, timings=timings,
+                     wall_ms=1e3 * (time.perf_counter() - t0), bands=len(gs.bands))
+
+    def close(self):
+        if self._closed:
+            return
+        self._closed = True
+        for gs in reversed(list(self._scenes.values())):
+            gs.destroy()
+        self._scenes.clear()
+        self.pool.destroy()
+        self.ctx.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
