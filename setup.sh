@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Sets polyshade up on a fresh Debian 12 or 13 machine, as root: the Debian
+# packages (Vulkan loader, Mesa lavapipe, glslang, the Khronos validation
+# layer, Python), a virtual environment in .venv, and the project installed
+# into it with its test extras. Safe to run again.
+set -euo pipefail
+cd "$(dirname "$0")"
+packages=(python3 python3-venv python3-pip mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers)
+missing=()
+for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -q
+    apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+# Debian's interpreter, not whatever python3 comes first on PATH
+if [ ! -x .venv/bin/python ]; then
+    /usr/bin/python3 -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q -e '.[test]'
