@@ -43,6 +43,7 @@ class DeviceInfo:
     max_storage_buffer_range: int
     max_workgroup_count: tuple
     timestamp_period_ns: float
+    driver: str = ""  # e.g. "llvmpipe: Mesa 22.3.6 (LLVM 15.0.6)"
 
 
 _TYPES = {0: "other", 1: "integrated", 2: "discrete", 3: "virtual", 4: "cpu"}
@@ -75,6 +76,8 @@ def _make_instance(vk, layers, extensions):
 
 def _describe(vk, index, physical) -> DeviceInfo:
     props = vk.vkGetPhysicalDeviceProperties(physical)
+    p12 = vk.VkPhysicalDeviceVulkan12Properties()
+    vk.vkGetPhysicalDeviceProperties2(physical, vk.VkPhysicalDeviceProperties2(pNext=p12))
     f12 = vk.VkPhysicalDeviceVulkan12Features()
     feats = vk.VkPhysicalDeviceFeatures2(pNext=f12)
     vk.vkGetPhysicalDeviceFeatures2(physical, feats)
@@ -91,6 +94,7 @@ def _describe(vk, index, physical) -> DeviceInfo:
         max_storage_buffer_range=int(limits.maxStorageBufferRange),
         max_workgroup_count=tuple(limits.maxComputeWorkGroupCount),
         timestamp_period_ns=float(limits.timestampPeriod),
+        driver=f"{vk.ffi.string(p12.driverName).decode()}: {vk.ffi.string(p12.driverInfo).decode()}",
     )
 
 

@@ -22,20 +22,30 @@ layout(push_constant) uniform Push {
     uint fan_capacity;
 } pc;
 
+shared Piece s_piece;
+shared uint s_tile;
+
 void main() {
     uint pair = gl_WorkGroupID.x + gl_WorkGroupID.y * 65535u;
     uint64_t packed = counters.pieces_pairs;
-    if (pair >= uint(packed & 0xFFFFFFFFFFul)) return;
-    uint count = min(uint(packed >> 40), pc.piece_capacity);
-    // the piece whose first pair is the last one <= pair (firsts increase)
-    uint lo = 0u, hi = count;
-    for (int i = 0; i < 40; ++i) {
-        if (hi - lo <= 1u) break;
-        uint mid = (lo + hi) >> 1;
-        if (pieces[mid].info.z <= pair) lo = mid; else hi = mid;
+    if (pair >= uint(packed & 0xFFFFFFFFFFul)) return;  // uniform per workgroup
+    // one lane finds the piece (scattered reads are scalar per lane on
+    // lavapipe: 256 lanes searching the same list cost 256 searches)
+    if (gl_LocalInvocationIndex == 0u) {
+        uint count = min(uint(packed >> 40), pc.piece_capacity);
+        // the piece whose first pair is the last one <= pair (firsts increase)
+        uint lo = 0u, hi = count;
+        for (int i = 0; i < 40; ++i) {
+            if (hi - lo <= 1u) break;
+            uint mid = (lo + hi) >> 1;
+            if (pieces[mid].info.z <= pair) lo = mid; else hi = mid;
+        }
+        s_piece = pieces[lo];
+        s_tile = pair - s_piece.info.z;
     }
-    Piece piece = pieces[lo];
-    uint tile = pair - piece.info.z;
+    barrier();
+    Piece piece = s_piece;
+    uint tile = s_tile;
     uint row = tile / piece.info.y;
     uint col = tile - row * piece.info.y;
     int x = (piece.b.z + int(col)) * PIECE_TILE + int(gl_LocalInvocationID.x);
