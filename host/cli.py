@@ -4,6 +4,7 @@
                      [--height H] [--precision P] [--interpolation I] [--device D] [--force]
     polyshade devices
     polyshade --version
+    polyshade stability | tradeoff | compare | plan | bench   (see each --help)
 
 Bad input is one line on stderr and exit status 2; a device, driver or
 shader failure is one line and exit status 3. Existing files are never
@@ -40,11 +41,36 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--height", type=int)
     r.add_argument("--precision", help="fp16 | fp32 | fp64")
     r.add_argument("--interpolation", help="perspective | screen")
+    r.add_argument("--raster", help="barycentric | scanline")
+    r.add_argument("--backend", help="compute | graphics")
     r.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
 
     sub.add_parser("devices", help="list the Vulkan devices")
+    for name, module in _extra_commands().items():
+        module.add_parser(sub)
     return p
+
+
+# Further subcommands live in their own modules, polyshade.cmd_<name>, each
+# with add_parser(subparsers) and run(args) -> exit status.
+EXTRA_COMMANDS = ("stability", "tradeoff", "compare", "plan", "bench")
+
+
+def _extra_commands() -> dict:
+    import importlib
+    import importlib.util
+
+    found = {}
+    for name in EXTRA_COMMANDS:
+        if importlib.util.find_spec(f"{__package__}.cmd_{name}") is not None:
+            found[name] = importlib.import_module(f"{__package__}.cmd_{name}")
+    return found
+
+
+def check_output(path: str, flag: str, force: bool, inputs: list[Path] = ()) -> Path:
+    """The output path, unless writing it would lose something the user has (exit 2)."""
+    return _check_output(path, flag, force, list(inputs))
 
 
 def _check_output(path: str, flag: str, force: bool, inputs: list[Path]) -> Path:
@@ -82,7 +108,8 @@ def _render(args) -> int:
     if raw is not None and raw.resolve() == out.resolve():
         raise InputError(f"--raw {args.raw}: same file as -o")
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
-                          interpolation=args.interpolation, mode=args.mode)
+                          interpolation=args.interpolation, mode=args.mode, raster=args.raster,
+                          backend=args.backend)
     modes = [scene.render.mode] if (args.scene or args.mode) else list(DEMO_MODES)
 
     with Renderer(device=args.device) as r:
@@ -117,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
             return _render(args)
         if args.command == "devices":
             return _devices(args)
+        extra = _extra_commands()
+        if args.command in extra:
+            return extra[args.command].run(args)
         _parser().print_help()
         return 2
     except PolyshadeError as exc:

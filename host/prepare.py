@@ -151,6 +151,8 @@ def prepare(scene: Scene) -> Prepared:
         mode=scene.render.mode,
         interpolation=scene.render.interpolation,
         precision=scene.render.precision,
+        raster=scene.render.raster,
+        backend=scene.render.backend,
         orthographic=orthographic_camera,
         eye=eye,
         view=view,

@@ -64,6 +64,8 @@ class Prepared:
     point_attenuation: np.ndarray  # (Lp, 3) constant, linear, quadratic
 
     object_names: list = field(default_factory=list)  # for error messages
+    raster: str = "barycentric"  # "barycentric" | "scanline"
+    backend: str = "compute"  # "compute" | "graphics"
 
     @property
     def n_objects(self) -> int:

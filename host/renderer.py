@@ -29,6 +29,7 @@ from .pipeline import ComputePass
 from .prepared import Prepared
 
 PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
+PREPARED_OVERRIDES = ("mode", "interpolation", "precision", "raster", "backend")
 GROUP = 64  # lanes per workgroup of the vertex and facet passes
 
 
@@ -345,8 +346,10 @@ class Renderer:
             if overrides:
                 import dataclasses
 
-                scene = dataclasses.replace(scene, **{k: v for k, v in overrides.items()
-                                                      if k in ("mode", "interpolation", "precision")})
+                bad = set(overrides) - set(PREPARED_OVERRIDES)
+                if bad:
+                    raise InputError(f"{', '.join(sorted(bad))}: cannot override on a Prepared scene")
+                scene = dataclasses.replace(scene, **overrides)
             return scene
         if overrides:
             scene = scene.replace(**overrides)
@@ -359,7 +362,12 @@ class Renderer:
             self._scenes.move_to_end(key)
             return gs
         prep = self._prepared(scene, overrides)
-        gs = GpuScene(self.ctx, self.pool, prep, max_band_rows)
+        if prep.backend == "graphics":
+            from .graphics import GraphicsScene  # lavapipe's own vertex + fragment pipeline
+
+            gs = GraphicsScene(self.ctx, self.pool, prep, max_band_rows)
+        else:
+            gs = GpuScene(self.ctx, self.pool, prep, max_band_rows)
         gs._keep_alive = scene  # an id() key must not be reused while cached
         self._scenes[key] = gs
         while len(self._scenes) > self._keep:
@@ -385,8 +393,8 @@ class Renderer:
     def render(self, scene, mode: str | None = None, **overrides) -> Frame:
         """Render ``scene`` (a Scene or Prepared); keyword overrides as on the command line.
 
-        Overrides: mode, interpolation, precision, width, height (Scenes only
-        for width/height).
+        Overrides: mode, interpolation, precision, raster, backend, width,
+        height (Scenes only for width and height).
         """
         t0 = time.perf_counter()
         overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}

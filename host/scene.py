@@ -30,6 +30,8 @@ Vec3 = tuple[float, float, float]
 MODES = ("flat", "gouraud", "phong")
 INTERPOLATIONS = ("perspective", "screen")
 PRECISIONS = ("fp16", "fp32", "fp64")
+RASTERS = ("barycentric", "scanline")
+BACKENDS = ("compute", "graphics")
 NORMAL_METHODS = ("average", "area", "angle", "file")
 CULLS = ("back", "none")
 CAMERA_TYPES = ("perspective", "orthographic")
@@ -108,6 +110,8 @@ class RenderSettings:
     mode: str = "phong"
     interpolation: str = "perspective"
     precision: str = "fp32"
+    raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
+    backend: str = "compute"  # compute | graphics (lavapipe's own vertex + fragment pipeline)
 
 
 @dataclass
@@ -193,6 +197,10 @@ class Scene:
                 render[key] = p.choice(value, opt, INTERPOLATIONS)
             elif key == "precision":
                 render[key] = p.choice(value, opt, PRECISIONS)
+            elif key == "raster":
+                render[key] = p.choice(value, opt, RASTERS)
+            elif key == "backend":
+                render[key] = p.choice(value, opt, BACKENDS)
             elif key in ("width", "height"):
                 image[key] = p.integer(value, opt, 1, MAX_IMAGE_SIZE)
             elif key == "srgb":
@@ -470,6 +478,8 @@ class _Parser:
             mode=self.choice(d["mode"], "render.mode", MODES),
             interpolation=self.choice(d["interpolation"], "render.interpolation", INTERPOLATIONS),
             precision=self.choice(d["precision"], "render.precision", PRECISIONS),
+            raster=self.choice(d["raster"], "render.raster", RASTERS),
+            backend=self.choice(d["backend"], "render.backend", BACKENDS),
         )
 
 
