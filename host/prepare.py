@@ -100,7 +100,12 @@ def prepare(scene: Scene) -> Prepared:
     for i, obj in enumerate(scene.objects):
         where = f"{src}: object[{i}]"
         key, v, f, file_normals = _object_mesh(obj, where)
-        if obj.normals == "file":
+        if obj.normals == "facet":
+            # every face gets its own three vertices carrying its own normal:
+            # the faceted mesh on which flat, Gouraud and Phong can agree
+            v, f = v[f].reshape(-1, 3), np.arange(3 * len(f), dtype=np.int64).reshape(-1, 3)
+            n = np.repeat(unit_rows(facet_cross(v, f)), 3, axis=0)
+        elif obj.normals == "file":
             if file_normals is None:
                 raise InputError(f"{where}.normals: 'file' asked for, but {obj.mesh} stores no vertex normals")
             n = unit_rows(file_normals)

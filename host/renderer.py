@@ -26,6 +26,7 @@ from .errors import DeviceError, InputError
 from .frame import Frame
 from .memory import INDIRECT, STORAGE, UNIFORM, Buffer, StorageImage
 from .pipeline import ComputePass
+from .plan import FAN_CAPACITY, make_plan, piece_capacity
 from .prepared import Prepared
 
 PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
@@ -78,7 +79,6 @@ class GpuScene:
         if nf >= 1 << 30:
             raise InputError(f"scene: {nf} triangles; at most {1 << 30} fit the visibility key")
         self.n_vertices, self.n_faces = nv, nf
-        two_sided_any = bool(p.two_sided.any()) if p.n_objects else False
 
         # --- bands: the visibility buffer (8 bytes a pixel) stays within one storage buffer
         limit = ctx.info.max_storage_buffer_range
@@ -86,6 +86,7 @@ class GpuScene:
         if max_band_rows:
             rows = max(1, min(rows, max_band_rows))
         self.band_rows = rows
+        self.plan = make_plan(p, band_rows=rows)
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
 
         # --- scene data, uploaded once (positions relative to the eye: precision
@@ -110,20 +111,24 @@ class GpuScene:
         frame["background"][0, :3] = p.background
         frame["size"][0] = [W, H, nf, nv]
 
+        # only the buffers the plan names are made (plan.py decides, for
+        # `polyshade plan` to report exactly what a render uploads)
+        need = self.plan.buffers
         b = {}
         b["frame"] = self._upload(frame, "frame", (UNIFORM,))
         b["faces"] = self._upload(faces, "faces")
         b["positions"] = self._upload(pos, "positions")
         b["clip"] = self._buffer(max(nv, 1) * 32, name="clip")
-        needs_shading_positions = p.mode in ("gouraud", "phong", "flat")
-        if needs_shading_positions:
-            b["shade_positions"] = b["positions"] if real is np.float64 else self._upload(pos.astype(real), "shade_positions")
-        if p.mode in ("gouraud", "phong"):
+        if "shade_positions" in need:
+            b["shade_positions"] = self._upload(pos.astype(real), "shade_positions")
+        elif self.plan.defines["LIT"]:
+            b["shade_positions"] = b["positions"]  # fp64: the float64 positions serve shading as they are
+        if "normals" in need:
             nrm = np.zeros((max(nv, 1), 4), real)
             nrm[:nv, :3] = p.normals
             b["normals"] = self._upload(nrm, "normals")
-        if p.mode == "gouraud":
-            b["colors"] = self._buffer(max(nv, 1) * (2 if two_sided_any else 1) * 4 * np.dtype(real).itemsize, name="colors")
+        if "colors" in need:
+            b["colors"] = self._buffer(need["colors"], name="colors")
         mats = np.zeros((max(p.n_objects, 1), 3, 4), real)
         mats[: p.n_objects, 0, :3] = p.color
         mats[: p.n_objects, 0, 3] = p.ka
@@ -132,43 +137,32 @@ class GpuScene:
         mats[: p.n_objects, 2, 0] = p.ks
         mats[: p.n_objects, 2, 1] = p.shininess
         mats[: p.n_objects, 2, 2] = p.two_sided
+        b["materials"] = self._upload(mats, "materials")
         n_dir, n_point = len(p.dir_to_light), len(p.point_position)
-        lights = np.zeros((max(n_dir + n_point, 1), 3, 4), real)
-        lights[:n_dir, 0, :3] = p.dir_to_light
-        lights[:n_dir, 1, :3] = p.dir_intensity
-        lights[n_dir : n_dir + n_point, 0, :3] = p.point_position - p.eye
-        lights[n_dir : n_dir + n_point, 1, :3] = p.point_intensity
-        lights[n_dir : n_dir + n_point, 2, :3] = p.point_attenuation
-        if p.mode in ("flat", "gouraud", "phong"):
-            b["materials"] = self._upload(mats, "materials")
+        if "lights" in need:
+            lights = np.zeros((max(n_dir + n_point, 1), 3, 4), real)
+            lights[:n_dir, 0, :3] = p.dir_to_light
+            lights[:n_dir, 1, :3] = p.dir_intensity
+            lights[n_dir : n_dir + n_point, 0, :3] = p.point_position - p.eye
+            lights[n_dir : n_dir + n_point, 1, :3] = p.point_intensity
+            lights[n_dir : n_dir + n_point, 2, :3] = p.point_attenuation
             b["lights"] = self._upload(lights, "lights")
-        real4 = 4 * np.dtype(real).itemsize
-        if p.mode != "flat":
-            b["tri_shade"] = self._buffer(max(nf, 1) * 3 * real4, name="tri_shade")
-        b["tri_flags"] = self._buffer(max(nf, 1) * 4, name="tri_flags")
-        if p.mode == "flat":
-            b["facet_colors"] = self._buffer(max(nf, 1) * real4, name="facet_colors")
-        b["visibility"] = self._buffer(W * rows * 8, name="visibility")
+        for name in ("tri_shade", "tri_flags", "facet_colors", "visibility", "readback"):
+            if name in need:
+                b[name] = self._buffer(need[name], name=name)
         b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name="counters")
-        self.readback = self._buffer(W * rows * 16, name="readback")
+        self.readback = b.pop("readback")
         self.image = StorageImage(ctx, W, rows, "color")
         self._owned.append(self.image)
         self.buffers = b
-        self.screen = p.interpolation == "screen" and p.mode != "flat"
-        self.piece_capacity = max(256, min(nf, 4096))
-        self.fan_capacity = 64 if self.screen else 0
+        self.screen = bool(self.plan.defines["SCREEN_INTERPOLATION"])
+        self.piece_capacity = piece_capacity(nf)
+        self.fan_capacity = FAN_CAPACITY if self.screen else 0
         self._sized_lists()
 
         # --- passes
-        defines = {
-            "PRECISION": PRECISION_BITS[p.precision],
-            "FLAT": int(p.mode == "flat"),
-            "GOURAUD": int(p.mode == "gouraud"),
-            "TWO_SIDED": int(two_sided_any),
-            "SCREEN_INTERPOLATION": int(self.screen),
-            "NEED_WEIGHTS": int(p.mode != "flat"),
-        }
-        spec = {0: n_dir, 1: n_point}
+        defines = dict(self.plan.defines)
+        spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]}
         self.defines = defines
         B = L.BINDINGS
         vertex_binds = ["frame", "positions", "clip"]
@@ -204,6 +198,9 @@ class GpuScene:
             "shade": f"shade/{p.mode}.comp",
         }
         push = {"facet": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize, "shade": L.PUSH.itemsize}
+        # a variant reads only what its defines let it read
+        available = set(self.buffers) | {"color_out", "pieces", "fan_shade"}
+        self._pass_binds = {k: [n for n in v if n in available] for k, v in self._pass_binds.items()}
         self.passes = {}
         for name, shader in shaders.items():
             kinds = {B[k]: ("uniform" if k == "frame" else "image" if k == "color_out" else "storage")

@@ -32,7 +32,7 @@ INTERPOLATIONS = ("perspective", "screen")
 PRECISIONS = ("fp16", "fp32", "fp64")
 RASTERS = ("barycentric", "scanline")
 BACKENDS = ("compute", "graphics")
-NORMAL_METHODS = ("average", "area", "angle", "file")
+NORMAL_METHODS = ("average", "area", "angle", "file", "facet")  # facet: an extension, one normal per face
 CULLS = ("back", "none")
 CAMERA_TYPES = ("perspective", "orthographic")
 LIGHT_TYPES = ("directional", "point")
@@ -96,7 +96,7 @@ class Object:
     mesh: str | None = None
     primitive: str | None = None
     params: dict = field(default_factory=dict)
-    normals: str = "average"  # average | area | angle | file
+    normals: str = "average"  # average | area | angle | file | facet (each face its own normal)
     translate: Vec3 = (0.0, 0.0, 0.0)  # world units
     rotate: Vec3 = (0.0, 0.0, 0.0)  # Euler degrees, applied X then Y then Z
     scale: float | Vec3 = 1.0

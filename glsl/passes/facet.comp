@@ -36,7 +36,9 @@ layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
 layout(std430, binding = 14) writeonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
 #if FLAT
+#if LIT
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
+#endif
 layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[]; };
 #endif
 
@@ -199,13 +201,18 @@ void main() {
     tri_flags[t] = 1u | (back ? 2u : 0u) | (fan_base << 2);
 
 #if FLAT
-    real3 p0 = real3(shade_positions[f.x].xyz), p1 = real3(shade_positions[f.y].xyz), p2 = real3(shade_positions[f.z].xyz);
-    real3 center = (p0 + p1 + p2) / R(3);
+    uint object = f.w & 0x7FFFFFFFu;
+#if LIT
+    real3 p0 = TO_REAL3(shade_positions[f.x].xyz), p1 = TO_REAL3(shade_positions[f.y].xyz), p2 = TO_REAL3(shade_positions[f.z].xyz);
+    real3 center = CENTROID(p0, p1, p2);
     real3 N = face_normal(p0, p1, p2);
     if (back) N = -N;
     real3 V = frame.view_vector.w != 0.0lf ? real3(frame.view_vector.xyz) : safe_normalize(-center);
-    uint object = f.w & 0x7FFFFFFFu;
-    facet_colors[t] = sreal4(clamp(shade_point(center, N, V, object, real3(frame.ambient.xyz)), R(0), R(1)), 0);
+    real3 c = shade_point(center, N, V, object, TO_REAL3(frame.ambient.xyz));
+#else
+    real3 c = ambient_term(object, TO_REAL3(frame.ambient.xyz));
+#endif
+    facet_colors[t] = sreal4(clamp(c, R(0), R(1)), 0);
 #endif
 
     for (int k = 0; k < 3; ++k) {

@@ -7,6 +7,7 @@
 #include "real.glsl"
 #include "layouts.glsl"
 #include "lighting.glsl"
+#include "vectors.glsl"
 #if GOURAUD
 #include "lights.glsl"
 #endif
@@ -18,8 +19,10 @@ layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 layout(std430, binding = 2) readonly buffer Positions { dvec4 positions[]; };
 layout(std430, binding = 3) writeonly buffer Clip { dvec4 clip[]; };
 #if GOURAUD
+#if LIT
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
 layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
+#endif
 layout(std430, binding = 6) writeonly buffer Colors { sreal4 colors[]; };
 #endif
 
@@ -29,14 +32,22 @@ void main() {
     dvec4 p = positions[v];
     clip[v] = frame.clip_from_eye * dvec4(p.xyz, 1.0lf);
 #if GOURAUD
-    real3 P = real3(shade_positions[v].xyz);
-    real3 N = real3(normals[v].xyz);
-    real3 V = frame.view_vector.w != 0.0lf ? real3(frame.view_vector.xyz) : normalize(-P);
     uint object = uint(p.w);
-    real3 ambient = real3(frame.ambient.xyz);
-    colors[TWO_SIDED != 0 ? 2 * v : v] = sreal4(clamp(shade_point(P, N, V, object, ambient), R(0), R(1)), 0);
+    real3 ambient = TO_REAL3(frame.ambient.xyz);
+#if LIT
+    real3 P = TO_REAL3(shade_positions[v].xyz);
+    real3 N = real3(normals[v].xyz);
+    real3 V = frame.view_vector.w != 0.0lf ? real3(frame.view_vector.xyz) : safe_normalize(-P);
+    real3 front = shade_point(P, N, V, object, ambient);
 #if TWO_SIDED
     colors[2 * v + 1] = sreal4(clamp(shade_point(P, -N, V, object, ambient), R(0), R(1)), 0);
 #endif
+#else
+    real3 front = ambient_term(object, ambient);
+#if TWO_SIDED
+    colors[2 * v + 1] = sreal4(clamp(front, R(0), R(1)), 0);
+#endif
+#endif
+    colors[TWO_SIDED != 0 ? 2 * v : v] = sreal4(clamp(front, R(0), R(1)), 0);
 #endif
 }

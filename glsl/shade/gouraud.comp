@@ -22,5 +22,7 @@ void main() {
     real3 b = pixel_weights(tri, fan, pixel);
     uvec4 f = faces[tri];
     uint side = (tri_flags[tri] >> 1) & 1u;
-    write_pixel(pb, b.x * vertex_color(f.x, side) + b.y * vertex_color(f.y, side) + b.z * vertex_color(f.z, side));
+    // C0 + b1 (C1 - C0) + b2 (C2 - C0): equal vertex colours give exactly that colour
+    real3 c0 = vertex_color(f.x, side);
+    write_pixel(pb, c0 + b.y * (vertex_color(f.y, side) - c0) + b.z * (vertex_color(f.z, side) - c0));
 }

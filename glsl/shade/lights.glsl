@@ -1,44 +1,58 @@
-// Declares the scene's materials (binding 7) and lights (binding 8), and
-// provides the sum of the lighting model over them:
-//   real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient)
+// Declares the scene's materials (binding 7) and, with LIT, lights
+// (binding 8), and provides the lighting model summed over them:
+//   real3 ambient_term(uint object, real3 ambient)
+//   real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient)   (LIT)
 // P is the eye-relative world position (world position minus the eye),
 // N the unit world normal (a zero N gets the ambient term only), V the unit
 // vector towards the eye. This file, unlike include/, owns bindings: it is
 // the one place where the lighting stages (vertex pass for Gouraud, facet
-// pass for flat, phong.comp) meet the scene's data.
+// pass for flat, phong.comp) meet the scene's data. Values read from the
+// buffers go through TO_REAL / TO_REAL3 (guards.glsl: fp16 saturates).
 // Requires real.glsl and lighting.glsl.
 #ifndef LIGHTS_GLSL
 #define LIGHTS_GLSL
+
+#include "guards.glsl"
+#include "vectors.glsl"
 
 layout(constant_id = 0) const int N_DIR = 0;
 layout(constant_id = 1) const int N_POINT = 0;
 
 // per object: (Cd, ka), (Cs, kd), (ks, shininess, two_sided, 0)
 layout(std430, binding = 7) readonly buffer Materials { sreal4 materials[]; };
+#if LIT
 // per light: directional (to_light, 0), (I, 0), unused; point (P_eye_rel, 0), (I, 0), (c, l, q, 0)
 layout(std430, binding = 8) readonly buffer Lights { sreal4 lights[]; };
+#endif
 
-// A point light closer than this to the shaded point lights it along N
-// (the limit of L as the light approaches the surface from outside).
-#define LIGHT_ON_SURFACE_DISTANCE R(1e-30)
+real3 ambient_term(uint object, real3 ambient) {
+    sreal4 m0 = materials[3 * object];
+    return TO_REAL(m0.w) * ambient * TO_REAL3(m0.xyz);
+}
 
+#if LIT
 real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient) {
-    sreal4 m0 = materials[3 * object], m1 = materials[3 * object + 1], m2 = materials[3 * object + 2];
-    real3 Cd = real3(m0.xyz), Cs = real3(m1.xyz);
-    real ka = real(m0.w), kd = real(m1.w), ks = real(m2.x), n = real(m2.y);
-    real3 c = ka * ambient * Cd;
+    sreal4 m1 = materials[3 * object + 1], m2 = materials[3 * object + 2];
+    real3 Cd = TO_REAL3(materials[3 * object].xyz), Cs = TO_REAL3(m1.xyz);
+    real kd = TO_REAL(m1.w), ks = TO_REAL(m2.x), n = TO_REAL(m2.y);
+    real3 c = ambient_term(object, ambient);
     for (int i = 0; i < N_DIR; ++i) {
-        c += light_term(N, real3(lights[3 * i].xyz), V, real3(lights[3 * i + 1].xyz), kd, ks, n, Cd, Cs);
+        c += light_term(N, real3(lights[3 * i].xyz), V, TO_REAL3(lights[3 * i + 1].xyz), kd, ks, n, Cd, Cs);
     }
     for (int i = 0; i < N_POINT; ++i) {
         int j = 3 * (N_DIR + i);
-        real3 to_light = real3(lights[j].xyz) - P;
-        real d = length(to_light);
-        real3 L = d > LIGHT_ON_SURFACE_DISTANCE ? to_light / d : N;
-        real3 I = attenuated(real3(lights[j + 1].xyz), real3(lights[j + 2].xyz), d);
+        real3 half_to_light = HALF_SUB3(TO_REAL3(lights[j].xyz), P);
+        real d = R(2) * safe_length(half_to_light);  // Inf beyond REAL_MAX: attenuated() copes
+#if GUARD_LIGHT_ON_SURFACE
+        real3 L = d > LIGHT_ON_SURFACE_DISTANCE ? safe_normalize(half_to_light) : N;
+#else
+        real3 L = half_to_light / (R(0.5) * d);
+#endif
+        real3 I = attenuated(TO_REAL3(lights[j + 1].xyz), TO_REAL3(lights[j + 2].xyz), d);
         c += light_term(N, L, V, I, kd, ks, n, Cd, Cs);
     }
     return c;
 }
+#endif  // LIT
 
 #endif
