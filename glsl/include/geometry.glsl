@@ -8,9 +8,10 @@
 #ifndef GEOMETRY_GLSL
 #define GEOMETRY_GLSL
 
-// Half-width of the guard band in pixels: keeps 1/256-pixel coordinates
-// within int32 and edge-function products within int64 (rasterization.md §5).
-const double GUARD_PX = 4194304.0lf;
+#include "guards.glsl"
+
+// Half-width of the guard band in pixels (guards.glsl GUARD_BAND).
+const double GUARD_PX = GUARD_BAND_PX;
 
 double plane_distance(dvec4 c, int plane) {
     return plane == 0 ? c.z + c.w : c.w - c.z;

@@ -7,6 +7,8 @@
 #ifndef LIGHTING_GLSL
 #define LIGHTING_GLSL
 
+#include "guards.glsl"
+
 #if PRECISION == 64
 // GLSL has no double pow/exp/log: x^n = 2^(n log2 x) with both halves
 // evaluated in double by series (|error| < 4 ulp on [2^-1022, 1]).
@@ -30,20 +32,23 @@ double exp2_d(double y) {
     return ldexp(sum, int(k));
 }
 
-double specular_power(double x, double n) {
-    if (n == 0.0lf) return 1.0lf;
-    if (x <= 0.0lf) return 0.0lf;
-    if (x >= 1.0lf) return 1.0lf;
-    return exp2_d(n * log2_d(x));
-}
+#define POW_REAL(x, n) exp2_d((n) * log2_d(x))
 #else
-real specular_power(real x, real n) {
-    if (n == R(0)) return R(1);
-    if (x <= R(0)) return R(0);
-    if (x >= R(1)) return R(1);
-    return pow(x, n);
-}
+#define POW_REAL(x, n) pow(x, n)
 #endif
+
+real specular_power(real x, real n) {
+#if GUARD_SHININESS_ZERO
+    if (n == R(0)) return R(1);
+#endif
+#if GUARD_SPECULAR_BASE_NONPOSITIVE
+    if (x <= R(0)) return R(0);
+#endif
+#if GUARD_SPECULAR_BASE_CAP
+    if (x >= R(1)) return R(1);
+#endif
+    return POW_REAL(x, n);
+}
 
 real3 light_term(real3 N, real3 L, real3 V, real3 I, real kd, real ks, real shininess, real3 Cd, real3 Cs) {
     real ndl = dot(N, L);
@@ -53,8 +58,19 @@ real3 light_term(real3 N, real3 L, real3 V, real3 I, real kd, real ks, real shin
     return I * (kd * ndl * Cd + ks * spec * Cs);
 }
 
+// d may be Inf (a distance beyond REAL_MAX): the light then contributes 0,
+// or I / c when l = q = 0.
 real3 attenuated(real3 I, real3 abc, real d) {
-    return I / (abc.x + abc.y * d + abc.z * d * d);
+#if GUARD_ATTENUATION_HORNER
+    real att = abc.x + ((abc.y > R(0) || abc.z > R(0)) ? d * (abc.y + abc.z * d) : R(0));
+#else
+    real att = abc.x + abc.y * d + abc.z * d * d;
+#endif
+#if GUARD_INTENSITY_SATURATE
+    return min(I / max(att, REAL_TINY), R3(REAL_MAX));
+#else
+    return I / att;
+#endif
 }
 
 #endif

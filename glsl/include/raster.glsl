@@ -9,6 +9,8 @@
 #ifndef RASTER_GLSL
 #define RASTER_GLSL
 
+#include "guards.glsl"
+
 const double SUBPIXEL = 256.0lf;
 const uint64_t VIS_EMPTY = 0xFFFFFFFFFFFFFFFFul;
 
@@ -35,7 +37,11 @@ ivec2 pixel_centre(int x, int y) {
 
 float interpolate_depth(int64_t w0, int64_t w1, int64_t w2, int64_t area, dvec3 z) {
     double d = (double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area);
+#if GUARD_DEPTH_CLAMP
     return float(clamp(d, 0.0lf, 1.0lf));
+#else
+    return float(d);
+#endif
 }
 
 // Depth in the high word (non-negative floats order like their bits), the

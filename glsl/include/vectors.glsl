@@ -1,30 +1,61 @@
 // Provides: scale-safe vector helpers in `real` (requires real.glsl).
 //   real max_abs(real3 v)
+//   real safe_length(real3 v)         |v| without overflow or underflow of |v|^2
+//                                     (Inf only where |v| itself is beyond REAL_MAX)
 //   real3 safe_normalize(real3 v)     zero stays zero; no overflow or underflow
 //                                     for any finite v (scaled by max |v_i| first)
-//   real3 face_normal(real3 p0, real3 p1, real3 p2)   normalize(cross(p1-p0, p2-p0))
+//   real3 face_normal(real3 p0, real3 p1, real3 p2)   normalize(cross(p1-p0, p2-p0)),
+//                                     zero for a triangle degenerate in `real`
 #ifndef VECTORS_GLSL
 #define VECTORS_GLSL
+
+#include "guards.glsl"
 
 real max_abs(real3 v) {
     real3 a = abs(v);
     return max(a.x, max(a.y, a.z));
 }
 
-real3 safe_normalize(real3 v) {
+real safe_length(real3 v) {
+#if GUARD_SCALED_NORMALIZE
     real m = max_abs(v);
+    if (!(m > R(0))) return R(0);
+    return m * length(v / m);
+#else
+    return length(v);
+#endif
+}
+
+real3 safe_normalize(real3 v) {
+#if GUARD_SCALED_NORMALIZE
+    real m = max_abs(v);
+#if GUARD_ZERO_VECTOR
     if (!(m > R(0))) return R3(0);
+#endif
     real3 u = v / m;
     return u / length(u);
+#else
+#if GUARD_ZERO_VECTOR
+    if (!(max_abs(v) > R(0))) return R3(0);
+#endif
+    return v / length(v);
+#endif
 }
 
 real3 face_normal(real3 p0, real3 p1, real3 p2) {
-    real3 e1 = p1 - p0, e2 = p2 - p0;
+    // half edges: exact, and never Inf however far apart the corners are
+    real3 e1 = HALF_SUB3(p1, p0), e2 = HALF_SUB3(p2, p0);
+#if GUARD_FACE_EDGE_SCALE
     // scale the edges first: the cross product of tiny edges underflows and
     // of huge ones overflows long before the normal itself is in danger
     real s = max(max_abs(e1), max_abs(e2));
-    if (!(s > R(0))) return R3(0);
+#if GUARD_ZERO_VECTOR
+    if (!(s > R(0) && s <= REAL_MAX)) return R3(0);
+#endif
     return safe_normalize(cross(e1 / s, e2 / s));
+#else
+    return safe_normalize(cross(e1, e2));
+#endif
 }
 
 #endif
