@@ -210,6 +210,11 @@ class GpuScene:
             self.passes[name] = cp
             self._owned.append(cp)
         self._bind_all()
+        if p.raster == "scanline":
+            from .scanline import ScanlinePath  # the classic incremental span form replaces the shade pass
+
+            self.scanline = ScanlinePath(self)
+            self._owned.append(self.scanline)
         self._record()
 
     def _sized_lists(self):
@@ -260,7 +265,10 @@ class GpuScene:
             rec.barrier()
             rec.mark("raster")
             W = self.prep.width
-            rec.dispatch(P["shade"], (-(-W // 8), -(-rows // 8), 1), push)
+            if self.prep.raster == "scanline":
+                self.scanline.record(rec, push, rows)
+            else:
+                rec.dispatch(P["shade"], (-(-W // 8), -(-rows // 8), 1), push)
             rec.image_for_copy(self.image)
             rec.mark("shade")
             rec.copy_image_to_buffer(self.image, self.readback, rows)
