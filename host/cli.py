@@ -36,7 +36,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("scene", nargs="?", help="scene TOML file; none renders the built-in demo")
     r.add_argument("-o", "--output", help="PNG to write (default: SCENE.png, or demo.png)")
     r.add_argument("--raw", help="also write the linear float32 colours (H, W, 3) to this .npy")
-    r.add_argument("--mode", help="flat | gouraud | phong")
+    r.add_argument("--mode", help="flat | gouraud | phong | auto")
+    r.add_argument("--tolerance", help="mode auto: largest error, linear (0.004) or 8-bit steps ('1 steps')")
     r.add_argument("--width", type=int)
     r.add_argument("--height", type=int)
     r.add_argument("--precision", help="fp16 | fp32 | fp64")
@@ -109,6 +110,7 @@ def _render(args) -> int:
         raise InputError(f"--raw {args.raw}: same file as -o")
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
                           interpolation=args.interpolation, mode=args.mode, raster=args.raster,
+                          tolerance=_number_or_text(args.tolerance),
                           backend=args.backend)
     modes = [scene.render.mode] if (args.scene or args.mode) else list(DEMO_MODES)
 
@@ -122,10 +124,22 @@ def _render(args) -> int:
     if raw is not None:
         np.save(raw, color.astype(np.float32))
     for m, f in zip(modes, frames):
+        if f.auto is not None:
+            print(f.auto.summary())
+            m = f.auto.mode
         passes = ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())
         print(f"{m}: {f.width}x{f.height}, {f.gpu_ms:.2f} ms GPU ({passes}), {f.wall_ms:.1f} ms wall")
     print(f"wrote {out}" + (f" and {raw}" if raw else "") + f" on {device}")
     return 0
+
+
+def _number_or_text(value):
+    if value is None:
+        return None
+    try:
+        return float(value)
+    except ValueError:
+        return value
 
 
 def _devices(_args) -> int:

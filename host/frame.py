@@ -38,6 +38,7 @@ class Frame:
     timings: dict = field(default_factory=dict)
     wall_ms: float = 0.0
     bands: int = 1
+    auto: object = None  # mode = "auto": the AutoChoice made (polyshade.auto)
     _image: np.ndarray | None = field(default=None, repr=False)
 
     @property

@@ -403,6 +403,17 @@ class Renderer:
         """
         t0 = time.perf_counter()
         overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}
+        wanted = overrides.get("mode") or (scene.mode if isinstance(scene, Prepared) else scene.render.mode)
+        if wanted == "auto":
+            if isinstance(scene, Prepared):
+                raise InputError("mode auto: needs a Scene (it may change the tessellation), not a Prepared")
+            from . import auto
+
+            scene = scene.replace(**overrides)
+            choice = auto.choose(self, scene)
+            frame = self.render(auto.apply(scene, choice))
+            frame.auto = choice
+            return frame
         gs = self._gpu_scene(scene, overrides)
         H, W = gs.prep.height, gs.prep.width
         timings: dict = {}

@@ -27,7 +27,7 @@ from .meshes import MESH_FORMATS, PRIMITIVES
 
 Vec3 = tuple[float, float, float]
 
-MODES = ("flat", "gouraud", "phong")
+MODES = ("flat", "gouraud", "phong", "auto")  # auto: the cheapest that meets render.tolerance
 INTERPOLATIONS = ("perspective", "screen")
 PRECISIONS = ("fp16", "fp32", "fp64")
 RASTERS = ("barycentric", "scanline")
@@ -111,6 +111,7 @@ class RenderSettings:
     interpolation: str = "perspective"
     precision: str = "fp32"
     raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
+    tolerance: float = 1.0 / 255.0  # mode = "auto": largest error allowed, linear intensity
     backend: str = "compute"  # compute | graphics (lavapipe's own vertex + fragment pipeline)
 
 
@@ -199,6 +200,8 @@ class Scene:
                 render[key] = p.choice(value, opt, PRECISIONS)
             elif key == "raster":
                 render[key] = p.choice(value, opt, RASTERS)
+            elif key == "tolerance":
+                render[key] = p.tolerance(value, opt)
             elif key == "backend":
                 render[key] = p.choice(value, opt, BACKENDS)
             elif key in ("width", "height"):
@@ -275,6 +278,18 @@ class _Parser:
         if not isinstance(v, bool):
             self.fail(key, f"must be true or false, got {_fmt(v)}")
         return v
+
+    def tolerance(self, v, key) -> float:
+        """Linear intensity (a number), or 8-bit steps as a string such as "2 steps"."""
+        if isinstance(v, str):
+            words = v.split()
+            if len(words) == 2 and words[1] in ("step", "steps"):
+                try:
+                    return self.number(float(words[0]), key, minimum=0.0) / 255.0
+                except ValueError:
+                    pass
+            self.fail(key, f"must be a number (linear intensity) or \"N steps\" (8-bit steps), got {v!r}")
+        return self.number(v, key, minimum=0.0)
 
     def choice(self, v, key, choices) -> str:
         if not isinstance(v, str):
@@ -479,6 +494,7 @@ class _Parser:
             interpolation=self.choice(d["interpolation"], "render.interpolation", INTERPOLATIONS),
             precision=self.choice(d["precision"], "render.precision", PRECISIONS),
             raster=self.choice(d["raster"], "render.raster", RASTERS),
+            tolerance=self.tolerance(d["tolerance"], "render.tolerance"),
             backend=self.choice(d["backend"], "render.backend", BACKENDS),
         )
 

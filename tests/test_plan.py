@@ -1,0 +1,196 @@
+"""The scene plan: what it claims about a scene is what the renderer does.
+
+Exactness claims are proven by rendering; buffer lists are checked against
+the buffers the renderer really made; mode = "auto" is checked on scenes
+whose right answer is known from the plan's reasoning, written down here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import glob
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from polyshade import Camera, Image, Light, Material, Object, Scene
+from polyshade.plan import make_plan
+from polyshade.prepare import prepare
+
+SCENES = sorted(glob.glob(str(Path(__file__).resolve().parent.parent / "scenes" / "*.toml")))
+
+
+def sphere(**kw):
+    base = dict(
+        image=Image(width=64, height=64),
+        camera=Camera(type="orthographic", height=2.6),
+        lights=[Light(type="directional", direction=(-1.0, -0.5, -1.0))],
+        objects=[Object(primitive="icosphere", params={"subdivisions": 2}, normals="facet",
+                        material=Material(ks=0.5, shininess=20.0))],
+    )
+    base.update(kw)
+    return Scene(**base)
+
+
+def plan_of(scene, mode="phong"):
+    return make_plan(prepare(scene.replace(mode=mode)))
+
+
+def render_modes(renderer, scene):
+    return {m: renderer.render(scene, mode=m) for m in ("flat", "gouraud", "phong")}
+
+
+# --- exactness ---------------------------------------------------------------
+
+def test_ortho_directional_faceted_is_exact(renderer):
+    scene = sphere()
+    plan = plan_of(scene)
+    assert plan.equal_modes("flat") == ["flat", "gouraud", "phong"]
+    assert "orthographic" in plan.exact[0]["why"] and not plan.varies
+    f = render_modes(renderer, scene)
+    assert np.array_equal(f["flat"].visibility, f["phong"].visibility)
+    covered = f["flat"].visibility >= 0
+    assert covered.sum() > 1500
+    # fp32: flat lights at the centroid with a normal from the GPU's cross
+    # product, Phong with the host's normal renormalized per pixel; the two
+    # differ only by float32 rounding (a few 1e-7), far below 1/255
+    for m in ("gouraud", "phong"):
+        assert np.abs(f[m].color - f["flat"].color).max() < 1e-5
+        assert np.abs(f[m].image.astype(int) - f["flat"].image.astype(int)).max() <= 1
+
+
+def test_ambient_only_is_exact_bit_for_bit(renderer):
+    scene = sphere(lights=[], camera=Camera())
+    plan = plan_of(scene)
+    assert plan.terms == {"ambient": True, "diffuse": False, "specular": False}
+    assert plan.equal_modes("gouraud") == ["flat", "gouraud", "phong"]
+    f = render_modes(renderer, scene)
+    # every pixel is ka * Ia * Cd = 0.1 * 1 * (0.8, 0.3, 0.2), the same
+    # float32 products in every mode: identical bits
+    assert np.array_equal(f["flat"].color, f["gouraud"].color)
+    assert np.array_equal(f["flat"].color, f["phong"].color)
+    inside = f["flat"].visibility >= 0
+    assert np.allclose(f["flat"].color[inside], np.float32([0.08, 0.03, 0.02]), atol=1e-7)
+
+
+def test_perspective_without_specular_is_exact(renderer):
+    # V only enters the specular term; with ks = 0 a perspective camera is fine
+    scene = sphere(camera=Camera(), objects=[dataclasses.replace(sphere().objects[0],
+                                                                 material=Material(ks=0.0))])
+    plan = plan_of(scene)
+    assert plan.equal_modes("phong") == ["flat", "gouraud", "phong"]
+    assert "no specular term" in plan.exact[0]["why"]
+    f = render_modes(renderer, scene)
+    assert np.abs(f["phong"].color - f["flat"].color).max() < 1e-5
+
+
+@pytest.mark.parametrize("change, word", [
+    (dict(lights=[Light(type="point", position=(1.5, 1.5, 2.0))]), "L:"),
+    (dict(camera=Camera()), "V:"),
+    (dict(objects=[Object(primitive="icosphere", params={"subdivisions": 2},
+                          material=Material(ks=0.5, shininess=20.0))]), "N:"),
+])
+def test_not_exact_says_what_varies_and_it_does(renderer, change, word):
+    scene = sphere(**change)
+    plan = plan_of(scene)
+    assert plan.exact == []
+    assert any(v.startswith(word) for v in plan.varies), plan.varies
+    f = render_modes(renderer, scene)
+    # the claim "varies across a facet" is real: flat differs from phong
+    # by more than rounding somewhere
+    assert np.abs(f["phong"].color - f["flat"].color).max() > 1e-3
+
+
+# --- buffers and variant -------------------------------------------------------
+
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+@pytest.mark.parametrize("lit", [True, False])
+def test_plan_buffers_are_the_buffers_made(renderer, mode, lit):
+    scene = sphere(lights=[Light(type="point")] if lit else [], camera=Camera())
+    renderer.render(scene, mode=mode)
+    gs = next(g for g in renderer._scenes.values() if g.prep.mode == mode and len(g.prep.point_position) == int(lit)
+              and g.prep.width == 64)
+    plan = gs.plan
+    made = {k: v.size for k, v in gs.buffers.items() if k != "shade_positions" or v is not gs.buffers["positions"]}
+    made["readback"] = gs.readback.size
+    made["color_image"] = gs.image.byte_size
+    assert set(made) == set(plan.buffers)
+    for k, size in plan.buffers.items():
+        assert made[k] == max(16, size), k
+    # what the mode does not need is not there
+    if mode == "flat":
+        assert "normals" not in made and "tri_shade" not in made and "colors" not in made
+    if not lit:
+        assert "normals" not in made and "lights" not in made and "shade_positions" not in made
+    if mode == "gouraud":
+        assert "facet_colors" not in made
+
+
+def test_upload_bytes_by_hand():
+    # icosphere(2): 320 faces; normals = "facet" gives each face its own
+    # three vertices: 960; flat, fp32, one point light
+    plan = plan_of(sphere(lights=[Light(type="point")]), mode="flat")
+    v, f = 960, 320
+    expected = 256 + 16 * f + 32 * v + 16 * v + 12 * 4 * 1 + 12 * 4 * 1  # frame, faces, positions, shade, mats, lights
+    assert plan.upload_bytes == expected
+    plan = plan_of(sphere(lights=[Light(type="point")]), mode="phong")
+    assert plan.upload_bytes == expected + 16 * v  # + normals
+
+
+def test_outside_view_objects_listed():
+    scene = sphere(objects=[sphere().objects[0], Object(primitive="box", translate=(50.0, 0.0, 0.0))])
+    assert plan_of(scene).objects_outside_view == [1]
+
+
+# --- auto --------------------------------------------------------------------------
+
+def test_auto_picks_flat_where_proven(renderer):
+    frame = renderer.render(sphere().replace(mode="auto", width=96, height=96))
+    choice = frame.auto
+    assert choice.proven and choice.mode == "flat" and choice.precision == "fp32"
+    assert choice.error <= choice.tolerance
+    assert frame.width == 96
+
+
+def test_auto_keeps_phong_for_a_highlight(renderer):
+    # smooth sphere, point light, perspective: flat and Gouraud miss the
+    # highlight by far more than 1/255, Phong fp32 is within ~1e-5 of fp64
+    scene = Scene(image=Image(width=96, height=96), lights=[Light(type="point", position=(1.0, 1.0, 3.0))],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 2},
+                                  material=Material(ks=0.8, shininess=60.0))])
+    choice = renderer.render(scene.replace(mode="auto")).auto
+    assert not choice.proven
+    assert (choice.mode, choice.precision, choice.tessellation) == ("phong", "fp32", {})
+    worst = {c["mode"]: c["error"] for c in choice.candidates if c["precision"] == "fp32" and not c["tessellation"]}
+    assert worst["flat"] > 1 / 255 and worst["gouraud"] > 1 / 255
+
+
+def test_auto_with_loose_tolerance_takes_the_coarsest(renderer):
+    # a tolerance of 1.0 admits every candidate: the cheapest is flat, fp32,
+    # and the coarsest icosphere tried (subdivisions 3 -> 0)
+    scene = Scene(image=Image(width=64, height=64), lights=[Light(type="directional")],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 3})])
+    choice = renderer.render(scene.replace(mode="auto", tolerance=1.0)).auto
+    assert (choice.mode, choice.precision) == ("flat", "fp32")
+    assert choice.tessellation == {0: {"subdivisions": 0}}
+
+
+# --- every scene in the repository -------------------------------------------------
+
+@pytest.mark.parametrize("path", SCENES, ids=[Path(p).stem for p in SCENES])
+def test_plan_and_auto_on_every_scene(renderer, path):
+    assert len(SCENES) >= 5
+    scene = Scene.load(path).replace(width=64, height=64)
+    out = subprocess.run([sys.executable, "-m", "polyshade", "plan", path, "--json"], capture_output=True,
+                         text=True, env=dict(os.environ, POLYSHADE_VALIDATION="1"), timeout=300)
+    assert out.returncode == 0, out.stderr
+    data = json.loads(out.stdout)
+    assert data["upload_bytes"] > 0 and data["buffers"]["frame"] == 256
+    frame = renderer.render(scene.replace(mode="auto"))
+    assert frame.auto.error <= frame.auto.tolerance
+    assert frame.auto.mode in ("flat", "gouraud", "phong")
