@@ -65,16 +65,17 @@ def _format_errors(output: str, source: Path) -> str:
     return tail[-1] if tail else f"{source}: glslangValidator failed with no message"
 
 
-def compile_glsl(source: str | Path, defines: dict | None = None) -> bytes:
-    """SPIR-V words (bytes) of a compute shader; ``source`` is relative to glsl/.
+def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "comp") -> bytes:
+    """SPIR-V words (bytes) of a shader; ``source`` is relative to glsl/.
 
-    ``defines`` become ``-DNAME=VALUE`` (``None`` values give ``-DNAME``).
+    ``defines`` become ``-DNAME=VALUE`` (``None`` values give ``-DNAME``);
+    ``stage`` is glslangValidator's ``-S`` stage: comp, vert or frag.
     """
     exe, version = _compiler()
     path = (GLSL_DIR / source).resolve()
     if not path.is_file():
         raise DeviceError(f"shader source {path} is missing from the installation")
-    args = ["-V", "--target-env", "vulkan1.2", "-S", "comp", f"-I{INCLUDE_DIR}", f"-I{GLSL_DIR / 'shade'}"]
+    args = ["-V", "--target-env", "vulkan1.2", "-S", stage, f"-I{INCLUDE_DIR}", f"-I{GLSL_DIR / 'shade'}"]
     for name in sorted(defines or {}):
         value = defines[name]
         args.append(f"-D{name}" if value is None else f"-D{name}={value}")

@@ -1,0 +1,43 @@
+// Declares what the graphics backend's vertex and fragment shaders share:
+// the push constants, the scene buffers (vertex pulling) and the varyings.
+//   frame            push constants: clip_from_eye (OpenGL-style clip from
+//                    eye-relative world, float32), view_vector (w = 1:
+//                    orthographic), ambient, lights (directional, point counts).
+//                    Named `frame` because shade/lights.glsl reads
+//                    frame.view_vector and frame.lights from its entry.
+//   faces[]          (v0, v1, v2, object | two_sided << 31) per triangle
+//   positions[]      eye-relative world position (xyz), float32
+//   normals[]        unit world vertex normal (xyz; zero: none), float32
+//   VARYING          smooth (perspective) or noperspective (screen) interpolation
+// Defines: FLAT, GOURAUD (else Phong), TWO_SIDED, SCREEN_INTERPOLATION.
+// host/graphics.py mirrors the push block (GRAPHICS_PUSH) byte for byte.
+#ifndef GRAPHICS_INTERFACE_GLSL
+#define GRAPHICS_INTERFACE_GLSL
+
+layout(push_constant) uniform Push {
+    mat4 clip_from_eye;
+    vec4 view_vector;
+    vec4 ambient;
+    ivec4 lights;
+} frame;
+
+layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
+layout(std430, binding = 2) readonly buffer Positions { vec4 positions[]; };
+#if !FLAT
+layout(std430, binding = 5) readonly buffer Normals { vec4 normals[]; };
+#endif
+
+#if SCREEN_INTERPOLATION
+#define VARYING noperspective
+#else
+#define VARYING smooth
+#endif
+
+// Location 0: the triangle index, equal at all three corners (no reliance
+// on the provoking vertex). Flat colours come from the provoking vertex.
+#define LOC_TRI 0
+#define LOC_OBJECT 1
+#define LOC_A 2
+#define LOC_B 3
+
+#endif
