@@ -53,7 +53,7 @@ def _version(v: int) -> str:
     return f"{v >> 22}.{(v >> 12) & 0x3FF}.{v & 0xFFF}"
 
 
-def _make_instance(vk, layers, extensions):
+def _make_instance(vk, layers, extensions, next_chain=None):
     app = vk.VkApplicationInfo(
         pApplicationName="polyshade",
         applicationVersion=1,
@@ -62,6 +62,7 @@ def _make_instance(vk, layers, extensions):
         apiVersion=vk.VK_MAKE_VERSION(1, 2, 0),
     )
     info = vk.VkInstanceCreateInfo(
+        pNext=next_chain if next_chain is not None else vk.ffi.NULL,
         pApplicationInfo=app,
         ppEnabledLayerNames=layers,
         ppEnabledExtensionNames=extensions,
@@ -112,6 +113,11 @@ def validation_requested() -> bool:
     return os.environ.get("POLYSHADE_VALIDATION", "") not in ("", "0")
 
 
+def sync_validation_requested() -> bool:
+    """POLYSHADE_VALIDATION=sync: the layer's synchronization validation too (hazards between commands)."""
+    return os.environ.get("POLYSHADE_VALIDATION", "") == "sync"
+
+
 class Context:
     """Instance + device + compute queue; the one factory for Vulkan handles.
 
@@ -133,7 +139,13 @@ class Context:
                 )
             layers = [VALIDATION_LAYER]
             extensions = [vk.VK_EXT_DEBUG_UTILS_EXTENSION_NAME]
-        self.instance = _make_instance(vk, layers, extensions)
+        features = None
+        if self.validation and sync_validation_requested():
+            # VK_EXT_validation_features in the pNext chain of the instance
+            self._sync_enables = [vk.VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT]
+            features = vk.VkValidationFeaturesEXT(pEnabledValidationFeatures=self._sync_enables)
+            extensions = extensions + [vk.VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME]
+        self.instance = _make_instance(vk, layers, extensions, features)
         self._messenger = None
         if self.validation:
             self._install_messenger()
