@@ -12,9 +12,9 @@ import numpy as np
 # std140 uniform block FrameData (dmat4 is stored column by column)
 FRAME = np.dtype(
     {
-        "names": ["clip_from_eye_columns", "view_vector", "ambient", "background", "size"],
-        "formats": [("<f8", (4, 4)), ("<f8", 4), ("<f8", 4), ("<f8", 4), ("<i4", 4)],
-        "offsets": [0, 128, 160, 192, 224],
+        "names": ["clip_from_eye_columns", "view_vector", "ambient", "background", "size", "lights"],
+        "formats": [("<f8", (4, 4)), ("<f8", 4), ("<f8", 4), ("<f8", 4), ("<i4", 4), ("<i4", 4)],
+        "offsets": [0, 128, 160, 192, 224, 240],
         "itemsize": 256,  # std140 rounds a struct with dvec4 members up to 32 bytes
     }
 )

@@ -119,11 +119,14 @@ def _outside_view(p: Prepared) -> list:
     return result
 
 
-def make_plan(p: Prepared, band_rows: int | None = None) -> Plan:
+def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True) -> Plan:
     """The plan for ``p`` in its own mode.
 
     ``band_rows``: rows per band (default: as many as keep the visibility
     buffer within 128 MiB, lavapipe's maxStorageBufferRange).
+    ``specialize=False``: the general variant, which assumes nothing about
+    the scene (every term, every buffer, light counts and camera type read
+    per frame): the baseline that specialization is measured against.
     """
     mode = p.mode
     terms = _lighting_terms(p)
@@ -186,6 +189,8 @@ def make_plan(p: Prepared, band_rows: int | None = None) -> Plan:
         band_rows = max(1, min(H, (128 << 20) // (8 * W)))
     two_sided = bool(p.two_sided.any()) if p.n_objects else False
     screen = p.interpolation == "screen" and mode != "flat"
+    if not specialize:
+        lit = True
     needs_normals = mode in ("gouraud", "phong") and lit
     needs_positions = lit  # the face normal (flat, phong fallback), V and L need positions
     buffers = {
@@ -224,8 +229,12 @@ def make_plan(p: Prepared, band_rows: int | None = None) -> Plan:
         "SCREEN_INTERPOLATION": int(screen),
         "NEED_WEIGHTS": int(mode != "flat"),
         "LIT": int(lit),
+        "SPECIALIZED": int(specialize),
+        "DIFFUSE": int(terms["diffuse"] or not specialize),
+        "SPECULAR": int(terms["specular"] or not specialize),
+        "ORTHOGRAPHIC": (1 if constant_view else 0) if specialize else -1,
     }
-    spec = {"N_DIR": n_dir, "N_POINT": n_point}
+    spec = {"N_DIR": n_dir, "N_POINT": n_point} if specialize else {}
     return Plan(
         mode=mode, precision=p.precision, interpolation=p.interpolation, terms=terms,
         lights={"directional": n_dir, "point": n_point}, constant_view=constant_view,

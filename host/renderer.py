@@ -44,8 +44,9 @@ def _groups_1d(n: int) -> tuple[int, int]:
 class GpuScene:
     """Buffers, passes and recordings for one prepared scene (one mode, one size)."""
 
-    def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None):
+    def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, specialize: bool = True):
         self.ctx, self.pool, self.prep = ctx, pool, prep
+        self.specialize = specialize
         self._owned: list = []
         try:
             self._build(max_band_rows)
@@ -86,7 +87,7 @@ class GpuScene:
         if max_band_rows:
             rows = max(1, min(rows, max_band_rows))
         self.band_rows = rows
-        self.plan = make_plan(p, band_rows=rows)
+        self.plan = make_plan(p, band_rows=rows, specialize=self.specialize)
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
 
         # --- scene data, uploaded once (positions relative to the eye: precision
@@ -110,6 +111,7 @@ class GpuScene:
         frame["ambient"][0, :3] = p.ambient
         frame["background"][0, :3] = p.background
         frame["size"][0] = [W, H, nf, nv]
+        frame["lights"][0] = [len(p.dir_to_light), len(p.point_position), 0, 0]
 
         # only the buffers the plan names are made (plan.py decides, for
         # `polyshade plan` to report exactly what a render uploads)
@@ -162,7 +164,7 @@ class GpuScene:
 
         # --- passes
         defines = dict(self.plan.defines)
-        spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]}
+        spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
         self.defines = defines
         B = L.BINDINGS
         vertex_binds = ["frame", "positions", "clip"]
@@ -361,7 +363,10 @@ class Renderer:
         return prepare(scene)
 
     def _gpu_scene(self, scene, overrides, max_band_rows=None) -> GpuScene:
-        key = (id(scene) if isinstance(scene, Prepared) else repr(scene), tuple(sorted(overrides.items())), max_band_rows)
+        overrides = dict(overrides)
+        specialize = overrides.pop("specialize", True)
+        key = (id(scene) if isinstance(scene, Prepared) else repr(scene), tuple(sorted(overrides.items())),
+               max_band_rows, specialize)
         gs = self._scenes.get(key)
         if gs is not None:
             self._scenes.move_to_end(key)
@@ -372,7 +377,7 @@ class Renderer:
 
             gs = GraphicsScene(self.ctx, self.pool, prep, max_band_rows)
         else:
-            gs = GpuScene(self.ctx, self.pool, prep, max_band_rows)
+            gs = GpuScene(self.ctx, self.pool, prep, max_band_rows, specialize=specialize)
         gs._keep_alive = scene  # an id() key must not be reused while cached
         self._scenes[key] = gs
         while len(self._scenes) > self._keep:
@@ -399,7 +404,10 @@ class Renderer:
         """Render ``scene`` (a Scene or Prepared); keyword overrides as on the command line.
 
         Overrides: mode, interpolation, precision, raster, backend, width,
-        height (Scenes only for width and height).
+        height (Scenes only for width and height). ``specialize=False``
+        renders with the general pipeline (every term, light counts read per
+        frame, every buffer), the baseline the specialized variant is
+        measured and checked against.
         """
         t0 = time.perf_counter()
         overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}

@@ -11,6 +11,7 @@ struct FrameData {
     dvec4 ambient;        // I_ambient (rgb)
     dvec4 background;     // linear rgb
     ivec4 size;           // width, height, face count, vertex count
+    ivec4 lights;         // directional count, point count (read by the general variant)
 };
 
 // A triangle (or piece of one) too large to rasterize in the facet pass,

@@ -50,12 +50,28 @@ real specular_power(real x, real n) {
     return POW_REAL(x, n);
 }
 
+// DIFFUSE = 0 / SPECULAR = 0 drop a term the scene does not have (every
+// kd * Cd, or every ks * Cs, is zero): the sum is unchanged bit for bit,
+// since x + 0 == x for the non-negative terms here.
+#ifndef DIFFUSE
+#define DIFFUSE 1
+#endif
+#ifndef SPECULAR
+#define SPECULAR 1
+#endif
+
 real3 light_term(real3 N, real3 L, real3 V, real3 I, real kd, real ks, real shininess, real3 Cd, real3 Cs) {
     real ndl = dot(N, L);
     if (ndl <= R(0)) return R3(0);
+    real3 c = R3(0);
+#if DIFFUSE
+    c += kd * ndl * Cd;
+#endif
+#if SPECULAR
     real3 Rv = R(2) * ndl * N - L;
-    real spec = specular_power(dot(Rv, V), shininess);
-    return I * (kd * ndl * Cd + ks * spec * Cs);
+    c += ks * specular_power(dot(Rv, V), shininess) * Cs;
+#endif
+    return I * c;
 }
 
 // d may be Inf (a distance beyond REAL_MAX): the light then contributes 0,

@@ -13,13 +13,13 @@
 #include "raster.glsl"
 #include "lighting.glsl"
 #include "vectors.glsl"
-#if FLAT
-#include "lights.glsl"
-#endif
 
 layout(local_size_x = 64) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
+#if FLAT
+#include "lights.glsl"
+#endif
 // vertex indices and (object | two_sided << 31)
 layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
 layout(std430, binding = 3) readonly buffer Clip { dvec4 clip[]; };
@@ -207,7 +207,7 @@ void main() {
     real3 center = CENTROID(p0, p1, p2);
     real3 N = face_normal(p0, p1, p2);
     if (back) N = -N;
-    real3 V = frame.view_vector.w != 0.0lf ? real3(frame.view_vector.xyz) : safe_normalize(-center);
+    real3 V = view_vector(-center);
     real3 c = shade_point(center, N, V, object, TO_REAL3(frame.ambient.xyz));
 #else
     real3 c = ambient_term(object, TO_REAL3(frame.ambient.xyz));

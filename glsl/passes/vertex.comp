@@ -8,13 +8,13 @@
 #include "layouts.glsl"
 #include "lighting.glsl"
 #include "vectors.glsl"
-#if GOURAUD
-#include "lights.glsl"
-#endif
 
 layout(local_size_x = 64) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
+#if GOURAUD
+#include "lights.glsl"
+#endif
 // eye-relative world position (xyz) and object index (w)
 layout(std430, binding = 2) readonly buffer Positions { dvec4 positions[]; };
 layout(std430, binding = 3) writeonly buffer Clip { dvec4 clip[]; };
@@ -37,7 +37,7 @@ void main() {
 #if LIT
     real3 P = TO_REAL3(shade_positions[v].xyz);
     real3 N = real3(normals[v].xyz);
-    real3 V = frame.view_vector.w != 0.0lf ? real3(frame.view_vector.xyz) : safe_normalize(-P);
+    real3 V = view_vector(-P);
     real3 front = shade_point(P, N, V, object, ambient);
 #if TWO_SIDED
     colors[2 * v + 1] = sreal4(clamp(shade_point(P, -N, V, object, ambient), R(0), R(1)), 0);

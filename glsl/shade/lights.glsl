@@ -15,8 +15,15 @@
 #include "guards.glsl"
 #include "vectors.glsl"
 
+#if SPECIALIZED
+// light counts fixed when the pipeline is made: loops of known length
 layout(constant_id = 0) const int N_DIR = 0;
 layout(constant_id = 1) const int N_POINT = 0;
+#else
+// the general variant reads them per frame (the entry declares `frame`)
+#define N_DIR frame.lights.x
+#define N_POINT frame.lights.y
+#endif
 
 // per object: (Cd, ka), (Cs, kd), (ks, shininess, two_sided, 0)
 layout(std430, binding = 7) readonly buffer Materials { sreal4 materials[]; };
@@ -24,6 +31,22 @@ layout(std430, binding = 7) readonly buffer Materials { sreal4 materials[]; };
 // per light: directional (to_light, 0), (I, 0), unused; point (P_eye_rel, 0), (I, 0), (c, l, q, 0)
 layout(std430, binding = 8) readonly buffer Lights { sreal4 lights[]; };
 #endif
+
+// V, the unit vector towards the eye from eye-relative position P:
+// ORTHOGRAPHIC 1 / 0 fixes the camera type in the variant; -1 (the general
+// variant) decides per frame. The entry declares `frame`.
+#ifndef ORTHOGRAPHIC
+#define ORTHOGRAPHIC -1
+#endif
+real3 view_vector(real3 minus_P) {
+#if ORTHOGRAPHIC == 1
+    return TO_REAL3(frame.view_vector.xyz);
+#elif ORTHOGRAPHIC == 0
+    return safe_normalize(minus_P);
+#else
+    return frame.view_vector.w != 0.0lf ? TO_REAL3(frame.view_vector.xyz) : safe_normalize(minus_P);
+#endif
+}
 
 real3 ambient_term(uint object, real3 ambient) {
     sreal4 m0 = materials[3 * object];

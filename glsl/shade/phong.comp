@@ -37,7 +37,7 @@ void main() {
     real len = length(N);
     N = (GUARD_SHORT_NORMAL != 0 && len < SHORT_NORMAL) ? face_normal(p0, p1, p2) : N / len;
     if (((tri_flags[tri] >> 1) & 1u) != 0u) N = -N;
-    real3 V = frame.view_vector.w != 0.0lf ? real3(frame.view_vector.xyz) : safe_normalize(-P);
+    real3 V = view_vector(-P);
     write_pixel(pb, shade_point(P, N, V, f.w & 0x7FFFFFFFu, TO_REAL3(frame.ambient.xyz)));
 #endif
 }
