@@ -194,3 +194,26 @@ def test_plan_and_auto_on_every_scene(renderer, path):
     frame = renderer.render(scene.replace(mode="auto"))
     assert frame.auto.error <= frame.auto.tolerance
     assert frame.auto.mode in ("flat", "gouraud", "phong")
+
+
+# --- specialized against general ----------------------------------------------------
+
+@pytest.mark.parametrize("path", SCENES, ids=[Path(p).stem for p in SCENES])
+@pytest.mark.parametrize("precision", ["fp32", "fp64"])
+def test_specialized_equals_general_bit_for_bit(renderer, path, precision):
+    scene = Scene.load(path).replace(width=48, height=48, precision=precision)
+    for mode in ("flat", "gouraud", "phong"):
+        special = renderer.render(scene, mode=mode)
+        general = renderer.render(scene, mode=mode, specialize=False)
+        assert np.array_equal(special.visibility, general.visibility)
+        # dropping a term whose coefficients are all zero adds exactly 0 less
+        assert np.array_equal(special.color, general.color), (mode, np.abs(special.color - general.color).max())
+
+
+def test_general_plan_assumes_nothing():
+    scene = Scene.load(SCENES[0] if "ambient" in SCENES[0] else [p for p in SCENES if "ambient" in p][0])
+    general = make_plan(prepare(scene.replace(mode="phong")), specialize=False)
+    special = make_plan(prepare(scene.replace(mode="phong")))
+    assert general.defines["SPECULAR"] == 1 and general.defines["ORTHOGRAPHIC"] == -1 and general.spec == {}
+    assert special.defines["LIT"] == 0 and "normals" not in special.buffers and "normals" in general.buffers
+    assert special.upload_bytes < general.upload_bytes
