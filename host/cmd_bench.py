@@ -1,0 +1,459 @@
+"""``polyshade bench``: the compute backend against lavapipe's graphics pipeline, side by side.
+
+    polyshade bench [--quick] [--sizes 256 1024 4096] [--scenes NAME ...] [--modes M ...]
+                    [--frames 7] [--warmup 2] [--reference-sizes 256] [--out docs/benchmarks.md]
+                    [--plots docs] [--data DIR] [--no-write]
+
+For every scene, image size and mode, both backends render the same Prepared
+scene in the same process, one after the other: ``--warmup`` frames first
+(shaders compiled, buffers uploaded, command buffers recorded), then
+``--frames`` timed frames, of which the medians are reported:
+
+- GPU ms: the sum of the timestamp spans, and each pass on its own;
+- wall ms: ``Renderer.render`` from call to returned Frame;
+- host ms: wall minus GPU, the Python and driver overhead of a frame;
+- readback ms: host time after the fence signalled (timestamps read, the
+  mapped colour and key buffers copied into numpy, keys mapped to face ids);
+- peak memory: the process's peak resident set so far (getrusage maxrss,
+  monotone over the run) and the bytes of the scene's buffers and images.
+
+The float64 reference (``polyshade.reference``) is timed at
+``--reference-sizes`` only (3 runs, median), where it finishes in seconds.
+Generated meshes (2k large triangles, a 115k-triangle scan-like rock) are
+written as PLY files under ``--data`` the first time they are needed.
+``--quick`` (CI) renders small variants at 96x96 with 1 + 3 frames and writes
+nothing unless ``--out`` is given; no timing is asserted anywhere.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib.util
+import os
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+BACKENDS = ("compute", "graphics")
+MODES = ("flat", "gouraud", "phong")
+FULL_SCENES = ("ico4", "ico6", "ico8", "soup2k", "fullscreen", "rock")
+QUICK_SCENES = ("ico4", "soup2k", "fullscreen", "rock")
+
+
+# -- scenes ---------------------------------------------------------------------
+
+
+def _lights():
+    from .scene import Light
+
+    return [Light(type="directional", direction=(-1.0, -1.0, -1.0), intensity=(0.8, 0.8, 0.8)),
+            Light(type="point", position=(2.0, 2.0, 2.0), intensity=(0.8, 0.8, 0.8))]
+
+
+def _write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray):
+    import trimesh
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.ply")
+    trimesh.Trimesh(vertices, faces, process=False).export(tmp)
+    os.replace(tmp, path)  # a concurrent run never reads half a file
+
+
+def soup_mesh(path: Path, count: int = 2000, seed: int = 6) -> Path:
+    """``count`` separate triangles of ~500 px each at 1024² (camera at z = 3, fov 45), facing the camera.
+
+    Centres uniform over the visible square at depth z in [-0.5, 0.5]: about
+    one layer of overdraw on average, as in a scene of large polygons.
+    """
+    if path.exists():
+        return path
+    rng = np.random.default_rng(seed)
+    px_per_unit = 1024 / (2 * 3.0 * np.tan(np.radians(22.5)))  # at z = 0
+    side = np.sqrt(500.0 / (np.sqrt(3) / 4)) / px_per_unit  # an equilateral triangle of 500 px
+    centre = np.c_[rng.uniform(-1.1, 1.1, (count, 2)), rng.uniform(-0.5, 0.5, count)]
+    angle = rng.uniform(0, 2 * np.pi, count)[:, None] + np.array([0.0, 2 * np.pi / 3, 4 * np.pi / 3])
+    stretch = rng.uniform(0.7, 1.4, (count, 1))  # some long, some squat; area kept
+    r = side / np.sqrt(3)
+    corners = np.stack([r * stretch * np.cos(angle), r / stretch * np.sin(angle), np.zeros_like(angle)], axis=2)
+    v = (centre[:, None, :] + corners).reshape(-1, 3)
+    _write_ply(path, v, np.arange(3 * count).reshape(-1, 3))
+    return path
+
+
+def rock_mesh(path: Path, rings: int = 120, segments: int = 240, seed: int = 3) -> Path:
+    """A scan-like stone: a jittered UV sphere with fractal radial relief, anisotropically scaled.
+
+    Irregular triangles of varying size and shape, slivers at the poles,
+    concavities that hide parts of the surface: what a scanned object looks
+    like to a rasterizer. About 4 * rings * segments triangles (115k by default).
+    """
+    if path.exists():
+        return path
+    import trimesh
+
+    rng = np.random.default_rng(seed)
+    sphere = trimesh.creation.uv_sphere(radius=1.0, count=[rings, segments])
+    v = np.asarray(sphere.vertices, np.float64)
+    f = np.asarray(sphere.faces, np.int64)
+    # jitter within a fraction of the local vertex spacing, so that no triangle folds over
+    spacing = np.minimum(np.pi / rings, 2 * np.pi * np.sqrt(np.maximum(0.0, 1 - v[:, 2] ** 2)) / segments)
+    u = v + rng.normal(0.0, 1.0, v.shape) * (0.12 * spacing)[:, None]
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    relief = np.zeros(len(u))
+    for octave in range(6):
+        for _ in range(4):
+            k = rng.normal(size=3)
+            k *= (1.5 * 2.0**octave) / np.linalg.norm(k)
+            relief += 0.09 * 0.55**octave * np.sin(u @ k + rng.uniform(0, 2 * np.pi))
+    v = u * (1.0 + relief)[:, None] * np.array([1.0, 0.8, 0.65])
+    _write_ply(path, v, f)
+    return path
+
+
+def bench_scene(name: str, data: Path, quick: bool):
+    """The Scene of a bench row (its image size is set per row)."""
+    from .scene import Camera, Image, Material, Object, Scene
+
+    material = Material(color=(0.8, 0.3, 0.2), ka=0.1, kd=0.7, ks=0.5, shininess=32.0)
+    image = Image(width=256, height=256)
+    if name.startswith("ico"):
+        sub = int(name[3:])
+        return Scene(image=image, camera=Camera(eye=(0.0, 0.0, 2.6), fov_y=45.0), lights=_lights(),
+                     objects=[Object(primitive="icosphere", params={"subdivisions": sub}, material=material)])
+    if name == "soup2k":
+        path = soup_mesh(data / ("soup200.ply" if quick else "soup2k.ply"), count=200 if quick else 2000)
+        return Scene(image=image, camera=Camera(eye=(0.0, 0.0, 3.0), fov_y=45.0), lights=_lights(),
+                     objects=[Object(mesh=str(path), material=material)])
+    if name == "fullscreen":
+        # orthographic, the square plane a little larger than the view: two triangles, every pixel
+        return Scene(image=image, camera=Camera(type="orthographic", eye=(0.0, 0.0, 3.0), height=2.0),
+                     lights=_lights(), objects=[Object(primitive="plane", params={"size": 2.2}, material=material)])
+    if name == "rock":
+        path = rock_mesh(data / "rock_small.ply", rings=20, segments=24) if quick else rock_mesh(data / "rock.ply")
+        return Scene(image=image, camera=Camera(eye=(0.3, 0.5, 2.8), fov_y=45.0), lights=_lights(),
+                     objects=[Object(mesh=str(path), rotate=(-60.0, 20.0, 0.0), material=material)])
+    raise ValueError(name)
+
+
+# -- measuring --------------------------------------------------------------------
+
+
+class _SubmitClock:
+    """Host time spent in Recording.submit (queue submit + fence wait), for readback = wall - this."""
+
+    def __init__(self):
+        from .commands import Recording
+
+        self._cls, self._orig, self.ms = Recording, Recording.submit, 0.0
+        clock = self
+
+        def timed_submit(rec):
+            t0 = time.perf_counter()
+            try:
+                return clock._orig(rec)
+            finally:
+                clock.ms += 1e3 * (time.perf_counter() - t0)
+
+        Recording.submit = timed_submit
+
+    def close(self):
+        self._cls.submit = self._orig
+
+
+def _scene_bytes(renderer) -> int:
+    """Bytes of buffers and images held by the most recently used cached scene."""
+    try:
+        gs = next(reversed(renderer._scenes.values()))
+        return int(sum(getattr(o, "size", 0) or getattr(o, "byte_size", 0) for o in gs._owned))
+    except (AttributeError, StopIteration, TypeError):
+        return 0
+
+
+def _maxrss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kilobytes
+
+
+def measure(renderer, prep, clock, frames: int, warmup: int) -> dict:
+    for _ in range(warmup):
+        renderer.render(prep)
+    gpu, wall, readback, passes = [], [], [], {}
+    for _ in range(frames):
+        clock.ms = 0.0
+        f = renderer.render(prep)
+        gpu.append(f.gpu_ms)
+        wall.append(f.wall_ms)
+        readback.append(f.wall_ms - clock.ms)
+        for k, v in f.timings.items():
+            passes.setdefault(k, []).append(v)
+    med = statistics.median
+    return {
+        "gpu": med(gpu), "wall": med(wall), "host": med(w - g for w, g in zip(wall, gpu)),
+        "readback": med(readback), "passes": {k: med(v) for k, v in passes.items()},
+        "buffers_mb": _scene_bytes(renderer) / 2**20, "maxrss_mb": _maxrss_mb(),
+    }
+
+
+def time_reference(prep, runs: int = 3) -> float:
+    from . import reference
+
+    times = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        reference.render(prep)
+        times.append(1e3 * (time.perf_counter() - t0))
+    return statistics.median(times)
+
+
+# -- reporting --------------------------------------------------------------------
+
+
+def _report_module():
+    path = ROOT / "bench" / "report.py"
+    if not path.is_file():
+        return None
+    spec = importlib.util.spec_from_file_location("polyshade_bench_report", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _table(header, rows) -> str:
+    def fmt(v):
+        return f"{v:.2f}" if isinstance(v, float) else str(v)
+
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(fmt(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+RESULT_HEADER = ["scene", "triangles", "size", "mode", "backend", "GPU ms", "wall ms", "host ms", "readback ms",
+                 "passes (GPU ms)", "buffers MB", "peak RSS MB"]
+RATIO_HEADER = ["scene", "triangles", "size", "mode", "compute GPU ms", "graphics GPU ms", "GPU ratio",
+                "compute wall ms", "graphics wall ms", "wall ratio", "reference ms"]
+
+
+def result_rows(results):
+    rows = []
+    for r in results:
+        passes = ", ".join(f"{k} {v:.2f}" for k, v in r["passes"].items())
+        rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["backend"], r["gpu"], r["wall"],
+                     r["host"], r["readback"], passes, r["buffers_mb"], r["maxrss_mb"]])
+    return rows
+
+
+def ratio_rows(results, reference_ms):
+    by = {(r["scene"], r["size"], r["mode"], r["backend"]): r for r in results}
+    rows = []
+    for r in results:
+        if r["backend"] != "compute":
+            continue
+        g = by.get((r["scene"], r["size"], r["mode"], "graphics"))
+        if g is None:
+            continue
+        ref = reference_ms.get((r["scene"], r["size"], r["mode"]))
+        rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["gpu"], g["gpu"], g["gpu"] / r["gpu"],
+                     r["wall"], g["wall"], g["wall"] / r["wall"], "-" if ref is None else ref])
+    return rows
+
+
+def plot(results, out_dir: Path, size_for_triangles: int) -> list[Path]:
+    """Two log-log PNGs: GPU ms against triangles (at one size), against pixels (per scene)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    colors = {"flat": "tab:blue", "gouraud": "tab:green", "phong": "tab:red"}
+    style = {"compute": "-", "graphics": "--"}
+    written = []
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for mode in MODES:
+        for backend in BACKENDS:
+            rows = sorted((r for r in results if r["size"] == size_for_triangles and r["mode"] == mode
+                           and r["backend"] == backend), key=lambda r: r["triangles"])
+            if rows:
+                ax.plot([r["triangles"] for r in rows], [r["gpu"] for r in rows], style[backend], marker="o",
+                        color=colors[mode], label=f"{backend} {mode}")
+                for r in rows if mode == "phong" and backend == "compute" else []:
+                    ax.annotate(r["scene"], (r["triangles"], r["gpu"]), fontsize=7, textcoords="offset points",
+                                xytext=(3, -10))
+    ax.set(xscale="log", yscale="log", xlabel="triangles", ylabel="GPU ms per frame (median)",
+           title=f"Time against triangle count, {size_for_triangles}x{size_for_triangles}")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    path = out_dir / "benchmarks_triangles.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+
+    scenes = list(dict.fromkeys(r["scene"] for r in results))
+    fig, ax = plt.subplots(figsize=(7, 5))
+    cmap = plt.get_cmap("tab10")
+    for i, scene in enumerate(scenes):
+        for backend in BACKENDS:
+            rows = sorted((r for r in results if r["scene"] == scene and r["mode"] == "phong"
+                           and r["backend"] == backend), key=lambda r: r["size"])
+            if len(rows) > 1:
+                ax.plot([r["size"] ** 2 for r in rows], [r["gpu"] for r in rows], style[backend], marker="o",
+                        color=cmap(i), label=f"{scene} {backend}")
+    ax.set(xscale="log", yscale="log", xlabel="pixels", ylabel="GPU ms per frame (median)",
+           title="Time against pixel count, phong (solid: compute, dashed: graphics)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    path = out_dir / "benchmarks_pixels.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+    return written
+
+
+# -- command ----------------------------------------------------------------------
+
+
+def add_parser(subparsers):
+    p = subparsers.add_parser("bench", help="time the compute backend against lavapipe's graphics pipeline")
+    p.add_argument("--quick", action="store_true", help="small scenes at 96x96, 1 + 3 frames, writes nothing (CI)")
+    p.add_argument("--sizes", type=int, nargs="+", help="square image sizes (default 256 1024 4096)")
+    p.add_argument("--scenes", nargs="+", help=f"of {', '.join(FULL_SCENES)}")
+    p.add_argument("--modes", nargs="+", help="flat gouraud phong")
+    p.add_argument("--frames", type=int, help="timed frames per row (default 7)")
+    p.add_argument("--warmup", type=int, help="untimed frames first (default 2)")
+    p.add_argument("--reference-sizes", type=int, nargs="*", help="sizes at which the float64 reference is timed (default 256)")
+    p.add_argument("--out", help="Markdown file whose 'bench' section gets the results (default docs/benchmarks.md)")
+    p.add_argument("--plots", help="directory for the scaling plots (default: that of --out)")
+    p.add_argument("--data", help="directory of the generated meshes (default bench/data)")
+    p.add_argument("--no-write", action="store_true", help="print the tables only")
+    p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
+
+
+def _settings(args):
+    from .errors import InputError
+
+    quick = args.quick
+    s = argparse.Namespace(
+        quick=quick,
+        sizes=args.sizes or ([96] if quick else [256, 1024, 4096]),
+        scenes=args.scenes or list(QUICK_SCENES if quick else FULL_SCENES),
+        modes=args.modes or list(MODES),
+        frames=args.frames or (3 if quick else 7),
+        warmup=args.warmup if args.warmup is not None else (1 if quick else 2),
+        reference_sizes=args.reference_sizes if args.reference_sizes is not None else ([96] if quick else [256]),
+        write=not args.no_write and (args.out is not None or not quick),
+        out=Path(args.out) if args.out else ROOT / "docs" / "benchmarks.md",
+        data=Path(args.data) if args.data else ROOT / "bench" / "data",
+    )
+    s.plots = Path(args.plots) if args.plots else s.out.parent
+    for name in s.scenes:
+        if name not in FULL_SCENES:
+            raise InputError(f"--scenes: unknown scene {name!r} (one of: {', '.join(FULL_SCENES)})")
+    for mode in s.modes:
+        if mode not in MODES:
+            raise InputError(f"--modes: unknown mode {mode!r}")
+    if any(n < 1 or n > 16384 for n in s.sizes):
+        raise InputError("--sizes: each size must be 1..16384")
+    if s.frames < 1 or s.warmup < 0:
+        raise InputError("--frames must be >= 1 and --warmup >= 0")
+    return s
+
+
+def run(args) -> int:
+    from .prepare import prepare
+    from .renderer import Renderer
+
+    s = _settings(args)
+    results, reference_ms = [], {}
+    clock = _SubmitClock()
+    t_start = time.perf_counter()
+    try:
+        # one cached scene at a time: memory stays that of the row being measured
+        with Renderer(device=args.device, keep_scenes=1) as r:
+            info = r.ctx.info
+            for name in s.scenes:
+                base = prepare(bench_scene(name, s.data, s.quick))  # projection depends on the aspect only
+                tris = len(base.faces)
+                for size in s.sizes:
+                    for mode in s.modes:
+                        for backend in BACKENDS:
+                            prep = dataclasses.replace(base, width=size, height=size, mode=mode, backend=backend)
+                            m = measure(r, prep, clock, s.frames, s.warmup)
+                            m.update(scene=name, triangles=tris, size=size, mode=mode, backend=backend)
+                            results.append(m)
+                            print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, wall {m['wall']:.2f} ms"
+                                  f" ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
+                        if size in s.reference_sizes:
+                            prep = dataclasses.replace(base, width=size, height=size, mode=mode)
+                            reference_ms[(name, size, mode)] = time_reference(prep, runs=1 if s.quick else 3)
+                del base
+    finally:
+        clock.close()
+
+    ratio_table = _table(RATIO_HEADER, ratio_rows(results, reference_ms))
+    result_table = _table(RESULT_HEADER, result_rows(results))
+    print("## compute against graphics\n")
+    print(ratio_table)
+    print("\n## every row\n")
+    print(result_table)
+    if not s.write:
+        return 0
+
+    report = _report_module()
+    machine = report.machine(info) if report else f"device {info.name}, driver {info.driver}"
+    written = []
+    if 1024 in s.sizes or s.sizes:
+        plot_size = 1024 if 1024 in s.sizes else s.sizes[0]
+        written = plot(results, s.plots, plot_size)
+    body = _body(s, machine, ratio_table, result_table, written, s.out.parent, time.perf_counter() - t_start)
+    if report is None:
+        s.out.parent.mkdir(parents=True, exist_ok=True)
+        s.out.write_text(body)
+    else:
+        report.write_section(s.out, "bench", body)
+    print(f"wrote {s.out}" + "".join(f", {p}" for p in written), file=sys.stderr)
+    return 0
+
+
+def _body(s, machine, ratio_table, result_table, plots, doc_dir: Path, seconds: float) -> str:
+    images = "\n".join(f"![{p.stem}]({os.path.relpath(p, doc_dir)})" for p in plots)
+    return f"""## Compute against graphics (`polyshade bench`)
+
+Machine: {machine}.
+
+Each row renders one Prepared scene with both backends in the same process,
+one after the other: {s.warmup} warm-up frames, then the median of {s.frames}
+frames. GPU ms is the sum of the timestamp spans of a frame; wall ms is
+`Renderer.render` from call to returned Frame; host ms = wall - GPU; readback
+ms is the host time after the fence (timestamps, the mapped colour and key
+buffers copied into numpy, keys mapped to face ids). **GPU ratio = graphics
+GPU ms / compute GPU ms**: above 1 the compute backend is faster, below 1 the
+graphics pipeline is (wall ratio likewise). The float64 reference is timed
+at {", ".join(f"{n}²" for n in s.reference_sizes) or "no size"} (median of 3 runs).
+Peak RSS is the process's peak so far (monotone over the run); buffers MB are
+the scene's own buffers and images. The machine is shared and its speed
+swings; compare only within one run. Total run time {seconds / 60:.0f} min.
+
+Scenes: `ico4`, `ico6`, `ico8` are icospheres of 5k, 82k and 1.3M triangles
+filling most of the image; `soup2k` 2,000 separate triangles of ~500 px each
+at 1024² over about one layer of overdraw; `fullscreen` two triangles
+covering every pixel (orthographic); `rock` a 115k-triangle scan-like stone
+read from a PLY file (generated by the bench into bench/data/ if missing:
+a jittered UV sphere with fractal relief). Light: one directional and one
+point light.
+
+{ratio_table}
+
+{images}
+
+### Every row
+
+{result_table}
+"""

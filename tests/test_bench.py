@@ -1,0 +1,74 @@
+"""``polyshade bench``: the quick run prints every expected row and writes only its own section.
+
+No timing is asserted: the machine's speed swings and CI runners differ.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+from polyshade.cmd_bench import BACKENDS, MODES, QUICK_SCENES
+
+
+def bench(*args, cwd):
+    env = dict(os.environ, POLYSHADE_VALIDATION="1")
+    return subprocess.run([sys.executable, "-m", "polyshade", "bench", "--quick", *args], cwd=cwd,
+                          capture_output=True, text=True, env=env, timeout=300)
+
+
+def table_rows(text: str, first_header: str, columns: int) -> list[list[str]]:
+    """Data rows of the Markdown table whose header starts with ``first_header``."""
+    lines = text.splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith(f"| {first_header} |"))
+    rows = []
+    for ln in lines[start + 2 :]:
+        if not ln.startswith("|"):
+            break
+        cells = [c.strip() for c in ln.strip("|").split("|")]
+        assert len(cells) == columns, ln
+        rows.append(cells)
+    return rows
+
+
+def test_quick_bench_prints_every_row(tmp_path):
+    r = bench("--data", str(tmp_path / "data"), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    every = table_rows(r.stdout.split("## every row", 1)[1], "scene", 12)
+    got = {(row[0], row[2], row[3], row[4]) for row in every}
+    want = {(s, "96²", m, b) for s in QUICK_SCENES for m in MODES for b in BACKENDS}
+    assert got == want
+    for row in every:
+        gpu, wall = float(row[5]), float(row[6])
+        assert gpu > 0 and wall > 0
+        assert re.search(r"\bcopy \d", row[9])  # per-pass GPU times
+    ratios = table_rows(r.stdout, "scene", 11)
+    assert {(row[0], row[3]) for row in ratios} == {(s, m) for s in QUICK_SCENES for m in MODES}
+    for row in ratios:
+        assert abs(float(row[6]) - float(row[5]) / float(row[4])) < 0.02 * float(row[6]) + 0.01
+        assert row[10] != "-"  # the reference is timed at the quick size
+    # the quick run writes nothing by default (the committed results stay)
+    assert not (tmp_path / "docs").exists()
+    assert sorted(p.name for p in (tmp_path / "data").iterdir()) == ["rock_small.ply", "soup200.ply"]
+
+
+def test_bench_writes_its_section_and_plots(tmp_path):
+    doc = tmp_path / "benchmarks.md"
+    doc.write_text("# polyshade benchmarks\n\n<!-- bench:frame -->\nother table\n<!-- /bench:frame -->\n")
+    r = bench("--scenes", "ico4", "fullscreen", "--modes", "phong", "--out", str(doc), "--data", str(tmp_path),
+              cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    text = doc.read_text()
+    assert "<!-- bench:frame -->\nother table\n<!-- /bench:frame -->" in text
+    assert "<!-- bench:bench -->" in text and "<!-- /bench:bench -->" in text
+    assert "Machine:" in text and "Mesa" in text  # machine and driver version
+    for name in ("benchmarks_triangles.png", "benchmarks_pixels.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f"({name})" in text
+
+
+def test_bad_arguments_are_one_line_errors(tmp_path):
+    r = bench("--scenes", "teapot", cwd=tmp_path)
+    assert r.returncode == 2 and "teapot" in r.stderr and "Traceback" not in r.stderr
