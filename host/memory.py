@@ -12,6 +12,7 @@ import numpy as np
 STORAGE = "storage"
 UNIFORM = "uniform"
 INDIRECT = "indirect"
+TEXEL = "texel"  # storage texel buffer (GLSL imageBuffer / uimageBuffer)
 
 
 class Buffer:
@@ -27,6 +28,7 @@ class Buffer:
                 STORAGE: vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                 UNIFORM: vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
                 INDIRECT: vk.VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                TEXEL: vk.VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT | vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
             }[u]
         self.handle = vk.vkCreateBuffer(
             ctx.device,
@@ -44,6 +46,18 @@ class Buffer:
         # explicit size: the binding's VK_WHOLE_SIZE overflows
         self._mapped = vk.vkMapMemory(ctx.device, self.memory, 0, self.size, 0)
         self._bytes = np.frombuffer(self._mapped, dtype=np.uint8, count=self.size)
+        self._views: dict = {}
+        self.texel_format = None  # set by texel_view(); used by descriptor writes
+
+    def texel_view(self, fmt: int):
+        """A VkBufferView of the whole buffer as texels of Vulkan format ``fmt``."""
+        vk = self.ctx.vk
+        if fmt not in self._views:
+            self._views[fmt] = vk.vkCreateBufferView(
+                self.ctx.device, vk.VkBufferViewCreateInfo(buffer=self.handle, format=fmt, offset=0, range=self.size), None
+            )
+        self.texel_format = fmt
+        return self._views[fmt]
 
     def array(self, dtype, count: int | None = None, offset: int = 0) -> np.ndarray:
         """A numpy view (no copy) of the mapped memory as ``count`` items of ``dtype``."""
@@ -66,6 +80,9 @@ class Buffer:
             return
         vk, dev = self.ctx.vk, self.ctx.device
         self._bytes = None
+        for view in self._views.values():
+            vk.vkDestroyBufferView(dev, view, None)
+        self._views = {}
         vk.vkUnmapMemory(dev, self.memory)
         vk.vkDestroyBuffer(dev, self.handle, None)
         vk.vkFreeMemory(dev, self.memory, None)
@@ -75,7 +92,7 @@ class Buffer:
 class StorageImage:
     """A 2D RGBA32F storage image in the GENERAL layout, written by compute shaders."""
 
-    def __init__(self, ctx, width: int, height: int, name: str = ""):
+    def __init__(self, ctx, width: int, height: int, name: str = "", linear: bool = False):
         vk = ctx.vk
         self.ctx, self.name, self.width, self.height = ctx, name, int(width), int(height)
         self.format = vk.VK_FORMAT_R32G32B32A32_SFLOAT
@@ -86,7 +103,7 @@ class StorageImage:
             mipLevels=1,
             arrayLayers=1,
             samples=vk.VK_SAMPLE_COUNT_1_BIT,
-            tiling=vk.VK_IMAGE_TILING_OPTIMAL,
+            tiling=vk.VK_IMAGE_TILING_LINEAR if linear else vk.VK_IMAGE_TILING_OPTIMAL,
             usage=vk.VK_IMAGE_USAGE_STORAGE_BIT | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
             sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE,
             initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED,

@@ -26,6 +26,7 @@ class ComputePass:
             "storage": vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
             "uniform": vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
             "image": vk.VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
+            "texel": vk.VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER,
         }
         self._types = {b: kinds[k] for b, k in self.bindings.items()}
         layout_bindings = [
@@ -91,6 +92,12 @@ class ComputePass:
         writes, keep = [], []
         for b, res in sorted(resources.items()):
             t = self._types[b]
+            if t == vk.VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER:
+                view = res.texel_view(res.texel_format or vk.VK_FORMAT_R32G32B32A32_SFLOAT)
+                keep.append(view)
+                writes.append(vk.VkWriteDescriptorSet(dstSet=self.set, dstBinding=b, descriptorType=t,
+                                                      descriptorCount=1, pTexelBufferView=[view]))
+                continue
             desc = res.descriptor()
             keep.append(desc)
             if t == vk.VK_DESCRIPTOR_TYPE_STORAGE_IMAGE:

@@ -119,7 +119,8 @@ def _outside_view(p: Prepared) -> list:
     return result
 
 
-def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True) -> Plan:
+def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True,
+              color_image: bool = False) -> Plan:
     """The plan for ``p`` in its own mode.
 
     ``band_rows``: rows per band (default: as many as keep the visibility
@@ -218,7 +219,8 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     buffers["pieces"] = 96 * piece_capacity(nf)
     if screen:
         buffers["fan_shade"] = 12 * real * FAN_CAPACITY
-    buffers["color_image"] = 16 * W * band_rows
+    if color_image:
+        buffers["color_image"] = 16 * W * band_rows
     buffers["readback"] = 16 * W * band_rows
 
     defines = {

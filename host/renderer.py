@@ -44,9 +44,13 @@ def _groups_1d(n: int) -> tuple[int, int]:
 class GpuScene:
     """Buffers, passes and recordings for one prepared scene (one mode, one size)."""
 
-    def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, specialize: bool = True):
+    def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, specialize: bool = True,
+                 color_target: str = "buffer"):
         self.ctx, self.pool, self.prep = ctx, pool, prep
         self.specialize = specialize
+        # "buffer": shade passes write the mapped readback buffer; "image": a
+        # storage image, copied to it (the scanline path writes an image)
+        self.color_image = color_target == "image" or prep.raster == "scanline"
         self._owned: list = []
         try:
             self._build(max_band_rows)
@@ -87,7 +91,7 @@ class GpuScene:
         if max_band_rows:
             rows = max(1, min(rows, max_band_rows))
         self.band_rows = rows
-        self.plan = make_plan(p, band_rows=rows, specialize=self.specialize)
+        self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image)
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
 
         # --- scene data, uploaded once (positions relative to the eye: precision
@@ -154,8 +158,10 @@ class GpuScene:
                 b[name] = self._buffer(need[name], name=name)
         b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name="counters")
         self.readback = b.pop("readback")
-        self.image = StorageImage(ctx, W, rows, "color")
-        self._owned.append(self.image)
+        self.image = None
+        if self.color_image:
+            self.image = StorageImage(ctx, W, rows, "color")
+            self._owned.append(self.image)
         self.buffers = b
         self.screen = bool(self.plan.defines["SCREEN_INTERPOLATION"])
         self.piece_capacity = piece_capacity(nf)
@@ -163,7 +169,7 @@ class GpuScene:
         self._sized_lists()
 
         # --- passes
-        defines = dict(self.plan.defines)
+        defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image))
         spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
         self.defines = defines
         B = L.BINDINGS
@@ -205,8 +211,9 @@ class GpuScene:
         self._pass_binds = {k: [n for n in v if n in available] for k, v in self._pass_binds.items()}
         self.passes = {}
         for name, shader in shaders.items():
-            kinds = {B[k]: ("uniform" if k == "frame" else "image" if k == "color_out" else "storage")
-                     for k in self._pass_binds[name]}
+            kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
+            if self.color_image and "color_out" in self._pass_binds[name]:
+                kinds[B["color_out"]] = "image"
             cp = ComputePass(ctx, shader, bindings=kinds, defines=defines, push_size=push.get(name, 0),
                              spec=spec if name in ("vertex", "facet", "shade") else None, name=name)
             self.passes[name] = cp
@@ -234,7 +241,7 @@ class GpuScene:
 
     def _bind_all(self):
         B = L.BINDINGS
-        res = dict(self.buffers, color_out=self.image)
+        res = dict(self.buffers, color_out=self.image if self.color_image else self.readback)
         for name, cp in self.passes.items():
             cp.bind({B[k]: res[k] for k in self._pass_binds[name]})
 
@@ -248,7 +255,8 @@ class GpuScene:
             self._owned.append(rec)
             push = np.array([(y0, rows, self.piece_capacity, self.fan_capacity)], L.PUSH).tobytes()
             rec.begin()
-            rec.image_for_shaders(self.image)
+            if self.color_image:
+                rec.image_for_shaders(self.image)
             rec.mark("start")
             rec.fill(b["visibility"], 0xFFFFFFFF)
             rec.fill(b["counters"], 0)
@@ -271,11 +279,15 @@ class GpuScene:
                 self.scanline.record(rec, push, rows)
             else:
                 rec.dispatch(P["shade"], (-(-W // 8), -(-rows // 8), 1), push)
-            rec.image_for_copy(self.image)
-            rec.mark("shade")
-            rec.copy_image_to_buffer(self.image, self.readback, rows)
-            rec.barrier()
-            rec.mark("copy")
+            if self.color_image:
+                rec.image_for_copy(self.image)
+                rec.mark("shade")
+                rec.copy_image_to_buffer(self.image, self.readback, rows)
+                rec.barrier()
+                rec.mark("copy")
+            else:
+                rec.barrier()
+                rec.mark("shade")
             rec.end()
             self.recordings.append(rec)
 
@@ -365,8 +377,9 @@ class Renderer:
     def _gpu_scene(self, scene, overrides, max_band_rows=None) -> GpuScene:
         overrides = dict(overrides)
         specialize = overrides.pop("specialize", True)
+        color_target = overrides.pop("color_target", "buffer")
         key = (id(scene) if isinstance(scene, Prepared) else repr(scene), tuple(sorted(overrides.items())),
-               max_band_rows, specialize)
+               max_band_rows, specialize, color_target)
         gs = self._scenes.get(key)
         if gs is not None:
             self._scenes.move_to_end(key)
@@ -377,7 +390,7 @@ class Renderer:
 
             gs = GraphicsScene(self.ctx, self.pool, prep, max_band_rows)
         else:
-            gs = GpuScene(self.ctx, self.pool, prep, max_band_rows, specialize=specialize)
+            gs = GpuScene(self.ctx, self.pool, prep, max_band_rows, specialize=specialize, color_target=color_target)
         gs._keep_alive = scene  # an id() key must not be reused while cached
         self._scenes[key] = gs
         while len(self._scenes) > self._keep:
@@ -407,7 +420,9 @@ class Renderer:
         height (Scenes only for width and height). ``specialize=False``
         renders with the general pipeline (every term, light counts read per
         frame, every buffer), the baseline the specialized variant is
-        measured and checked against.
+        measured and checked against. ``color_target="image"`` has the shade
+        pass write a storage image that is then copied to the readback
+        buffer, instead of writing that buffer directly.
         """
         t0 = time.perf_counter()
         overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}

@@ -118,7 +118,8 @@ def test_plan_buffers_are_the_buffers_made(renderer, mode, lit):
     plan = gs.plan
     made = {k: v.size for k, v in gs.buffers.items() if k != "shade_positions" or v is not gs.buffers["positions"]}
     made["readback"] = gs.readback.size
-    made["color_image"] = gs.image.byte_size
+    if gs.image is not None:
+        made["color_image"] = gs.image.byte_size
     assert set(made) == set(plan.buffers)
     for k, size in plan.buffers.items():
         assert made[k] == max(16, size), k
@@ -129,6 +130,15 @@ def test_plan_buffers_are_the_buffers_made(renderer, mode, lit):
         assert "normals" not in made and "lights" not in made and "shade_positions" not in made
     if mode == "gouraud":
         assert "facet_colors" not in made
+
+
+@pytest.mark.parametrize("mode", ["flat", "phong"])
+def test_color_image_target_equals_buffer_target(renderer, mode):
+    scene = sphere(camera=Camera(), lights=[Light(type="point", position=(1.0, 1.0, 2.0))])
+    a = renderer.render(scene, mode=mode)
+    b = renderer.render(scene, mode=mode, color_target="image")
+    assert np.array_equal(a.color, b.color) and np.array_equal(a.visibility, b.visibility)
+    assert "copy" in b.timings and "copy" not in a.timings
 
 
 def test_upload_bytes_by_hand():

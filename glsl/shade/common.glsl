@@ -17,7 +17,13 @@ layout(std430, binding = 10) readonly buffer TriFlags { uint tri_flags[]; };
 layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
 #endif
 layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
+#if COLOR_IMAGE
 layout(binding = 16, rgba32f) uniform writeonly image2D color_out;
+#else
+// lavapipe stores to a storage image at ~20 ns a pixel, to a buffer at
+// ~2.5 ns: by default the colours go straight into the mapped readback buffer
+layout(std430, binding = 16) writeonly buffer ColorOut { vec4 color_out[]; };
+#endif
 
 layout(push_constant) uniform Push {
     int band_y0;
@@ -52,12 +58,20 @@ real3 pixel_weights(uint tri, uint fan, ivec2 pixel) {
     return e / (e.x + e.y + e.z);
 }
 
+void store_color(ivec2 pb, vec4 c) {
+#if COLOR_IMAGE
+    imageStore(color_out, pb, c);
+#else
+    color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] = c;
+#endif
+}
+
 void write_pixel(ivec2 pb, real3 color) {
-    imageStore(color_out, pb, vec4(vec3(clamp(color, R(0), R(1))), 1.0));
+    store_color(pb, vec4(vec3(clamp(color, R(0), R(1))), 1.0));
 }
 
 void write_background(ivec2 pb) {
-    imageStore(color_out, pb, vec4(vec3(frame.background.xyz), 1.0));
+    store_color(pb, vec4(vec3(frame.background.xyz), 1.0));
 }
 
 bool pixel_in_band(out ivec2 pb, out ivec2 pixel) {
