@@ -98,6 +98,35 @@ void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
     }
 }
 
+// The same coverage and depth as raster_small, for a triangle whose own
+// bounding box spans under 2^12 sub-pixel units (16 px): relative to the box
+// corner every edge-function product stays below 2^26, so int32 is exact and
+// lavapipe's emulated 64-bit multiplies are avoided; each row steps the
+// edge functions by one addition per pixel.
+void raster_small_int32(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box, ivec2 o) {
+    ivec2 ra = a - o, rb = b - o, rc = c - o;
+    int bias0 = int(edge_bias(b, c)), bias1 = int(edge_bias(c, a)), bias2 = int(edge_bias(a, b));
+    // E(u, v, p) = (v.x - u.x) (p.y - u.y) - (v.y - u.y) (p.x - u.x); one pixel right adds -256 (v.y - u.y)
+    int sx0 = -256 * (rc.y - rb.y), sx1 = -256 * (ra.y - rc.y), sx2 = -256 * (rb.y - ra.y);
+    int width = frame.size.x;
+    for (int y = box.y; y <= box.w; ++y) {
+        ivec2 p = pixel_centre(box.x, y) - o;
+        int w0 = (rc.x - rb.x) * (p.y - rb.y) - (rc.y - rb.y) * (p.x - rb.x);
+        int w1 = (ra.x - rc.x) * (p.y - rc.y) - (ra.y - rc.y) * (p.x - rc.x);
+        int w2 = (rb.x - ra.x) * (p.y - ra.y) - (rb.y - ra.y) * (p.x - ra.x);
+        uint row = uint(y - pc.band_y0) * uint(width);
+        for (int x = box.x; x <= box.z; ++x) {
+            if (w0 + bias0 >= 0 && w1 + bias1 >= 0 && w2 + bias2 >= 0) {
+                double d = (double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area);
+                uint64_t k = visibility_key(float(clamp(d, 0.0lf, 1.0lf)), key);
+                uint idx = row + uint(x);
+                if (vis[idx] > k) atomicMin(vis[idx], k);
+            }
+            w0 += sx0; w1 += sx1; w2 += sx2;
+        }
+    }
+}
+
 void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
     ivec2 a = snap(s0.xy), b = snap(s1.xy), c = snap(s2.xy);
     dvec3 z = dvec3(s0.z, s1.z, s2.z);
@@ -112,7 +141,11 @@ void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
                 min(box.z, frame.size.x - 1), min(box.w, pc.band_y0 + pc.band_rows - 1));
     if (box.x > box.z || box.y > box.w) return;
     if (box.z - box.x < SMALL && box.w - box.y < SMALL) {
-        raster_small(a, b, c, area, z, key, box);
+        if (maxx - minx < 4096 && maxy - miny < 4096) {
+            raster_small_int32(a, b, c, area, z, key, box, ivec2(minx, miny));
+        } else {
+            raster_small(a, b, c, area, z, key, box);
+        }
         return;
     }
     int tx0 = box.x >> 4, ty0 = (box.y - pc.band_y0) >> 4;
@@ -147,59 +180,26 @@ bool outside_one_plane(dvec4 c0, dvec4 c1, dvec4 c2) {
         || (c0.z < -c0.w && c1.z < -c1.w && c2.z < -c2.w) || (c0.z > c0.w && c1.z > c1.w && c2.z > c2.w);
 }
 
-void main() {
-    uint t = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
-    if (t >= uint(frame.size.z)) return;
-    uvec4 f = faces[t];
-    tri_flags[t] = 0u;
-    dvec4 c0 = clip[f.x], c1 = clip[f.y], c2 = clip[f.z];
-    if (outside_one_plane(c0, c1, c2)) return;
-    // homogeneous orientation: valid even with vertices behind the eye
-    double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
-    if (det == 0.0lf) return;
-    bool back = det < 0.0lf;
-    if (back && (f.w >> 31) == 0u) return;
-
-    dvec4 P[5];
-    dvec3 B[5];
-    int n = clip_near_far(c0, c1, c2, P, B);
-    if (n < 3) return;
-    dvec2 size = dvec2(frame.size.xy);
-    dvec3 S[5];
-    dvec2 lo = dvec2(1e300), hi = dvec2(-1e300);
-    for (int i = 0; i < 5; ++i) {
-        if (i >= n) break;
-        S[i] = to_screen(P[i], size);
-        lo = min(lo, S[i].xy);
-        hi = max(hi, S[i].xy);
-    }
-    // weights are stored relative to a pixel near the visible part, so that
-    // fp16/fp32 evaluation does not cancel against huge offsets
-    dvec2 origin = floor(0.5lf * (clamp(lo, dvec2(0), size) + clamp(hi, dvec2(0), size)));
-
-    uint fan_base = 0u;
-#if !NEED_WEIGHTS
-#elif SCREEN_INTERPOLATION
-    write_rows(t, screen_weights(S[0], S[1], S[2], B[0], B[1], B[2], origin), origin, false);
-    if (n > 3) {
-        fan_base = atomicAdd(counters.fan_count, uint(n - 3));
-        if (fan_base + uint(n - 3) > pc.fan_capacity) { atomicOr(counters.overflow, 2u); return; }
-        for (int k = 1; k < 3; ++k) {
-            if (k + 2 >= n) break;
-            write_rows(fan_base + uint(k - 1),
-                       screen_weights(S[0], S[k + 1], S[k + 2], B[0], B[k + 1], B[k + 2], origin), origin, true);
-        }
-        fan_base += 1u;
-    }
-#else
-    // e_k = (r_{k+1} x r_{k+2}) . (xn, yn, 1), and (xn, yn, 1) = T (dx, dy, 1)
+#if NEED_WEIGHTS && !SCREEN_INTERPOLATION
+// e_k = (r_{k+1} x r_{k+2}) . (xn, yn, 1), and (xn, yn, 1) = T (dx, dy, 1):
+// the perspective-correct weights of the original triangle, whatever clipping did
+dmat3 perspective_weights(dvec4 c0, dvec4 c1, dvec4 c2, dvec2 size, dvec2 origin) {
     dvec3 r0 = c0.xyw, r1 = c1.xyw, r2 = c2.xyw;
     dmat3 T = dmat3(dvec3(2.0lf / size.x, 0, 0), dvec3(0, -2.0lf / size.y, 0),
                     dvec3(2.0lf * origin.x / size.x - 1.0lf, 1.0lf - 2.0lf * origin.y / size.y, 1));
-    write_rows(t, transpose(dmat3(cross(r1, r2), cross(r2, r0), cross(r0, r1))) * T, origin, false);
+    return transpose(dmat3(cross(r1, r2), cross(r2, r0), cross(r0, r1))) * T;
+}
 #endif
-    tri_flags[t] = 1u | (back ? 2u : 0u) | (fan_base << 2);
 
+// Weights are stored relative to a pixel near the visible part, so that
+// fp16/fp32 evaluation does not cancel against huge offsets.
+dvec2 weights_origin(dvec2 lo, dvec2 hi, dvec2 size) {
+    return floor(0.5lf * (clamp(lo, dvec2(0), size) + clamp(hi, dvec2(0), size)));
+}
+
+// Flags for the shade pass and, with FLAT, the facet's colour.
+void finish_triangle(uint t, uvec4 f, bool back, uint fan_base) {
+    tri_flags[t] = 1u | (back ? 2u : 0u) | (fan_base << 2);
 #if FLAT
     uint object = f.w & 0x7FFFFFFFu;
 #if LIT
@@ -214,7 +214,72 @@ void main() {
 #endif
     facet_colors[t] = sreal4(clamp(c, R(0), R(1)), 0);
 #endif
+}
 
+bool inside_near_far(dvec4 c) {
+    return c.z + c.w >= 0.0lf && c.w - c.z >= 0.0lf;
+}
+
+void main() {
+    uint t = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    if (t >= uint(frame.size.z)) return;
+    uvec4 f = faces[t];
+    tri_flags[t] = 0u;
+    dvec4 c0 = clip[f.x], c1 = clip[f.y], c2 = clip[f.z];
+    if (outside_one_plane(c0, c1, c2)) return;
+    // homogeneous orientation: valid even with vertices behind the eye
+    double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
+    if (det == 0.0lf) return;
+    bool back = det < 0.0lf;
+    if (back && (f.w >> 31) == 0u) return;
+    dvec2 size = dvec2(frame.size.xy);
+
+    if (inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2)) {
+        // the common case, without the clipper's arrays (lavapipe keeps
+        // dynamically indexed local arrays in memory, lane by lane)
+        dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
+        dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
+#if NEED_WEIGHTS && SCREEN_INTERPOLATION
+        write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false);
+#elif NEED_WEIGHTS
+        write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
+#endif
+        finish_triangle(t, f, back, 0u);
+        emit_fan_triangle(s0, s1, s2, t << 2, size);
+        return;
+    }
+
+    dvec4 P[5];
+    dvec3 B[5];
+    int n = clip_near_far(c0, c1, c2, P, B);
+    if (n < 3) return;
+    dvec3 S[5];
+    dvec2 lo = dvec2(1e300), hi = dvec2(-1e300);
+    for (int i = 0; i < 5; ++i) {
+        if (i >= n) break;
+        S[i] = to_screen(P[i], size);
+        lo = min(lo, S[i].xy);
+        hi = max(hi, S[i].xy);
+    }
+    dvec2 origin = weights_origin(lo, hi, size);
+
+    uint fan_base = 0u;
+#if NEED_WEIGHTS && SCREEN_INTERPOLATION
+    write_rows(t, screen_weights(S[0], S[1], S[2], B[0], B[1], B[2], origin), origin, false);
+    if (n > 3) {
+        fan_base = atomicAdd(counters.fan_count, uint(n - 3));
+        if (fan_base + uint(n - 3) > pc.fan_capacity) { atomicOr(counters.overflow, 2u); return; }
+        for (int k = 1; k < 3; ++k) {
+            if (k + 2 >= n) break;
+            write_rows(fan_base + uint(k - 1),
+                       screen_weights(S[0], S[k + 1], S[k + 2], B[0], B[k + 1], B[k + 2], origin), origin, true);
+        }
+        fan_base += 1u;
+    }
+#elif NEED_WEIGHTS
+    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
+#endif
+    finish_triangle(t, f, back, fan_base);
     for (int k = 0; k < 3; ++k) {
         if (k + 2 >= n) break;
         emit_fan_triangle(S[0], S[k + 1], S[k + 2], (t << 2) | uint(k), size);
