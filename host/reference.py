@@ -151,7 +151,8 @@ def lighting(
             L = _unit(D, N)
             d = 4.0 * dq  # may overflow to inf for absurd distances: then I / inf = 0
             att = c + (l * d if l > 0 else 0.0) + (q * d * d if q > 0 else 0.0)
-            att = np.maximum(att, _TINY)
+            # (K,) even when l = q = 0 leave att a scalar
+            att = np.broadcast_to(np.maximum(att, _TINY), dq.shape)
             C = C + term(L, I[None, :] / att[:, None])
         C = np.nan_to_num(C, nan=0.0, posinf=1.0)
     return np.clip(C, 0.0, 1.0)
