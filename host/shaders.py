@@ -79,6 +79,9 @@ def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "
     for name in sorted(defines or {}):
         value = defines[name]
         args.append(f"-D{name}" if value is None else f"-D{name}={value}")
+    # POLYSHADE_EXTRA_DEFINES="A=1 B": more -D flags, for tests that switch
+    # a guard of glsl/include/guards.glsl off (they are part of the cache key)
+    args += [f"-D{d}" for d in os.environ.get("POLYSHADE_EXTRA_DEFINES", "").replace(",", " ").split()]
     key = hashlib.sha256(json.dumps([version, args, str(path), _sha(path)]).encode()).hexdigest()[:32]
     store = cache_dir() / "spirv"
     store.mkdir(exist_ok=True)
