@@ -48,7 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from . import metrics, truth
-from .errors import InputError, PolyshadeError
+from .errors import DeviceError, InputError, PolyshadeError
 from .scene import Camera, Image, Light, Material, Object, Scene
 
 MODES = ("flat", "gouraud", "phong")
@@ -164,6 +164,7 @@ class Sweep:
         self.r, self.frames, self.surfaces, self.log = renderer, frames, surfaces, log
         self._truth: dict = {}
         self.results: list[dict] = []
+        self.failed: list[dict] = []
 
     def truth_of(self, surface, setup, size, samples):
         key = (surface, setup, size, samples)
@@ -188,6 +189,8 @@ class Sweep:
         passes = {p: float(np.median([r.timings.get(p, 0.0) for r in runs])) for p in f.timings}
         nospec = self._render(build_scene(cfg["surface"], cfg["level"], cfg["setup"], size * k, self.surfaces, ks=0.0), cfg)
 
+        if not (np.isfinite(f.color).all() and np.isfinite(nospec.color).all()):
+            raise DeviceError(f"the renderer returned non-finite colours for {cfg}")
         t = self.truth_of(cfg["surface"], cfg["setup"], size, k)
         color = truth.box_filter(f.color, k)
         specular = color - truth.box_filter(nospec.color, k)
@@ -325,7 +328,11 @@ def run(args) -> int:
         surfaces, runs = plan(args.quick, scan is None)
         sweep = Sweep(r, frames, surfaces)
         for block, cfg in runs:
-            sweep.measure(block, **cfg)
+            try:
+                sweep.measure(block, **cfg)
+            except PolyshadeError as e:  # one configuration the renderer cannot do: say so, go on
+                sweep.failed.append({"block": block, **cfg, "error": f"{type(e).__name__}: {e}"})
+                print(f"{block} {cfg}: {type(e).__name__}: {e}")
         from .cmd_compare import compare_figure
 
         shots = {"compare_sphere.png": ("sphere", 2, "between"), "compare_vertex.png": ("sphere", 2, "vertex"),
@@ -342,7 +349,7 @@ def run(args) -> int:
                 "surfaces": {k: {"primitive": v[0], "transform": v[1], "levels": v[2]} for k, v in surfaces.items()},
                 "setups": {s: [dataclasses.asdict(lt) for lt in lights(s)] for s in SETUPS},
                 "material": dataclasses.asdict(MATERIAL), "eye": EYE.tolist()}
-    data = {"meta": meta, "results": sweep.results}
+    data = {"meta": meta, "results": sweep.results, "failed": sweep.failed}
     paths["tradeoff.json"].write_text(json.dumps(_finite(data), indent=1))
     pareto_plot(data, paths["tradeoff_pareto.png"])
     paths["tradeoff.md"].write_text(report(data, [n for n in pictures]))
@@ -592,6 +599,10 @@ def report(data, pictures) -> str:
         elif block == "raster":
             lines += ["### raster", "", f"Skipped: {meta['raster_scanline']}.", ""]
 
+    if data.get("failed"):
+        lines += ["## Configurations the renderer failed", ""]
+        lines += [f"- {f['block']} {f['surface']} level {f['level']} {f['setup']} {f['mode']}: {f['error'][:300]}"
+                  for f in data["failed"]] + [""]
     lines += ["## Work done and memory uploaded (icosphere, light between, central setting)", ""]
     rows = []
     for r in _sel(res, block="tessellation", surface="sphere", setup="between"):
