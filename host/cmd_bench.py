@@ -9,7 +9,9 @@ scene in the same process, one after the other: ``--warmup`` frames first
 (shaders compiled, buffers uploaded, command buffers recorded), then
 ``--frames`` timed frames, of which the medians are reported:
 
-- GPU ms: the sum of the timestamp spans, and each pass on its own;
+- GPU ms: the sum of the timestamp spans, and each pass on its own
+  (the two backends' frames alternate, so a swing in the machine's speed
+  hits both alike);
 - wall ms: ``Renderer.render`` from call to returned Frame;
 - host ms: wall minus GPU, the Python and driver overhead of a frame;
 - readback ms: host time after the fence signalled (timestamps read, the
@@ -19,7 +21,7 @@ scene in the same process, one after the other: ``--warmup`` frames first
 
 The float64 reference (``polyshade.reference``) is timed at
 ``--reference-sizes`` only (3 runs, median), where it finishes in seconds.
-Generated meshes (2k large triangles, a 115k-triangle scan-like rock) are
+Generated meshes (2k large triangles, a 113k-triangle scan-like rock) are
 written as PLY files under ``--data`` the first time they are needed.
 ``--quick`` (CI) renders small variants at 96x96 with 1 + 3 frames and writes
 nothing unless ``--out`` is given; no timing is asserted anywhere.
@@ -91,7 +93,7 @@ def rock_mesh(path: Path, rings: int = 120, segments: int = 240, seed: int = 3) 
 
     Irregular triangles of varying size and shape, slivers at the poles,
     concavities that hide parts of the surface: what a scanned object looks
-    like to a rasterizer. About 4 * rings * segments triangles (115k by default).
+    like to a rasterizer. About 4 * rings * segments triangles (113k by default).
     """
     if path.exists():
         return path
@@ -166,10 +168,10 @@ class _SubmitClock:
         self._cls.submit = self._orig
 
 
-def _scene_bytes(renderer) -> int:
-    """Bytes of buffers and images held by the most recently used cached scene."""
+def _scene_bytes(renderer, prep) -> int:
+    """Bytes of buffers and images held by the cached scene made for ``prep``."""
     try:
-        gs = next(reversed(renderer._scenes.values()))
+        gs = next(g for g in renderer._scenes.values() if g.prep is prep)
         return int(sum(getattr(o, "size", 0) or getattr(o, "byte_size", 0) for o in gs._owned))
     except (AttributeError, StopIteration, TypeError):
         return 0
@@ -179,24 +181,32 @@ def _maxrss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kilobytes
 
 
-def measure(renderer, prep, clock, frames: int, warmup: int) -> dict:
+def measure(renderer, preps: dict, clock, frames: int, warmup: int) -> dict:
+    """Medians per backend of ``preps`` ({backend: Prepared}); the backends' frames alternate,
+    so that a change in the machine's speed hits both alike."""
     for _ in range(warmup):
-        renderer.render(prep)
-    gpu, wall, readback, passes = [], [], [], {}
+        for prep in preps.values():
+            renderer.render(prep)
+    samples = {b: {"gpu": [], "wall": [], "readback": [], "passes": {}} for b in preps}
     for _ in range(frames):
-        clock.ms = 0.0
-        f = renderer.render(prep)
-        gpu.append(f.gpu_ms)
-        wall.append(f.wall_ms)
-        readback.append(f.wall_ms - clock.ms)
-        for k, v in f.timings.items():
-            passes.setdefault(k, []).append(v)
+        for backend, prep in preps.items():
+            s = samples[backend]
+            clock.ms = 0.0
+            f = renderer.render(prep)
+            s["gpu"].append(f.gpu_ms)
+            s["wall"].append(f.wall_ms)
+            s["readback"].append(f.wall_ms - clock.ms)
+            for k, v in f.timings.items():
+                s["passes"].setdefault(k, []).append(v)
     med = statistics.median
-    return {
-        "gpu": med(gpu), "wall": med(wall), "host": med(w - g for w, g in zip(wall, gpu)),
-        "readback": med(readback), "passes": {k: med(v) for k, v in passes.items()},
-        "buffers_mb": _scene_bytes(renderer) / 2**20, "maxrss_mb": _maxrss_mb(),
-    }
+    out = {}
+    for backend, s in samples.items():
+        out[backend] = {
+            "gpu": med(s["gpu"]), "wall": med(s["wall"]), "host": med(w - g for w, g in zip(s["wall"], s["gpu"])),
+            "readback": med(s["readback"]), "passes": {k: med(v) for k, v in s["passes"].items()},
+            "buffers_mb": _scene_bytes(renderer, preps[backend]) / 2**20, "maxrss_mb": _maxrss_mb(),
+        }
+    return out
 
 
 def time_reference(prep, runs: int = 3) -> float:
@@ -332,6 +342,7 @@ def add_parser(subparsers):
     p.add_argument("--out", help="Markdown file whose 'bench' section gets the results (default docs/benchmarks.md)")
     p.add_argument("--plots", help="directory for the scaling plots (default: that of --out)")
     p.add_argument("--data", help="directory of the generated meshes (default bench/data)")
+    p.add_argument("--skip", nargs="+", default=[], metavar="SCENE:SIZE", help="leave these rows out, e.g. ico8:4096")
     p.add_argument("--no-write", action="store_true", help="print the tables only")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
 
@@ -351,6 +362,7 @@ def _settings(args):
         write=not args.no_write and (args.out is not None or not quick),
         out=Path(args.out) if args.out else ROOT / "docs" / "benchmarks.md",
         data=Path(args.data) if args.data else ROOT / "bench" / "data",
+        skip=set(args.skip),
     )
     s.plots = Path(args.plots) if args.plots else s.out.parent
     for name in s.scenes:
@@ -375,17 +387,19 @@ def run(args) -> int:
     clock = _SubmitClock()
     t_start = time.perf_counter()
     try:
-        # one cached scene at a time: memory stays that of the row being measured
-        with Renderer(device=args.device, keep_scenes=1) as r:
+        # the two backends' scenes of the row being measured, no more: memory stays that of the row
+        with Renderer(device=args.device, keep_scenes=2) as r:
             info = r.ctx.info
             for name in s.scenes:
                 base = prepare(bench_scene(name, s.data, s.quick))  # projection depends on the aspect only
                 tris = len(base.faces)
                 for size in s.sizes:
+                    if f"{name}:{size}" in s.skip:
+                        continue
                     for mode in s.modes:
-                        for backend in BACKENDS:
-                            prep = dataclasses.replace(base, width=size, height=size, mode=mode, backend=backend)
-                            m = measure(r, prep, clock, s.frames, s.warmup)
+                        preps = {b: dataclasses.replace(base, width=size, height=size, mode=mode, backend=b)
+                                 for b in BACKENDS}
+                        for backend, m in measure(r, preps, clock, s.frames, s.warmup).items():
                             m.update(scene=name, triangles=tris, size=size, mode=mode, backend=backend)
                             results.append(m)
                             print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, wall {m['wall']:.2f} ms"
@@ -408,10 +422,7 @@ def run(args) -> int:
 
     report = _report_module()
     machine = report.machine(info) if report else f"device {info.name}, driver {info.driver}"
-    written = []
-    if 1024 in s.sizes or s.sizes:
-        plot_size = 1024 if 1024 in s.sizes else s.sizes[0]
-        written = plot(results, s.plots, plot_size)
+    written = plot(results, s.plots, 1024 if 1024 in s.sizes else max(s.sizes))
     body = _body(s, machine, ratio_table, result_table, written, s.out.parent, time.perf_counter() - t_start)
     if report is None:
         s.out.parent.mkdir(parents=True, exist_ok=True)
@@ -423,14 +434,15 @@ def run(args) -> int:
 
 
 def _body(s, machine, ratio_table, result_table, plots, doc_dir: Path, seconds: float) -> str:
+    skipped = (f" Rows left out (too slow for this run): {', '.join(sorted(s.skip))}." if s.skip else "")
     images = "\n".join(f"![{p.stem}]({os.path.relpath(p, doc_dir)})" for p in plots)
     return f"""## Compute against graphics (`polyshade bench`)
 
 Machine: {machine}.
 
 Each row renders one Prepared scene with both backends in the same process,
-one after the other: {s.warmup} warm-up frames, then the median of {s.frames}
-frames. GPU ms is the sum of the timestamp spans of a frame; wall ms is
+their frames alternating: {s.warmup} warm-up frames each, then the median of
+{s.frames} frames each. GPU ms is the sum of the timestamp spans of a frame; wall ms is
 `Renderer.render` from call to returned Frame; host ms = wall - GPU; readback
 ms is the host time after the fence (timestamps, the mapped colour and key
 buffers copied into numpy, keys mapped to face ids). **GPU ratio = graphics
@@ -439,12 +451,12 @@ graphics pipeline is (wall ratio likewise). The float64 reference is timed
 at {", ".join(f"{n}²" for n in s.reference_sizes) or "no size"} (median of 3 runs).
 Peak RSS is the process's peak so far (monotone over the run); buffers MB are
 the scene's own buffers and images. The machine is shared and its speed
-swings; compare only within one run. Total run time {seconds / 60:.0f} min.
+swings; compare only within one run. Total run time {seconds / 60:.0f} min.{skipped}
 
 Scenes: `ico4`, `ico6`, `ico8` are icospheres of 5k, 82k and 1.3M triangles
 filling most of the image; `soup2k` 2,000 separate triangles of ~500 px each
 at 1024² over about one layer of overdraw; `fullscreen` two triangles
-covering every pixel (orthographic); `rock` a 115k-triangle scan-like stone
+covering every pixel (orthographic); `rock` a 113k-triangle scan-like stone
 read from a PLY file (generated by the bench into bench/data/ if missing:
 a jittered UV sphere with fractal relief). Light: one directional and one
 point light.

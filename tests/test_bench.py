@@ -43,7 +43,9 @@ def test_quick_bench_prints_every_row(tmp_path):
     for row in every:
         gpu, wall = float(row[5]), float(row[6])
         assert gpu > 0 and wall > 0
-        assert re.search(r"\bcopy \d", row[9])  # per-pass GPU times
+        assert re.fullmatch(r"\w+ \d+\.\d\d(, \w+ \d+\.\d\d)*", row[9])  # GPU ms per pass
+        if row[4] == "graphics":
+            assert [p.split()[0] for p in row[9].split(", ")] == ["clear", "draw", "copy"]
     ratios = table_rows(r.stdout, "scene", 11)
     assert {(row[0], row[3]) for row in ratios} == {(s, m) for s in QUICK_SCENES for m in MODES}
     for row in ratios:
