@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 
@@ -21,25 +19,35 @@ def quantize(color: np.ndarray, srgb: bool) -> np.ndarray:
     return np.floor(255.0 * c + 0.5).astype(np.uint8)
 
 
-@dataclass
 class Frame:
     """One rendered image.
 
     color: (H, W, 3) float32 linear colours clamped to [0, 1], the background
     where nothing was drawn. visibility: (H, W) int64 global triangle index
-    (objects in file order, faces in mesh order), -1 for background.
-    timings: GPU milliseconds per pass (timestamp queries), summed over bands.
-    wall_ms: host wall-clock time of the whole render call.
+    (objects in file order, faces in mesh order), -1 for background; built
+    from the raw visibility keys on first use. image: (H, W, 3) uint8, made
+    on first use. timings: GPU milliseconds per pass (timestamp queries),
+    summed over bands. wall_ms: host wall-clock time of the render call.
     """
 
-    color: np.ndarray
-    visibility: np.ndarray
-    srgb: bool = False
-    timings: dict = field(default_factory=dict)
-    wall_ms: float = 0.0
-    bands: int = 1
-    auto: object = None  # mode = "auto": the AutoChoice made (polyshade.auto)
-    _image: np.ndarray | None = field(default=None, repr=False)
+    def __init__(self, color, visibility=None, srgb=False, timings=None, wall_ms=0.0, bands=1, auto=None,
+                 *, keys=None, to_ids=None):
+        self.color = color
+        self._visibility = visibility
+        self._keys, self._to_ids = keys, to_ids
+        self.srgb = srgb
+        self.timings = dict(timings or {})
+        self.wall_ms = wall_ms
+        self.bands = bands
+        self.auto = auto  # mode = "auto": the AutoChoice made (polyshade.auto)
+        self._image = None
+
+    @property
+    def visibility(self) -> np.ndarray:
+        if self._visibility is None:
+            self._visibility = self._to_ids(self._keys)
+            self._keys = self._to_ids = None
+        return self._visibility
 
     @property
     def image(self) -> np.ndarray:
@@ -60,10 +68,13 @@ class Frame:
     def gpu_ms(self) -> float:
         return float(sum(self.timings.values()))
 
+    def __repr__(self):
+        return f"Frame({self.width}x{self.height}, {self.gpu_ms:.2f} ms GPU, {self.wall_ms:.2f} ms wall)"
+
     def save(self, path, raw=None):
         """Write the 8-bit RGB PNG to ``path`` (and the float32 colours to ``raw`` .npy)."""
         from PIL import Image
 
         Image.fromarray(self.image, "RGB").save(path)
         if raw is not None:
-            np.save(raw, self.color.astype(np.float32))
+            np.save(raw, np.ascontiguousarray(self.color, dtype=np.float32))

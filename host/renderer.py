@@ -318,7 +318,8 @@ class GpuScene:
         else:
             raise DeviceError("piece list kept overflowing")
         ms = rec.timings()
-        color = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)[:, :, :3].copy()
+        # one copy of the mapped buffer; the (rows, W, 3) colours are a view of it
+        color = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4).copy()[:, :, :3]
         keys = self.buffers["visibility"].array(np.uint64, rows * W).reshape(rows, W).copy()
         return y0, color, keys, ms
 
@@ -442,7 +443,9 @@ class Renderer:
         timings: dict = {}
         if len(gs.bands) == 1:
             _, color, keys, timings = gs.run_band(0)
-            vis = gs.triangle_ids(keys)
+            self.ctx.check_validation()
+            return Frame(color=color, keys=keys, to_ids=gs.triangle_ids, srgb=gs.prep.srgb, timings=timings,
+                         wall_ms=1e3 * (time.perf_counter() - t0))
         else:
             color = np.empty((H, W, 3), np.float32)
             vis = np.empty((H, W), np.int64)
