@@ -32,16 +32,19 @@ PIECE = np.dtype(
 # std430 struct Counters
 COUNTERS = np.dtype(
     {
-        "names": ["pieces_pairs", "fan_count", "overflow", "dispatch"],
-        "formats": ["<u8", "<u4", "<u4", ("<u4", 4)],
-        "offsets": [0, 8, 12, 16],
-        "itemsize": 32,
+        "names": ["pieces_pairs", "fan_count", "overflow", "dispatch", "clip_count", "pad0", "pad1", "pad2",
+                  "clip_dispatch"],
+        "formats": ["<u8", "<u4", "<u4", ("<u4", 4), "<u4", "<u4", "<u4", "<u4", ("<u4", 4)],
+        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48],
+        "itemsize": 64,
     }
 )
 COUNTERS_DISPATCH_OFFSET = 16
+COUNTERS_CLIP_DISPATCH_OFFSET = 48
 
 # push constants of facet, raster_large and the shade passes
-PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<u4"), ("fan_capacity", "<u4")])
+PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<u4"), ("fan_capacity", "<u4"),
+                 ("clip_capacity", "<u4")])
 
 PAIR_BITS = 40  # Counters.pieces_pairs = (pieces << 40) | pairs
 PIECE_TILE = 16
@@ -65,4 +68,5 @@ BINDINGS = {
     "pieces": 14,
     "counters": 15,
     "color_out": 16,
+    "clip_list": 17,
 }

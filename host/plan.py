@@ -37,6 +37,22 @@ def piece_capacity(n_faces: int) -> int:
     return max(256, min(n_faces, 4096))
 
 
+GUARD_PX = 4194304.0  # glsl/include/geometry.glsl: the guard band's half-width, pixels
+
+
+def clip_candidates(p: Prepared) -> int:
+    """Triangles that may need the clip pass: a vertex outside near/far or the guard band."""
+    if not len(p.faces):
+        return 0
+    with np.errstate(all="ignore"):
+        c = np.c_[p.positions, np.ones(len(p.positions))] @ (p.projection @ p.view).T
+        x, y, z, w = c.T
+        xs = (x / w * 0.5) * p.width
+        ys = (y / w * 0.5) * p.height
+        odd = (z + w < 0) | (w - z < 0) | ~(np.abs(xs) <= GUARD_PX) | ~(np.abs(ys) <= GUARD_PX)
+    return int(odd[p.faces].any(axis=1).sum())
+
+
 # vertex normals this close to the face normal (1 - dot) count as faceted
 FACETED_TOLERANCE = 1e-12
 
@@ -187,7 +203,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     real = 8 if p.precision == "fp64" else 4
     W, H = p.width, p.height
     if band_rows is None:
-        band_rows = max(1, min(H, (128 << 20) // (8 * W)))
+        band_rows = max(1, min(H, (128 << 20) // (16 * W)))
     two_sided = bool(p.two_sided.any()) if p.n_objects else False
     screen = p.interpolation == "screen" and mode != "flat"
     if not specialize:
@@ -215,7 +231,8 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     if mode == "flat":
         buffers["facet_colors"] = 4 * real * max(nf, 1)
     buffers["visibility"] = 8 * W * band_rows
-    buffers["counters"] = 32
+    buffers["counters"] = 64
+    buffers["clip_list"] = 4 * (clip_candidates(p) + 16)
     buffers["pieces"] = 96 * piece_capacity(nf)
     if screen:
         buffers["fan_shade"] = 12 * real * FAN_CAPACITY

@@ -85,9 +85,10 @@ class GpuScene:
             raise InputError(f"scene: {nf} triangles; at most {1 << 30} fit the visibility key")
         self.n_vertices, self.n_faces = nv, nf
 
-        # --- bands: the visibility buffer (8 bytes a pixel) stays within one storage buffer
+        # --- bands: no buffer a pass binds may pass maxStorageBufferRange
         limit = ctx.info.max_storage_buffer_range
-        rows = max(1, min(H, limit // (8 * W)))
+        # the colour buffer (16 bytes a pixel) and the visibility buffer (8) stay within one storage buffer each
+        rows = max(1, min(H, limit // (16 * W)))
         if max_band_rows:
             rows = max(1, min(rows, max_band_rows))
         self.band_rows = rows
@@ -157,6 +158,8 @@ class GpuScene:
             if name in need:
                 b[name] = self._buffer(need[name], name=name)
         b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name="counters")
+        self.clip_capacity = need["clip_list"] // 4
+        b["clip_list"] = self._buffer(need["clip_list"], name="clip_list")
         self.readback = b.pop("readback")
         self.image = None
         if self.color_image:
@@ -176,7 +179,7 @@ class GpuScene:
         vertex_binds = ["frame", "positions", "clip"]
         if p.mode == "gouraud":
             vertex_binds += ["shade_positions", "normals", "colors", "materials", "lights"]
-        facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters"]
+        facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters", "clip_list"]
         if p.mode != "flat":
             facet_binds.append("tri_shade")
         if self.screen:
@@ -194,6 +197,7 @@ class GpuScene:
         self._pass_binds = {
             "vertex": vertex_binds,
             "facet": facet_binds,
+            "clip": facet_binds,
             "setup": ["counters"],
             "raster_large": ["frame", "visibility", "pieces", "counters"],
             "shade": shade_binds,
@@ -201,11 +205,13 @@ class GpuScene:
         shaders = {
             "vertex": "passes/vertex.comp",
             "facet": "passes/facet.comp",
+            "clip": "passes/facet.comp",
             "setup": "passes/setup.comp",
             "raster_large": "passes/raster_large.comp",
             "shade": f"shade/{p.mode}.comp",
         }
-        push = {"facet": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize, "shade": L.PUSH.itemsize}
+        push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
+                "shade": L.PUSH.itemsize}
         # a variant reads only what its defines let it read
         available = set(self.buffers) | {"color_out", "pieces", "fan_shade"}
         self._pass_binds = {k: [n for n in v if n in available] for k, v in self._pass_binds.items()}
@@ -214,8 +220,9 @@ class GpuScene:
             kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
             if self.color_image and "color_out" in self._pass_binds[name]:
                 kinds[B["color_out"]] = "image"
-            cp = ComputePass(ctx, shader, bindings=kinds, defines=defines, push_size=push.get(name, 0),
-                             spec=spec if name in ("vertex", "facet", "shade") else None, name=name)
+            cp = ComputePass(ctx, shader, bindings=kinds, defines=dict(defines, CLIP_PASS=int(name == "clip")),
+                             push_size=push.get(name, 0),
+                             spec=spec if name in ("vertex", "facet", "clip", "shade") else None, name=name)
             self.passes[name] = cp
             self._owned.append(cp)
         self._bind_all()
@@ -253,7 +260,8 @@ class GpuScene:
         for band, (y0, rows) in enumerate(self.bands):
             rec = Recording(self.ctx, self.pool)
             self._owned.append(rec)
-            push = np.array([(y0, rows, self.piece_capacity, self.fan_capacity)], L.PUSH).tobytes()
+            push = np.array([(y0, rows, self.piece_capacity, self.fan_capacity, self.clip_capacity)],
+                            L.PUSH).tobytes()
             rec.begin()
             if self.color_image:
                 rec.image_for_shaders(self.image)
@@ -269,6 +277,10 @@ class GpuScene:
             rec.dispatch(P["facet"], _groups_1d(self.n_faces), push)
             rec.barrier()
             rec.mark("facet")
+            rec.dispatch(P["setup"], (1, 1, 1))
+            rec.barrier()
+            rec.dispatch_indirect(P["clip"], b["counters"], L.COUNTERS_CLIP_DISPATCH_OFFSET, push)
+            rec.barrier()
             rec.dispatch(P["setup"], (1, 1, 1))
             rec.barrier()
             rec.dispatch_indirect(P["raster_large"], b["counters"], L.COUNTERS_DISPATCH_OFFSET, push)
@@ -310,6 +322,12 @@ class GpuScene:
             pieces = int(counters["pieces_pairs"]) >> L.PAIR_BITS
             self.piece_capacity = max(self.piece_capacity, int(pieces * 1.25) + 16)
             self.fan_capacity = max(self.fan_capacity, int(counters["fan_count"] * 1.25) + 16)
+            if overflow & 4:
+                self.clip_capacity = max(self.clip_capacity, int(counters["clip_count"] * 1.25) + 16)
+                old = self.buffers.pop("clip_list")
+                self._owned.remove(old)
+                old.destroy()
+                self.buffers["clip_list"] = self._buffer(4 * self.clip_capacity, name="clip_list")
             self._sized_lists()
             self._bind_all()
             self._record()

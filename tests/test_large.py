@@ -16,8 +16,9 @@ N = 16384
 def test_16384_square_single_triangle_covers_every_pixel(renderer, tmp_path):
     """One triangle over all of a 16384 x 16384 image draws every pixel.
 
-    Rendered band by band with ``render_bands`` (1024 rows a band on lavapipe,
-    whose storage buffers hold 128 MiB), never holding the whole image.
+    Rendered band by band with ``render_bands`` (512 rows a band on lavapipe,
+    whose storage buffers hold 128 MiB: 16 bytes of colour a pixel), never
+    holding the whole image.
     Measured on the 2-core test machine (lavapipe): 41-54 s for the 16
     bands, peak memory about 1.9 GB.
     """

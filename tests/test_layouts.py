@@ -64,7 +64,7 @@ def test_push_constants_agree():
     text = spirv_text("passes/raster_large.comp")
     glsl = member_offsets(text, "Push")
     assert glsl == {name: L.PUSH.fields[name][1] for name in L.PUSH.names}
-    assert L.PUSH.itemsize == 16
+    assert L.PUSH.itemsize == 20  # five 4-byte members
 
 
 def test_counters_dispatch_offset():

@@ -1,6 +1,6 @@
 // Provides: the GPU structs shared by host and shaders; host/layouts.py
 // mirrors every one of them byte for byte (tests/test_layouts.py checks).
-//   struct FrameData, struct Piece, struct Counters, PIECE_TILE
+//   struct FrameData, struct Piece, struct Counters, PIECE_TILE, DECLARE_PUSH_CONSTANTS
 #ifndef LAYOUTS_GLSL
 #define LAYOUTS_GLSL
 
@@ -29,8 +29,20 @@ struct Counters {
     uint fan_count;         // fan-table entries used
     uint overflow;          // 1: a list ran out of room, the host grows it and renders again
     uvec4 dispatch;         // x, y, z workgroups for the large-triangle pass
+    uint clip_count;        // triangles the facet pass left to the clip pass
+    uint pad0, pad1, pad2;
+    uvec4 clip_dispatch;    // x, y, z workgroups for the clip pass
 };
 
 const int PIECE_TILE = 16;
+
+// Push constants of the facet, clip, raster_large and shade passes (per band).
+#define DECLARE_PUSH_CONSTANTS layout(push_constant) uniform Push { \
+    int band_y0;          /* first image row of the band */ \
+    int band_rows;        /* rows in the band */ \
+    uint piece_capacity;  /* room in the piece list */ \
+    uint fan_capacity;    /* room in the fan table */ \
+    uint clip_capacity;   /* room in the clip list */ \
+} pc
 
 #endif

@@ -42,12 +42,17 @@ layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positi
 layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[]; };
 #endif
 
-layout(push_constant) uniform Push {
-    int band_y0;
-    int band_rows;
-    uint piece_capacity;
-    uint fan_capacity;
-} pc;
+layout(std430, binding = 17) buffer ClipList { uint clip_list[]; };
+
+DECLARE_PUSH_CONSTANTS;
+
+#if !CLIP_PASS
+void append_to_clip_list(uint t) {
+    uint slot = atomicAdd(counters.clip_count, 1u);
+    if (slot < pc.clip_capacity) clip_list[slot] = t;
+    else atomicOr(counters.overflow, 4u);
+}
+#endif
 
 // Bounding boxes up to this many pixels on a side are rasterized by the
 // facet lane itself (at most SMALL*SMALL iterations, far below lavapipe's
@@ -161,6 +166,7 @@ void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
     pieces[index] = piece;
 }
 
+#if CLIP_PASS
 void emit_fan_triangle(dvec3 s0, dvec3 s1, dvec3 s2, uint key, dvec2 size) {
     if (!(beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size))) {
         emit_piece(s0, s1, s2, key);
@@ -173,6 +179,7 @@ void emit_fan_triangle(dvec3 s0, dvec3 s1, dvec3 s2, uint key, dvec2 size) {
         emit_piece(q[0], q[j], q[j + 1], key);
     }
 }
+#endif
 
 bool outside_one_plane(dvec4 c0, dvec4 c1, dvec4 c2) {
     return (c0.x < -c0.w && c1.x < -c1.w && c2.x < -c2.w) || (c0.x > c0.w && c1.x > c1.w && c2.x > c2.w)
@@ -221,12 +228,20 @@ bool inside_near_far(dvec4 c) {
 }
 
 void main() {
-    uint t = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    uint id = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+#if CLIP_PASS
+    if (id >= min(counters.clip_count, pc.clip_capacity)) return;
+    uint t = clip_list[id];
+#else
+    uint t = id;
     if (t >= uint(frame.size.z)) return;
+#endif
     uvec4 f = faces[t];
-    tri_flags[t] = 0u;
     dvec4 c0 = clip[f.x], c1 = clip[f.y], c2 = clip[f.z];
+#if !CLIP_PASS
+    tri_flags[t] = 0u;
     if (outside_one_plane(c0, c1, c2)) return;
+#endif
     // homogeneous orientation: valid even with vertices behind the eye
     double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
     if (det == 0.0lf) return;
@@ -234,21 +249,30 @@ void main() {
     if (back && (f.w >> 31) == 0u) return;
     dvec2 size = dvec2(frame.size.xy);
 
-    if (inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2)) {
-        // the common case, without the clipper's arrays (lavapipe keeps
-        // dynamically indexed local arrays in memory, lane by lane)
-        dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
-        dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
-#if NEED_WEIGHTS && SCREEN_INTERPOLATION
-        write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false);
-#elif NEED_WEIGHTS
-        write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
-#endif
-        finish_triangle(t, f, back, 0u);
-        emit_fan_triangle(s0, s1, s2, t << 2, size);
+#if !CLIP_PASS
+    // The common case, in this pass. A triangle that crosses the near or far
+    // plane or leaves the guard band goes to the clip list instead: the
+    // clipper's local arrays, merely present in a shader, cost lavapipe more
+    // than the whole rest of this pass (measured: 150 ms against 65 ms for
+    // 80k triangles at 1024^2), so they live in a variant of their own.
+    if (!(inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2))) {
+        append_to_clip_list(t);
         return;
     }
-
+    dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
+    if (beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size)) {
+        append_to_clip_list(t);
+        return;
+    }
+    dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
+#if NEED_WEIGHTS && SCREEN_INTERPOLATION
+    write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false);
+#elif NEED_WEIGHTS
+    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
+#endif
+    finish_triangle(t, f, back, 0u);
+    emit_piece(s0, s1, s2, t << 2);
+#else
     dvec4 P[5];
     dvec3 B[5];
     int n = clip_near_far(c0, c1, c2, P, B);
@@ -284,4 +308,5 @@ void main() {
         if (k + 2 >= n) break;
         emit_fan_triangle(S[0], S[k + 1], S[k + 2], (t << 2) | uint(k), size);
     }
+#endif
 }

@@ -15,12 +15,7 @@ layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
 layout(std430, binding = 14) readonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) readonly buffer CountersBlock { Counters counters; };
 
-layout(push_constant) uniform Push {
-    int band_y0;
-    int band_rows;
-    uint piece_capacity;
-    uint fan_capacity;
-} pc;
+DECLARE_PUSH_CONSTANTS;
 
 shared Piece s_piece;
 shared uint s_tile;

@@ -1,7 +1,8 @@
 #version 460
-// Turns the piece list's pair count into the indirect dispatch of
-// raster_large.comp: one workgroup per (piece, tile) pair, in rows of at
-// most 65,535 (maxComputeWorkGroupCount per dimension).
+// Turns the append counters into indirect dispatches: the clip pass gets
+// one 64-lane workgroup per 64 listed triangles, raster_large one
+// workgroup per (piece, tile) pair; both in rows of at most 65,535
+// (maxComputeWorkGroupCount per dimension).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "layouts.glsl"
@@ -11,7 +12,11 @@ layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
 
 const uint ROW = 65535u;
 
+uvec4 grid(uint groups) {
+    return uvec4(min(groups, ROW), (groups + ROW - 1u) / ROW, 1u, 0u);
+}
+
 void main() {
-    uint pairs = uint(counters.pieces_pairs & 0xFFFFFFFFFFul);
-    counters.dispatch = uvec4(min(pairs, ROW), (pairs + ROW - 1u) / ROW, 1u, 0u);
+    counters.dispatch = grid(uint(counters.pieces_pairs & 0xFFFFFFFFFFul));
+    counters.clip_dispatch = grid((counters.clip_count + 63u) / 64u);
 }

@@ -25,12 +25,7 @@ layout(binding = 16, rgba32f) uniform writeonly image2D color_out;
 layout(std430, binding = 16) writeonly buffer ColorOut { vec4 color_out[]; };
 #endif
 
-layout(push_constant) uniform Push {
-    int band_y0;
-    int band_rows;
-    uint piece_capacity;
-    uint fan_capacity;
-} pc;
+DECLARE_PUSH_CONSTANTS;
 
 bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
     uint64_t k = vis[uint(pb.y) * uint(frame.size.x) + uint(pb.x)];
