@@ -47,7 +47,7 @@ PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<
                  ("clip_capacity", "<u4")])
 
 PAIR_BITS = 40  # Counters.pieces_pairs = (pieces << 40) | pairs
-PIECE_TILE = 16
+PIECE_TILE = 8
 
 # descriptor bindings, shared by every shader
 BINDINGS = {

@@ -15,7 +15,7 @@ struct FrameData {
 };
 
 // A triangle (or piece of one) too large to rasterize in the facet pass,
-// waiting for one workgroup per PIECE_TILE x PIECE_TILE screen tile.
+// waiting for one raster_large lane per PIECE_TILE x PIECE_TILE block.
 struct Piece {
     dvec4 z;     // depth of the three vertices (w unused)
     ivec4 a;     // snapped x0, y0, x1, y1 (1/256 px)
@@ -28,13 +28,13 @@ struct Counters {
     uint64_t pieces_pairs;  // (pieces << 40) | tile pairs, bumped by one atomicAdd
     uint fan_count;         // fan-table entries used
     uint overflow;          // 1: a list ran out of room, the host grows it and renders again
-    uvec4 dispatch;         // x, y, z workgroups for the large-triangle pass
+    uvec4 dispatch;         // x, y, z workgroups (of 64 lanes, one per pair) for the large-triangle pass
     uint clip_count;        // triangles the facet pass left to the clip pass
     uint pad0, pad1, pad2;
     uvec4 clip_dispatch;    // x, y, z workgroups for the clip pass
 };
 
-const int PIECE_TILE = 16;
+const int PIECE_TILE = 8;
 
 // Push constants of the facet, clip, raster_large and shade passes (per band).
 #define DECLARE_PUSH_CONSTANTS layout(push_constant) uniform Push { \

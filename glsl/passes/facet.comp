@@ -153,8 +153,9 @@ void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
         }
         return;
     }
-    int tx0 = box.x >> 4, ty0 = (box.y - pc.band_y0) >> 4;
-    uint tiles_x = uint((box.z >> 4) - tx0 + 1), tiles_y = uint(((box.w - pc.band_y0) >> 4) - ty0 + 1);
+    // PIECE_TILE = 8: one raster_large lane per 8 x 8 block of the box
+    int tx0 = box.x >> 3, ty0 = (box.y - pc.band_y0) >> 3;
+    uint tiles_x = uint((box.z >> 3) - tx0 + 1), tiles_y = uint(((box.w - pc.band_y0) >> 3) - ty0 + 1);
     uint64_t old = atomicAdd(counters.pieces_pairs, (uint64_t(1) << 40) + uint64_t(tiles_x * tiles_y));
     uint index = uint(old >> 40);
     if (index >= pc.piece_capacity) { atomicOr(counters.overflow, 1u); return; }

@@ -1,7 +1,7 @@
 #version 460
 // Turns the append counters into indirect dispatches: the clip pass gets
-// one 64-lane workgroup per 64 listed triangles, raster_large one
-// workgroup per (piece, tile) pair; both in rows of at most 65,535
+// one 64-lane workgroup per 64 listed triangles, raster_large one lane per
+// (piece, block) pair in 64-lane workgroups; both in rows of at most 65,535
 // (maxComputeWorkGroupCount per dimension).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -17,6 +17,6 @@ uvec4 grid(uint groups) {
 }
 
 void main() {
-    counters.dispatch = grid(uint(counters.pieces_pairs & 0xFFFFFFFFFFul));
+    counters.dispatch = grid((uint(counters.pieces_pairs & 0xFFFFFFFFFFul) + 63u) / 64u);
     counters.clip_dispatch = grid((counters.clip_count + 63u) / 64u);
 }
