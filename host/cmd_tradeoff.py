@@ -207,6 +207,7 @@ class Sweep:
             "vertices": int(getattr(gs, "n_vertices", 0)),
             "facets": int(getattr(gs, "n_faces", 0)),
             "gpu_ms": float(np.median([r.gpu_ms for r in runs])),
+            "gpu_ms_min": float(min(r.gpu_ms for r in runs)),  # the least disturbed frame, on a shared machine
             "passes_ms": passes,
             "wall_ms": float(np.median([r.wall_ms for r in runs])),
             "shading": metrics.shading_error(color, t.color, both),
@@ -283,7 +284,7 @@ def add_parser(subparsers):
     p = subparsers.add_parser("tradeoff", help="measure the speed / accuracy trade of the shading modes")
     p.add_argument("--quick", action="store_true", help="a tiny sweep (seconds), for CI")
     p.add_argument("-o", "--output", default="docs", help="directory for tradeoff.json, .md and the pictures (default: docs)")
-    p.add_argument("--frames", type=int, help="timed frames per configuration (default 5, --quick 2)")
+    p.add_argument("--frames", type=int, help="timed frames per configuration (default 9, --quick 2)")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
     return p
@@ -318,7 +319,7 @@ def run(args) -> int:
     pictures = ("compare_sphere.png",) if args.quick else ("compare_sphere.png", "compare_vertex.png",
                                                             "compare_point_near.png", "compare_torus.png")
     paths = {name: check_output(str(out_dir / name), "-o", args.force) for name in OUTPUTS + pictures}
-    frames = args.frames or (2 if args.quick else 5)
+    frames = args.frames or (2 if args.quick else 9)
     if frames < 1:
         raise InputError(f"--frames: must be >= 1, got {frames}")
     t0 = time.perf_counter()
@@ -541,7 +542,9 @@ def report(data, pictures) -> str:
              "`tradeoff.json`, and every sentence below is computed from it.", "",
              f"Machine: {meta['machine']}.", f"Device: {meta['device']}, driver {meta['driver']}.",
              f"{len(res)} configurations, {meta['frames']} timed frames each after a warm-up frame (medians), "
-             f"{meta['sweep_seconds']:.0f} s in all.", "",
+             f"{meta['sweep_seconds']:.0f} s in all. Times are medians over frames on a CPU device shared with "
+             "other work, so single timings can be off by a factor of a few; `gpu_ms_min` in the JSON is each "
+             "configuration's least disturbed frame.", "",
              f"Rasterization path `scanline`: {meta['raster_scanline']}.", "",
              "## Conclusions", ""]
     lines += [f"- {c}" for c in conclusions(data)]
