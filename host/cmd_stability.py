@@ -49,14 +49,16 @@ def table(results) -> list[str]:
     return lines
 
 
-def worst(results) -> list[str]:
-    from .extremes import MODES, PRECISIONS
+def worst(results, ordinary=False) -> list[str]:
+    """Worst max error per precision and mode; ``ordinary``: only cases held to the ordinary bound."""
+    from .extremes import BOUNDS, MODES, PRECISIONS
 
     lines = ["| precision | " + " | ".join(MODES) + " |", "|---|" + "---|" * len(MODES)]
     for p in PRECISIONS:
         cells = []
         for m in MODES:
-            rs = [r for r in results if r.precision == p and r.mode == m and not r.error]
+            rs = [r for r in results if r.precision == p and r.mode == m and not r.error
+                  and (not ordinary or r.bound == BOUNDS[p])]
             w = max(rs, key=lambda r: r.max_error, default=None)
             cells.append(f"{_fmt(w.max_error)} ({w.case})" if w else "-")
         lines.append(f"| {p} | " + " | ".join(cells) + " |")
@@ -75,6 +77,8 @@ def run(args) -> int:
     results, refs = [], {}
     with Renderer(device=args.device) as r:
         info = r.ctx.info
+        depth = [] if args.quick or args.case else [
+            (n, f, *X.depth_separation(r, n, f)) for n, f in ((1e-3, 1e3), (1e-2, 1e4), (0.1, 100.0))]
         for c in cases:
             for m in c.modes:
                 for p in c.precisions:
@@ -88,13 +92,13 @@ def run(args) -> int:
     bad = [r for r in results if not r.ok]
     out = args.output or (None if args.quick or args.case else str(DOC))
     if out:
-        Path(out).write_text(_document(results, info, size))
+        Path(out).write_text(_document(results, info, size, depth))
     if not args.json:
         print(f"{len(results)} runs, {len(bad)} failed" + (f"; wrote {out}" if out else ""), file=sys.stderr)
     return 1 if bad else 0
 
 
-def _document(results, info, size) -> str:
+def _document(results, info, size, depth=()) -> str:
     import datetime
     import os
     import platform
@@ -144,7 +148,27 @@ def _document(results, info, size) -> str:
         "",
         "## Worst error per mode and precision",
         "",
+        "Over the cases held to the ordinary bound:",
+        "",
+        *worst(results, ordinary=True),
+        "",
+        "Over every case (the discontinuities and unrepresentable fp16 cases above included):",
+        "",
         *worst(results),
+        "",
+        "## Depth: the smallest separation that orders two parallel surfaces",
+        "",
+        "Visibility compares float32 depth z/w in [0, 1] (rasterization.md 7), whatever the shading",
+        "precision. `extremes.depth_separation` renders 8 pairs of quads parallel to the image",
+        "plane at z in [1, 2), the farther one first in file order (a tie shows the farther), and",
+        "halves their relative separation until some pixel shows the farther quad. The estimate is",
+        "one float32 ulp of depth near 1 (2^-24) over the depth slope n f / ((f - n) z^2), relative",
+        "to z, at z = 1; the measurement includes z up to 1.875, so it may be up to ~2x the estimate.",
+        "Coincident surfaces (separation 0) always show the lower index (the `coincident` case).",
+        "",
+        "| near | far | near/far | smallest separation (relative) | estimate at z = 1 |",
+        "|---|---|---|---|---|",
+        *[f"| {n:g} | {f:g} | {n / f:g} | {s:.3g} | {a:.3g} |" for n, f, s, a in depth],
         "",
         "## All runs",
         "",
