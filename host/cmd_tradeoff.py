@@ -501,9 +501,14 @@ def conclusions(data) -> list[str]:
                 bits.append(f"{LABEL[m]} {e['fp16']:.2e} / {e['fp32']:.2e} / {e['fp64']:.2e}")
         if bits:
             g = _one(prec, mode="phong", level=lv, precision="fp32")
-            out.append(f"Precision only matters far below the tessellation error: against the float64 reference of the "
-                       f"same {g['facets']}-facet mesh the RMSE of fp16 / fp32 / fp64 is " + "; ".join(bits)
-                       + f", while the same Phong image is {_rmse(g):.2e} from the truth.")
+            h = _one(prec, mode="phong", level=lv, precision="fp16")
+            tess_err = _rmse(g)
+            p16 = h["vs_reference"]["rmse"]
+            verdict = (f"fp16 alone ({p16:.2e}) is {p16 / tess_err:.1f} times the tessellation error there, "
+                       f"fp32 {g['vs_reference']['rmse'] / tess_err:.1e} times")
+            out.append(f"Against the float64 reference of the same {g['facets']}-facet mesh the RMSE of fp16 / fp32 / "
+                       f"fp64 is " + "; ".join(bits) + f"; the fp32 Phong image is {tess_err:.2e} from the truth, "
+                       f"so {verdict}.")
 
     # Mach bands
     for lv in (2, 3):
