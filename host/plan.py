@@ -37,7 +37,7 @@ def piece_capacity(n_faces: int) -> int:
     return max(256, min(n_faces, 4096))
 
 
-GUARD_PX = 4194304.0  # glsl/include/geometry.glsl: the guard band's half-width, pixels
+GUARD_PX = 2097152.0  # glsl/include/geometry.glsl: the guard band's half-width, pixels
 
 
 def clip_candidates(p: Prepared) -> int:

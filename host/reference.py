@@ -25,7 +25,7 @@ from .prepared import Prepared
 __all__ = ["ReferenceImage", "render", "lighting", "srgb_encode"]
 
 SUBPIXEL = 256  # fixed-point steps per pixel (8 bits, rasterization.md §6)
-GUARD = 2**22  # guard band half-size in pixels around the image centre (§5)
+GUARD = 2**21  # guard band half-size in pixels around the image centre (§5)
 # Candidate pixels tested at once. A candidate costs ~100 bytes of temporaries,
 # so this keeps a chunk near 400 MB; big triangles are split into row ranges.
 CHUNK = 1 << 22

@@ -163,8 +163,6 @@ NOT_SHOWN = {
     "DEPTH_CLAMP": "no scene found yet whose snapped depth leaves [0, 1]; the clamp stays as a safety net",
     "INTENSITY_SATURATE": "lavapipe's clamp() turns the Inf * 0 = NaN channel into 0, which is the true value here",
     "SPECULAR_BASE_CAP": "R.V did not round above 1 where pow(R.V, 65504) would overflow fp16 in this case",
-    "GUARD_BAND": "renderer bug: a triangle ~2e8 px across (beyond the guard band) draws nothing on the GPU, "
-                  "the reference covers every pixel",
 }
 
 
