@@ -21,7 +21,7 @@ import report  # noqa: E402
 from polyshade import Camera, Image, Light, Material, Object, Renderer, Scene  # noqa: E402
 from polyshade.prepare import prepare  # noqa: E402
 
-PASSES = ["clear", "vertex", "facet", "raster", "shade", "copy"]
+PASSES = ["clear", "vertex", "facet", "raster", "shade"]  # raster includes the clip pass
 
 
 def sphere_scene(subdivisions: int, size: int) -> Scene:
