@@ -120,7 +120,10 @@ def prepare(scene: Scene) -> Prepared:
             world = v @ m.T + t
             world_normals = unit_rows(n @ normal_matrix.T)
         if not (np.isfinite(world).all() and np.isfinite(world_normals).all()):
-            raise InputError(f"{where}: the transform (scale, rotate, translate) gives non-finite positions")
+            bad = ~(np.isfinite(world).all(axis=1) & np.isfinite(world_normals).all(axis=1))
+            i = int(np.argmax(bad))
+            raise InputError(f"{where}: vertex {i} {tuple(float(x) for x in v[i])}: the transform "
+                             f"(scale, rotate, translate) makes it non-finite in world space")
 
         keep = np.nonzero(np.any(facet_cross(v, f) != 0.0, axis=1))[0]
         kept = f[keep]

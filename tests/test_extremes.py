@@ -175,12 +175,14 @@ def test_overflowing_transform_is_an_error_naming_the_object(tmp_path):
     assert "object[0]" in proc.stderr and "Traceback" not in proc.stderr
 
 
-@pytest.mark.xfail(strict=True, reason="prepare() names the object but not the vertex whose transform overflows")
 def test_overflowing_transform_names_the_vertex(tmp_path):
     (tmp_path / "s.toml").write_text('[[object]]\nprimitive = "box"\nscale = 1e308\ntranslate = [1.5e308, 0, 0]\n')
     proc = subprocess.run([sys.executable, "-m", "polyshade", "render", str(tmp_path / "s.toml"),
                            "-o", str(tmp_path / "o.png")], capture_output=True, text=True)
-    assert "vertex" in proc.stderr
+    assert proc.returncode == 2
+    # trimesh's unit box starts at corner (-0.5, -0.5, -0.5): x = -0.5e308 + 1.5e308 is finite, but
+    # a corner at x = +0.5 gives 0.5e308 + 1.5e308 = 2e308 = Inf; the message names one such vertex
+    assert "object[0]" in proc.stderr and "vertex" in proc.stderr and "Traceback" not in proc.stderr
 
 
 def _one_triangle(w, h):
