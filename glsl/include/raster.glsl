@@ -4,6 +4,7 @@
 //   int64_t edge_bias(ivec2 a, ivec2 b)         0 on a top-left edge, -1 otherwise
 //   ivec2 pixel_centre(int x, int y)
 //   float interpolate_depth(int64_t w0, int64_t w1, int64_t w2, int64_t area, dvec3 z)
+//   float depth_for_key(double d)               the float32 depth, clamped to [0, 1]
 //   uint64_t visibility_key(float depth, uint key)
 //   const uint64_t VIS_EMPTY
 #ifndef RASTER_GLSL
@@ -35,13 +36,17 @@ ivec2 pixel_centre(int x, int y) {
     return ivec2(x * 256 + 128, y * 256 + 128);
 }
 
-float interpolate_depth(int64_t w0, int64_t w1, int64_t w2, int64_t area, dvec3 z) {
-    double d = (double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area);
+// The float32 depth the visibility key holds, from the interpolated double.
+float depth_for_key(double d) {
 #if GUARD_DEPTH_CLAMP
     return float(clamp(d, 0.0lf, 1.0lf));
 #else
     return float(d);
 #endif
+}
+
+float interpolate_depth(int64_t w0, int64_t w1, int64_t w2, int64_t area, dvec3 z) {
+    return depth_for_key((double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area));
 }
 
 // Depth in the high word (non-negative floats order like their bits), the

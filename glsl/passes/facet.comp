@@ -123,7 +123,7 @@ void raster_small_int32(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint k
         for (int x = box.x; x <= box.z; ++x) {
             if (w0 + bias0 >= 0 && w1 + bias1 >= 0 && w2 + bias2 >= 0) {
                 double d = (double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area);
-                uint64_t k = visibility_key(float(clamp(d, 0.0lf, 1.0lf)), key);
+                uint64_t k = visibility_key(depth_for_key(d), key);
                 uint idx = row + uint(x);
                 if (vis[idx] > k) atomicMin(vis[idx], k);
             }

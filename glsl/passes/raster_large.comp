@@ -70,7 +70,7 @@ void main() {
             if (i >= cols) break;
             if (w0 >= 0l && w1 >= 0l && w2 >= 0l) {
                 double d = z00 + double(i) * dzdx + double(j) * dzdy;
-                uint64_t k = visibility_key(float(clamp(d, 0.0lf, 1.0lf)), key);
+                uint64_t k = visibility_key(depth_for_key(d), key);
                 uint idx = base + uint(i);
                 if (vis[idx] > k) atomicMin(vis[idx], k);
             }

@@ -1,0 +1,31 @@
+#version 460
+// Evaluates guarded shader functions on inputs from a buffer and stores
+// their raw results (no clamp to [0, 1] on the way out), so a test can show
+// what a guard prevents where no whole scene makes the failure visible.
+//   in[i] = (a, b, c, d), out[i] = the PROBE function of them (xyzw)
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#include "real.glsl"
+#include "guards.glsl"
+#include "lighting.glsl"
+#include "raster.glsl"
+
+layout(local_size_x = 1) in;
+layout(std430, binding = 0) readonly buffer In { vec4 inputs[]; };
+layout(std430, binding = 1) writeonly buffer Out { vec4 outputs[]; };
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    vec4 a = inputs[i];
+#if PROBE == 1
+    // attenuated(I = 1, (c, l, q) = (a.x, a.y, a.z), d = a.w)
+    outputs[i] = vec4(vec3(attenuated(R3(1), real3(a.xyz), real(a.w))), 0.0);
+#elif PROBE == 2
+    // specular_power(x = a.x, n = a.y)
+    outputs[i] = vec4(float(specular_power(real(a.x), real(a.y))), 0.0, 0.0, 0.0);
+#else
+    // depth_for_key(a.x in double): its float bits as a visibility key sorts them
+    float d = depth_for_key(double(a.x) + double(a.y));
+    outputs[i] = vec4(d, uintBitsToFloat(floatBitsToUint(d) >> 31), 0.0, 0.0);
+#endif
+}
