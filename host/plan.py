@@ -252,6 +252,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         "DIFFUSE": int(terms["diffuse"] or not specialize),
         "SPECULAR": int(terms["specular"] or not specialize),
         "ORTHOGRAPHIC": (1 if constant_view else 0) if specialize else -1,
+        "UNIFORM_MATERIAL": int(bool(uniform) and specialize),
     }
     spec = {"N_DIR": n_dir, "N_POINT": n_point} if specialize else {}
     return Plan(

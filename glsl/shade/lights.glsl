@@ -48,15 +48,26 @@ real3 view_vector(real3 minus_P) {
 #endif
 }
 
+// UNIFORM_MATERIAL: every object has the same material (the plan knows),
+// so every lane reads row 0, one load for all instead of a gather per lane
+#ifndef UNIFORM_MATERIAL
+#define UNIFORM_MATERIAL 0
+#endif
+#if UNIFORM_MATERIAL
+#define MATERIAL_ROW(object) 0u
+#else
+#define MATERIAL_ROW(object) (3u * (object))
+#endif
+
 real3 ambient_term(uint object, real3 ambient) {
-    sreal4 m0 = materials[3 * object];
+    sreal4 m0 = materials[MATERIAL_ROW(object)];
     return TO_REAL(m0.w) * ambient * TO_REAL3(m0.xyz);
 }
 
 #if LIT
 real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient) {
-    sreal4 m1 = materials[3 * object + 1], m2 = materials[3 * object + 2];
-    real3 Cd = TO_REAL3(materials[3 * object].xyz), Cs = TO_REAL3(m1.xyz);
+    sreal4 m1 = materials[MATERIAL_ROW(object) + 1u], m2 = materials[MATERIAL_ROW(object) + 2u];
+    real3 Cd = TO_REAL3(materials[MATERIAL_ROW(object)].xyz), Cs = TO_REAL3(m1.xyz);
     real kd = TO_REAL(m1.w), ks = TO_REAL(m2.x), n = TO_REAL(m2.y);
     real3 c = ambient_term(object, ambient);
     for (int i = 0; i < N_DIR; ++i) {
