@@ -76,3 +76,20 @@ def test_missing_vulkan_driver_is_one_line_exit_3(tmp_path):
     assert r.returncode == 3, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "mesa-vulkan-drivers" in lines[0]
+
+
+def test_pipeline_cache_is_saved_and_reloaded(tmp_path):
+    # in a subprocess: the cache directory is read when the Context opens
+    code = (
+        "import polyshade\n"
+        "from polyshade.demo import demo_scene\n"
+        "with polyshade.Renderer() as r:\n"
+        "    r.render(demo_scene(), width=32, height=32)\n"
+    )
+    env = dict(os.environ, POLYSHADE_CACHE_DIR=str(tmp_path / "cache"))
+    for _ in range(2):
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+        assert r.returncode == 0, r.stderr
+    saved = list((tmp_path / "cache").glob("pipelines-*.bin"))
+    assert len(saved) == 1 and saved[0].stat().st_size > 32  # a header and pipelines, not an empty file
+    assert any((tmp_path / "cache" / "spirv").glob("*.spv"))
