@@ -126,6 +126,11 @@ class Context:
     """
 
     def __init__(self, device: str | None = None, validation: bool | None = None):
+        # Mesa's own shader cache goes beside polyshade's SPIR-V cache (it is
+        # read when the driver loads, so before the instance exists)
+        from .shaders import cache_dir
+
+        os.environ.setdefault("MESA_SHADER_CACHE_DIR", str(cache_dir() / "mesa"))
         self.vk = vk = _vk()
         self._closed = False
         self.messages: list[str] = []

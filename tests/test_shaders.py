@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from polyshade import shaders
@@ -91,5 +92,10 @@ def test_pipeline_cache_is_saved_and_reloaded(tmp_path):
         r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
         assert r.returncode == 0, r.stderr
     saved = list((tmp_path / "cache").glob("pipelines-*.bin"))
-    assert len(saved) == 1 and saved[0].stat().st_size > 32  # a header and pipelines, not an empty file
+    assert len(saved) == 1
+    # VkPipelineCacheHeaderVersionOne: header size 32, version 1, vendor, device, UUID
+    # (lavapipe keeps no pipelines in it: its compiled code lives in Mesa's own
+    # shader cache, which polyshade also points into its cache directory)
+    header = np.frombuffer(saved[0].read_bytes()[:8], dtype="<u4")
+    assert saved[0].stat().st_size >= 32 and list(header) == [32, 1]
     assert any((tmp_path / "cache" / "spirv").glob("*.spv"))
