@@ -62,3 +62,17 @@ def test_a_missing_barrier_is_reported():
     proc = _run(MISSING_BARRIER)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "SYNC-HAZARD-WRITE-AFTER-WRITE" in proc.stdout, proc.stdout[-3000:]
+
+
+def test_reference_comparisons_are_clean_under_sync_validation(tmp_path):
+    """The suite's own image comparisons (every mode and interpolation on 13
+    scenes, with clipping, culling, mirrors, several objects) run again, in a
+    pytest of their own, with synchronization validation on: a hazard fails
+    a render there, so the inner run would fail."""
+    env = dict(os.environ, POLYSHADE_VALIDATION="sync")
+    here = os.path.dirname(os.path.abspath(__file__))
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           os.path.join(here, "test_render_vs_reference.py"), os.path.join(here, "test_raster_rules.py")],
+                          capture_output=True, text=True, env=env, timeout=900, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-3000:]
+    assert " passed" in proc.stdout and "failed" not in proc.stdout.splitlines()[-1]
