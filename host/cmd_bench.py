@@ -181,18 +181,23 @@ def _maxrss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kilobytes
 
 
-def measure(renderer, preps: dict, clock, frames: int, warmup: int) -> dict:
+def measure(renderers, preps: dict, clock, frames: int, warmup: int) -> dict:
     """Medians per backend of ``preps`` ({backend: Prepared}); the backends' frames alternate,
-    so that a change in the machine's speed hits both alike."""
+    so that a change in the machine's speed hits both alike. ``renderers``: one Renderer
+    per backend ({backend: Renderer}): once lavapipe has drawn with a graphics pipeline in
+    a context, its compute timestamps in that context land one dispatch late (the totals
+    stay right, the per-pass split does not), so each backend keeps a context of its own."""
+    if not isinstance(renderers, dict):
+        renderers = {b: renderers for b in preps}
     for _ in range(warmup):
-        for prep in preps.values():
-            renderer.render(prep)
+        for backend, prep in preps.items():
+            renderers[backend].render(prep)
     samples = {b: {"gpu": [], "wall": [], "readback": [], "passes": {}} for b in preps}
     for _ in range(frames):
         for backend, prep in preps.items():
             s = samples[backend]
             clock.ms = 0.0
-            f = renderer.render(prep)
+            f = renderers[backend].render(prep)
             s["gpu"].append(f.gpu_ms)
             s["wall"].append(f.wall_ms)
             s["readback"].append(f.wall_ms - clock.ms)
@@ -204,7 +209,7 @@ def measure(renderer, preps: dict, clock, frames: int, warmup: int) -> dict:
         out[backend] = {
             "gpu": med(s["gpu"]), "wall": med(s["wall"]), "host": med(w - g for w, g in zip(s["wall"], s["gpu"])),
             "readback": med(s["readback"]), "passes": {k: med(v) for k, v in s["passes"].items()},
-            "buffers_mb": _scene_bytes(renderer, preps[backend]) / 2**20, "maxrss_mb": _maxrss_mb(),
+            "buffers_mb": _scene_bytes(renderers[backend], preps[backend]) / 2**20, "maxrss_mb": _maxrss_mb(),
         }
     return out
 
@@ -388,8 +393,9 @@ def run(args) -> int:
     t_start = time.perf_counter()
     try:
         # the two backends' scenes of the row being measured, no more: memory stays that of the row
-        with Renderer(device=args.device, keep_scenes=2) as r:
+        with Renderer(device=args.device, keep_scenes=1) as r, Renderer(device=args.device, keep_scenes=1) as rg:
             info = r.ctx.info
+            renderers = {"compute": r, "graphics": rg}
             for name in s.scenes:
                 base = prepare(bench_scene(name, s.data, s.quick))  # projection depends on the aspect only
                 tris = len(base.faces)
@@ -399,7 +405,7 @@ def run(args) -> int:
                     for mode in s.modes:
                         preps = {b: dataclasses.replace(base, width=size, height=size, mode=mode, backend=b)
                                  for b in BACKENDS}
-                        for backend, m in measure(r, preps, clock, s.frames, s.warmup).items():
+                        for backend, m in measure(renderers, preps, clock, s.frames, s.warmup).items():
                             m.update(scene=name, triangles=tris, size=size, mode=mode, backend=backend)
                             results.append(m)
                             print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, wall {m['wall']:.2f} ms"

@@ -305,8 +305,13 @@ class GpuScene:
 
     # -- running -------------------------------------------------------------
 
-    def run_band(self, band: int):
-        """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms)."""
+    def run_band(self, band: int, rgba_out=None, keys_out=None):
+        """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms).
+
+        With ``rgba_out`` (rows, W, 4) float32 and ``keys_out`` (rows, W) uint64
+        the mapped buffers are copied straight into them (one copy, no
+        intermediate array) and views of them are returned.
+        """
         y0, rows = self.bands[band]
         W = self.prep.width
         for _attempt in range(8):
@@ -337,17 +342,23 @@ class GpuScene:
             raise DeviceError("piece list kept overflowing")
         ms = rec.timings()
         # one copy of the mapped buffer; the (rows, W, 3) colours are a view of it
-        color = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4).copy()[:, :, :3]
-        keys = self.buffers["visibility"].array(np.uint64, rows * W).reshape(rows, W).copy()
-        return y0, color, keys, ms
+        rgba = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)
+        vis = self.buffers["visibility"].array(np.uint64, rows * W).reshape(rows, W)
+        if rgba_out is None:
+            rgba_out, keys_out = rgba.copy(), vis.copy()
+        else:
+            np.copyto(rgba_out, rgba)
+            np.copyto(keys_out, vis)
+        return y0, rgba_out[:, :, :3], keys_out, ms
 
     def triangle_ids(self, keys: np.ndarray) -> np.ndarray:
         """Global face id per pixel from visibility keys; -1 for background."""
-        out = np.full(keys.shape, -1, np.int64)
-        hit = keys != np.uint64(0xFFFFFFFFFFFFFFFF)
-        local = ((keys[hit] & np.uint64(0xFFFFFFFF)) >> np.uint64(2)).astype(np.int64)
-        out[hit] = self.face_ids[local]
-        return out
+        # the empty key's triangle field (0x3FFFFFFF) is past every real
+        # triangle: clipped to one past the last, it finds the -1 appended there
+        table = np.append(self.face_ids, -1)
+        local = ((keys & np.uint64(0xFFFFFFFF)) >> np.uint64(2)).astype(np.int64)
+        np.minimum(local, len(self.face_ids), out=local)
+        return table[local]
 
     def destroy(self):
         for obj in reversed(self._owned):
@@ -464,17 +475,21 @@ class Renderer:
             self.ctx.check_validation()
             return Frame(color=color, keys=keys, to_ids=gs.triangle_ids, srgb=gs.prep.srgb, timings=timings,
                          wall_ms=1e3 * (time.perf_counter() - t0))
-        else:
-            color = np.empty((H, W, 3), np.float32)
-            vis = np.empty((H, W), np.int64)
-            for band in range(len(gs.bands)):
-                y0, c, k, ms = gs.run_band(band)
-                color[y0 : y0 + len(c)] = c
-                vis[y0 : y0 + len(c)] = gs.triangle_ids(k)
-                for name, t in ms.items():
-                    timings[name] = timings.get(name, 0.0) + t
+        # bands: each copied once, straight into the whole image; the
+        # visibility is made from the keys only if asked for
+        rgba = np.empty((H, W, 4), np.float32)
+        keys = np.empty((H, W), np.uint64)
+        for band, (y0, rows) in enumerate(gs.bands):
+            if isinstance(gs, GpuScene):
+                _, _, _, ms = gs.run_band(band, rgba[y0 : y0 + rows], keys[y0 : y0 + rows])
+            else:
+                _, c, k, ms = gs.run_band(band)
+                rgba[y0 : y0 + rows, :, :3] = c
+                keys[y0 : y0 + rows] = k
+            for name, t in ms.items():
+                timings[name] = timings.get(name, 0.0) + t
         self.ctx.check_validation()
-        return Frame(color=color, visibility=vis, srgb=gs.prep.srgb, timings=timings,
+        return Frame(color=rgba[:, :, :3], keys=keys, to_ids=gs.triangle_ids, srgb=gs.prep.srgb, timings=timings,
                      wall_ms=1e3 * (time.perf_counter() - t0), bands=len(gs.bands))
 
     def close(self):

@@ -57,7 +57,10 @@ void append_to_clip_list(uint t) {
 // Bounding boxes up to this many pixels on a side are rasterized by the
 // facet lane itself (at most SMALL*SMALL iterations, far below lavapipe's
 // 65,535-iteration limit); larger ones are split into tiles.
-const int SMALL = 16;
+#ifndef SMALL_BOX
+#define SMALL_BOX 16
+#endif
+const int SMALL = SMALL_BOX;
 
 #if NEED_WEIGHTS
 void write_rows(uint slot, dmat3 m, dvec2 origin, bool fan_table) {
