@@ -34,6 +34,19 @@
 #else
 #define GUARD_SCALED_NORMALIZE 1
 #endif
+// SCALED_NORMALIZE's fast path: dot(v, v) inside (SQ_MIN, SQ_MAX) can be
+// neither Inf nor subnormal, so the plain formula is exact enough there and
+// the scaled one is paid only outside
+#if PRECISION == 64
+#define SQ_MIN R(1e-280)
+#define SQ_MAX R(1e280)
+#elif PRECISION == 16
+#define SQ_MIN R(1e-4)
+#define SQ_MAX R(6e4)
+#else
+#define SQ_MIN R(1e-30)
+#define SQ_MAX R(1e30)
+#endif
 
 #ifdef POLYSHADE_DISABLE_GUARD_ZERO_VECTOR
 #define GUARD_ZERO_VECTOR 0

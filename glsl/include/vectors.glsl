@@ -16,19 +16,6 @@ real max_abs(real3 v) {
     return max(a.x, max(a.y, a.z));
 }
 
-// dot(v, v) inside (SQ_MIN, SQ_MAX) can be neither Inf nor subnormal: the
-// plain formula is safe there, and the scaled one is paid only outside
-#if PRECISION == 64
-#define SQ_MIN R(1e-280)
-#define SQ_MAX R(1e280)
-#elif PRECISION == 16
-#define SQ_MIN R(1e-4)
-#define SQ_MAX R(6e4)
-#else
-#define SQ_MIN R(1e-30)
-#define SQ_MAX R(1e30)
-#endif
-
 real safe_length(real3 v) {
 #if GUARD_SCALED_NORMALIZE
     real d2 = dot(v, v);
