@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import importlib.util
 import os
 import resource
 import statistics
@@ -228,16 +227,6 @@ def time_reference(prep, runs: int = 3) -> float:
 # -- reporting --------------------------------------------------------------------
 
 
-def _report_module():
-    path = ROOT / "bench" / "report.py"
-    if not path.is_file():
-        return None
-    spec = importlib.util.spec_from_file_location("polyshade_bench_report", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def _table(header, rows) -> str:
     def fmt(v):
         return f"{v:.2f}" if isinstance(v, float) else str(v)
@@ -426,15 +415,12 @@ def run(args) -> int:
     if not s.write:
         return 0
 
-    report = _report_module()
-    machine = report.machine(info) if report else f"device {info.name}, driver {info.driver}"
+    from . import report
+
+    machine = report.machine(info)
     written = plot(results, s.plots, 1024 if 1024 in s.sizes else max(s.sizes))
     body = _body(s, machine, ratio_table, result_table, written, s.out.parent, time.perf_counter() - t_start)
-    if report is None:
-        s.out.parent.mkdir(parents=True, exist_ok=True)
-        s.out.write_text(body)
-    else:
-        report.write_section(s.out, "bench", body)
+    report.write_section(s.out, "bench", body)
     print(f"wrote {s.out}" + "".join(f", {p}" for p in written), file=sys.stderr)
     return 0
 

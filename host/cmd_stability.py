@@ -99,20 +99,9 @@ def run(args) -> int:
 
 
 def _document(results, info, size, depth=()) -> str:
-    import datetime
-    import os
-    import platform
+    from .report import machine as describe
 
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    machine = (f"{datetime.date.today().isoformat()}, {cpu}, {os.cpu_count()} cores, device {info.name}, "
-               f"driver {info.driver}, LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}")
+    machine = describe(info)
     text = [
         "# Numerical stability at the extremes",
         "",

@@ -294,19 +294,9 @@ OUTPUTS = ("tradeoff.json", "tradeoff.md", "tradeoff_pareto.png")
 
 
 def _machine(info) -> str:
-    try:
-        import sys
+    from .report import machine
 
-        root = Path(__file__).resolve().parent.parent
-        if str(root) not in sys.path:
-            sys.path.insert(0, str(root))
-        from bench.report import machine  # the benchmark scripts' machine line
-
-        return machine(info)
-    except ImportError:
-        import platform
-
-        return f"{platform.processor() or 'unknown CPU'}, device {info.name}, driver {info.driver}"
+    return machine(info)
 
 
 def run(args) -> int:

@@ -51,6 +51,7 @@ import numpy as np
 
 from .commands import Recording
 from .errors import DeviceError, InputError
+from .layouts import light_rows, material_rows
 from .memory import STORAGE, Buffer
 from .prepared import Prepared
 from .shaders import compile_glsl
@@ -211,23 +212,9 @@ class GraphicsScene:
             nrm = np.zeros((max(nv, 1), 4), np.float32)
             nrm[:nv, :3] = p.normals
             b["normals"] = self._upload(nrm, "normals")
-        mats = np.zeros((max(p.n_objects, 1), 3, 4), real)
-        mats[: p.n_objects, 0, :3] = p.color
-        mats[: p.n_objects, 0, 3] = p.ka
-        mats[: p.n_objects, 1, :3] = p.specular_color
-        mats[: p.n_objects, 1, 3] = p.kd
-        mats[: p.n_objects, 2, 0] = p.ks
-        mats[: p.n_objects, 2, 1] = p.shininess
-        mats[: p.n_objects, 2, 2] = p.two_sided
         n_dir, n_point = len(p.dir_to_light), len(p.point_position)
-        lights = np.zeros((max(n_dir + n_point, 1), 3, 4), real)
-        lights[:n_dir, 0, :3] = p.dir_to_light
-        lights[:n_dir, 1, :3] = p.dir_intensity
-        lights[n_dir : n_dir + n_point, 0, :3] = p.point_position - p.eye
-        lights[n_dir : n_dir + n_point, 1, :3] = p.point_intensity
-        lights[n_dir : n_dir + n_point, 2, :3] = p.point_attenuation
-        b["materials"] = self._upload(mats, "materials")
-        b["lights"] = self._upload(lights, "lights")
+        b["materials"] = self._upload(material_rows(p, real), "materials")
+        b["lights"] = self._upload(light_rows(p, real), "lights")
         self.buffers = b
 
         push = np.zeros(1, GRAPHICS_PUSH)

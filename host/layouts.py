@@ -70,3 +70,33 @@ BINDINGS = {
     "color_out": 16,
     "clip_list": 17,
 }
+
+
+def material_rows(p, dtype) -> np.ndarray:
+    """(max(O, 1), 3, 4) per object: (Cd, ka), (Cs, kd), (ks, shininess, two_sided, 0).
+
+    glsl/shade/lights.glsl reads these rows (binding ``materials``).
+    """
+    mats = np.zeros((max(p.n_objects, 1), 3, 4), dtype)
+    mats[: p.n_objects, 0, :3] = p.color
+    mats[: p.n_objects, 0, 3] = p.ka
+    mats[: p.n_objects, 1, :3] = p.specular_color
+    mats[: p.n_objects, 1, 3] = p.kd
+    mats[: p.n_objects, 2, 0] = p.ks
+    mats[: p.n_objects, 2, 1] = p.shininess
+    mats[: p.n_objects, 2, 2] = p.two_sided
+    return mats
+
+
+def light_rows(p, dtype) -> np.ndarray:
+    """(max(Ld + Lp, 1), 3, 4): directional (to_light, 0), (I, 0), unused, then point
+    (position - eye, 0), (I, 0), (c, l, q, 0); positions are eye-relative like the vertices'."""
+    n_dir, n_point = len(p.dir_to_light), len(p.point_position)
+    lights = np.zeros((max(n_dir + n_point, 1), 3, 4), dtype)
+    lights[:n_dir, 0, :3] = p.dir_to_light
+    lights[:n_dir, 1, :3] = p.dir_intensity
+    lights[n_dir : n_dir + n_point, 0, :3] = p.point_position - p.eye
+    lights[n_dir : n_dir + n_point, 1, :3] = p.point_intensity
+    lights[n_dir : n_dir + n_point, 2, :3] = p.point_attenuation
+    return lights
+

@@ -136,24 +136,9 @@ class GpuScene:
             b["normals"] = self._upload(nrm, "normals")
         if "colors" in need:
             b["colors"] = self._buffer(need["colors"], name="colors")
-        mats = np.zeros((max(p.n_objects, 1), 3, 4), real)
-        mats[: p.n_objects, 0, :3] = p.color
-        mats[: p.n_objects, 0, 3] = p.ka
-        mats[: p.n_objects, 1, :3] = p.specular_color
-        mats[: p.n_objects, 1, 3] = p.kd
-        mats[: p.n_objects, 2, 0] = p.ks
-        mats[: p.n_objects, 2, 1] = p.shininess
-        mats[: p.n_objects, 2, 2] = p.two_sided
-        b["materials"] = self._upload(mats, "materials")
-        n_dir, n_point = len(p.dir_to_light), len(p.point_position)
+        b["materials"] = self._upload(L.material_rows(p, real), "materials")
         if "lights" in need:
-            lights = np.zeros((max(n_dir + n_point, 1), 3, 4), real)
-            lights[:n_dir, 0, :3] = p.dir_to_light
-            lights[:n_dir, 1, :3] = p.dir_intensity
-            lights[n_dir : n_dir + n_point, 0, :3] = p.point_position - p.eye
-            lights[n_dir : n_dir + n_point, 1, :3] = p.point_intensity
-            lights[n_dir : n_dir + n_point, 2, :3] = p.point_attenuation
-            b["lights"] = self._upload(lights, "lights")
+            b["lights"] = self._upload(L.light_rows(p, real), "lights")
         for name in ("tri_shade", "tri_flags", "facet_colors", "visibility", "readback"):
             if name in need:
                 b[name] = self._buffer(need[name], name=name)
