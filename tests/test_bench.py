@@ -49,7 +49,12 @@ def test_quick_bench_prints_every_row(tmp_path):
     ratios = table_rows(r.stdout, "scene", 11)
     assert {(row[0], row[3]) for row in ratios} == {(s, m) for s in QUICK_SCENES for m in MODES}
     for row in ratios:
-        assert abs(float(row[6]) - float(row[5]) / float(row[4])) < 0.02 * float(row[6]) + 0.01
+        # the ratio is of the unrounded medians; the table prints each time to
+        # 0.01 ms, so a ratio recomputed from the printed times can be off by
+        # ratio * (0.005/compute + 0.005/graphics), plus the ratio's own 0.005
+        compute, graphics, ratio = float(row[4]), float(row[5]), float(row[6])
+        slack = ratio * (0.005 / compute + 0.005 / graphics) + 0.005 + 1e-9
+        assert abs(ratio - graphics / compute) <= slack * 1.01
         assert row[10] != "-"  # the reference is timed at the quick size
     # the quick run writes nothing by default (the committed results stay)
     assert not (tmp_path / "docs").exists()
