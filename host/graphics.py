@@ -52,7 +52,7 @@ import numpy as np
 from .commands import Recording
 from .errors import DeviceError, InputError
 from .layouts import light_rows, material_rows
-from .memory import STORAGE, Buffer
+from .memory import STORAGE, Buffer, Image
 from .prepared import Prepared
 from .shaders import compile_glsl
 
@@ -75,48 +75,11 @@ BAND_BYTES = 256 << 20  # RGBA32F colour attachment per band: 4096 x 4096 is one
 EMPTY_KEY = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 
-class Attachment:
+class Attachment(Image):
     """A 2D image rendered into and copied out (TRANSFER_SRC after the render pass)."""
 
     def __init__(self, ctx, width: int, height: int, fmt, usage, aspect, name: str = ""):
-        vk = ctx.vk
-        self.ctx, self.name, self.width, self.height, self.format = ctx, name, int(width), int(height), fmt
-        self.handle = vk.vkCreateImage(
-            ctx.device,
-            vk.VkImageCreateInfo(
-                imageType=vk.VK_IMAGE_TYPE_2D, format=fmt,
-                extent=vk.VkExtent3D(width=self.width, height=self.height, depth=1),
-                mipLevels=1, arrayLayers=1, samples=vk.VK_SAMPLE_COUNT_1_BIT,
-                tiling=vk.VK_IMAGE_TILING_OPTIMAL, usage=usage,
-                sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE, initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED,
-            ),
-            None,
-        )
-        req = vk.vkGetImageMemoryRequirements(ctx.device, self.handle)
-        self.byte_size = int(req.size)
-        self.memory = vk.vkAllocateMemory(
-            ctx.device,
-            vk.VkMemoryAllocateInfo(allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, 0)),
-            None,
-        )
-        vk.vkBindImageMemory(ctx.device, self.handle, self.memory, 0)
-        self.range = vk.VkImageSubresourceRange(aspectMask=aspect, baseMipLevel=0, levelCount=1,
-                                                baseArrayLayer=0, layerCount=1)
-        self.view = vk.vkCreateImageView(
-            ctx.device,
-            vk.VkImageViewCreateInfo(image=self.handle, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt,
-                                     subresourceRange=self.range),
-            None,
-        )
-
-    def destroy(self):
-        if self.handle is None:
-            return
-        vk, dev = self.ctx.vk, self.ctx.device
-        vk.vkDestroyImageView(dev, self.view, None)
-        vk.vkDestroyImage(dev, self.handle, None)
-        vk.vkFreeMemory(dev, self.memory, None)
-        self.handle = None
+        super().__init__(ctx, width, height, fmt, usage, aspect, name=name)
 
 
 class _Handles:

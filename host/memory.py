@@ -89,27 +89,28 @@ class Buffer:
         self.handle = None
 
 
-class StorageImage:
-    """A 2D RGBA32F storage image in the GENERAL layout, written by compute shaders."""
+class Image:
+    """A 2D image with its own memory (optimal tiling unless ``linear``), one view."""
 
-    def __init__(self, ctx, width: int, height: int, name: str = "", linear: bool = False):
+    def __init__(self, ctx, width: int, height: int, fmt, usage, aspect=None, name: str = "", linear: bool = False):
         vk = ctx.vk
-        self.ctx, self.name, self.width, self.height = ctx, name, int(width), int(height)
-        self.format = vk.VK_FORMAT_R32G32B32A32_SFLOAT
+        self.ctx, self.name, self.width, self.height, self.format = ctx, name, int(width), int(height), fmt
+        aspect = vk.VK_IMAGE_ASPECT_COLOR_BIT if aspect is None else aspect
         info = vk.VkImageCreateInfo(
             imageType=vk.VK_IMAGE_TYPE_2D,
-            format=self.format,
+            format=fmt,
             extent=vk.VkExtent3D(width=self.width, height=self.height, depth=1),
             mipLevels=1,
             arrayLayers=1,
             samples=vk.VK_SAMPLE_COUNT_1_BIT,
             tiling=vk.VK_IMAGE_TILING_LINEAR if linear else vk.VK_IMAGE_TILING_OPTIMAL,
-            usage=vk.VK_IMAGE_USAGE_STORAGE_BIT | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+            usage=usage,
             sharingMode=vk.VK_SHARING_MODE_EXCLUSIVE,
             initialLayout=vk.VK_IMAGE_LAYOUT_UNDEFINED,
         )
         self.handle = vk.vkCreateImage(ctx.device, info, None)
         req = vk.vkGetImageMemoryRequirements(ctx.device, self.handle)
+        self.byte_size = int(req.size)
         self.memory = vk.vkAllocateMemory(
             ctx.device,
             vk.VkMemoryAllocateInfo(allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, 0)),
@@ -117,20 +118,15 @@ class StorageImage:
         )
         vk.vkBindImageMemory(ctx.device, self.handle, self.memory, 0)
         self.range = vk.VkImageSubresourceRange(
-            aspectMask=vk.VK_IMAGE_ASPECT_COLOR_BIT, baseMipLevel=0, levelCount=1, baseArrayLayer=0, layerCount=1
+            aspectMask=aspect, baseMipLevel=0, levelCount=1, baseArrayLayer=0, layerCount=1
         )
         self.view = vk.vkCreateImageView(
             ctx.device,
             vk.VkImageViewCreateInfo(
-                image=self.handle, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=self.format, subresourceRange=self.range
+                image=self.handle, viewType=vk.VK_IMAGE_VIEW_TYPE_2D, format=fmt, subresourceRange=self.range
             ),
             None,
         )
-        self.byte_size = self.width * self.height * 16
-
-    def descriptor(self):
-        vk = self.ctx.vk
-        return vk.VkDescriptorImageInfo(imageView=self.view, imageLayout=vk.VK_IMAGE_LAYOUT_GENERAL)
 
     def destroy(self):
         if self.handle is None:
@@ -140,3 +136,17 @@ class StorageImage:
         vk.vkDestroyImage(dev, self.handle, None)
         vk.vkFreeMemory(dev, self.memory, None)
         self.handle = None
+
+
+class StorageImage(Image):
+    """A 2D RGBA32F storage image in the GENERAL layout, written by compute shaders."""
+
+    def __init__(self, ctx, width: int, height: int, name: str = "", linear: bool = False):
+        vk = ctx.vk
+        super().__init__(ctx, width, height, vk.VK_FORMAT_R32G32B32A32_SFLOAT,
+                         vk.VK_IMAGE_USAGE_STORAGE_BIT | vk.VK_IMAGE_USAGE_TRANSFER_SRC_BIT, name=name, linear=linear)
+        self.byte_size = self.width * self.height * 16  # the pixels; the plan reports these
+
+    def descriptor(self):
+        vk = self.ctx.vk
+        return vk.VkDescriptorImageInfo(imageView=self.view, imageLayout=vk.VK_IMAGE_LAYOUT_GENERAL)
