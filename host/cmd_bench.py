@@ -43,8 +43,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 BACKENDS = ("compute", "graphics")
 MODES = ("flat", "gouraud", "phong")
-FULL_SCENES = ("ico4", "ico6", "ico8", "soup2k", "fullscreen", "rock")
+FULL_SCENES = ("ico4", "ico6", "ico8", "soup2k", "fullscreen", "rock", "mesh10m")
 QUICK_SCENES = ("ico4", "soup2k", "fullscreen", "rock")
+# the 10-million-triangle mesh: compute only (the graphics backend keeps its
+# faces in one storage buffer, which cannot hold them), at 1024² only
+COMPUTE_ONLY = {"mesh10m"}
+SIZES_OF = {"mesh10m": (1024,)}
 
 
 # -- scenes ---------------------------------------------------------------------
@@ -135,6 +139,11 @@ def bench_scene(name: str, data: Path, quick: bool):
         # orthographic, the square plane a little larger than the view: two triangles, every pixel
         return Scene(image=image, camera=Camera(type="orthographic", eye=(0.0, 0.0, 3.0), height=2.0),
                      lights=_lights(), objects=[Object(primitive="plane", params={"size": 2.2}, material=material)])
+    if name == "mesh10m":
+        # a UV sphere of 4 * 1120 * 2240 = 10,035,200 triangles, drawn in chunks of faces
+        return Scene(image=image, camera=Camera(eye=(0.0, 0.0, 2.6), fov_y=45.0), lights=_lights(),
+                     objects=[Object(primitive="uv_sphere", params={"rings": 1120, "segments": 2240},
+                                     material=material)])
     if name == "rock":
         path = rock_mesh(data / "rock_small.ply", rings=20, segments=24) if quick else rock_mesh(data / "rock.ply")
         return Scene(image=image, camera=Camera(eye=(0.3, 0.5, 2.8), fov_y=45.0), lights=_lights(),
@@ -168,10 +177,11 @@ class _SubmitClock:
 
 
 def _scene_bytes(renderer, prep) -> int:
-    """Bytes of buffers and images held by the cached scene made for ``prep``."""
+    """Bytes of buffers and images held by the cached scenes made for ``prep`` (largest of them)."""
     try:
-        gs = next(g for g in renderer._scenes.values() if g.prep is prep)
-        return int(sum(getattr(o, "size", 0) or getattr(o, "byte_size", 0) for o in gs._owned))
+        sizes = [sum(getattr(o, "size", 0) or getattr(o, "byte_size", 0) for o in g._owned)
+                 for g in renderer._scenes.values() if g.prep is prep]
+        return int(max(sizes))
     except (AttributeError, StopIteration, TypeError):
         return 0
 
@@ -180,35 +190,42 @@ def _maxrss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kilobytes
 
 
-def measure(renderers, preps: dict, clock, frames: int, warmup: int) -> dict:
+def measure(renderers, preps: dict, clock, frames: int, warmup: int, outputs: dict | None = None) -> dict:
     """Medians per backend of ``preps`` ({backend: Prepared}); the backends' frames alternate,
     so that a change in the machine's speed hits both alike. ``renderers``: one Renderer
     per backend ({backend: Renderer}): once lavapipe has drawn with a graphics pipeline in
     a context, its compute timestamps in that context land one dispatch late (the totals
-    stay right, the per-pass split does not), so each backend keeps a context of its own."""
+    stay right, the per-pass split does not), so each backend keeps a context of its own.
+    ``outputs``: extra runs {label: (backend, render keyword arguments)}, e.g. the 8-bit
+    output of the compute backend, measured in the same alternation."""
     if not isinstance(renderers, dict):
         renderers = {b: renderers for b in preps}
+    runs = {b: (b, {}) for b in preps}
+    runs.update(outputs or {})
     for _ in range(warmup):
-        for backend, prep in preps.items():
-            renderers[backend].render(prep)
-    samples = {b: {"gpu": [], "wall": [], "readback": [], "passes": {}} for b in preps}
+        for label, (backend, kw) in runs.items():
+            renderers[backend].render(preps[backend], **kw)
+    samples = {b: {"gpu": [], "wall": [], "readback": [], "passes": {}} for b in runs}
     for _ in range(frames):
-        for backend, prep in preps.items():
-            s = samples[backend]
+        for label, (backend, kw) in runs.items():
+            s = samples[label]
             clock.ms = 0.0
-            f = renderers[backend].render(prep)
+            f = renderers[backend].render(preps[backend], **kw)
             s["gpu"].append(f.gpu_ms)
             s["wall"].append(f.wall_ms)
             s["readback"].append(f.wall_ms - clock.ms)
+            s["chunks"] = f.chunks
             for k, v in f.timings.items():
                 s["passes"].setdefault(k, []).append(v)
     med = statistics.median
     out = {}
-    for backend, s in samples.items():
-        out[backend] = {
+    for label, s in samples.items():
+        backend = runs[label][0]
+        out[label] = {
             "gpu": med(s["gpu"]), "wall": med(s["wall"]), "host": med(w - g for w, g in zip(s["wall"], s["gpu"])),
             "readback": med(s["readback"]), "passes": {k: med(v) for k, v in s["passes"].items()},
             "buffers_mb": _scene_bytes(renderers[backend], preps[backend]) / 2**20, "maxrss_mb": _maxrss_mb(),
+            "chunks": s["chunks"],
         }
     return out
 
@@ -237,7 +254,9 @@ def _table(header, rows) -> str:
 
 
 RESULT_HEADER = ["scene", "triangles", "size", "mode", "backend", "GPU ms", "wall ms", "host ms", "readback ms",
-                 "passes (GPU ms)", "buffers MB", "peak RSS MB"]
+                 "passes (GPU ms)", "buffers MB", "peak RSS MB", "chunks"]
+RGBA8_HEADER = ["scene", "triangles", "size", "mode", "float wall ms", "float host ms", "float readback ms",
+                "rgba8 GPU ms", "rgba8 wall ms", "rgba8 host ms", "rgba8 readback ms", "shade float / rgba8 ms"]
 RATIO_HEADER = ["scene", "triangles", "size", "mode", "compute GPU ms", "graphics GPU ms", "GPU ratio",
                 "compute wall ms", "graphics wall ms", "wall ratio", "reference ms"]
 
@@ -245,9 +264,25 @@ RATIO_HEADER = ["scene", "triangles", "size", "mode", "compute GPU ms", "graphic
 def result_rows(results):
     rows = []
     for r in results:
+        if r["backend"] not in BACKENDS:
+            continue
         passes = ", ".join(f"{k} {v:.2f}" for k, v in r["passes"].items())
         rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["backend"], r["gpu"], r["wall"],
-                     r["host"], r["readback"], passes, r["buffers_mb"], r["maxrss_mb"]])
+                     r["host"], r["readback"], passes, r["buffers_mb"], r["maxrss_mb"], r["chunks"]])
+    return rows
+
+
+def rgba8_rows(results):
+    """The compute backend's float output against its 8-bit output (output="rgba8"), same rows."""
+    by = {(r["scene"], r["size"], r["mode"], r["backend"]): r for r in results}
+    rows = []
+    for r in results:
+        e = by.get((r["scene"], r["size"], r["mode"], "compute rgba8"))
+        if r["backend"] != "compute" or e is None:
+            continue
+        shade = f"{r['passes'].get('shade', 0.0):.2f} / {e['passes'].get('shade', 0.0):.2f}"
+        rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["wall"], r["host"], r["readback"],
+                     e["gpu"], e["wall"], e["host"], e["readback"], shade])
     return rows
 
 
@@ -382,19 +417,22 @@ def run(args) -> int:
     t_start = time.perf_counter()
     try:
         # the two backends' scenes of the row being measured, no more: memory stays that of the row
-        with Renderer(device=args.device, keep_scenes=1) as r, Renderer(device=args.device, keep_scenes=1) as rg:
+        # the compute renderer keeps the row's float and 8-bit variants
+        with Renderer(device=args.device, keep_scenes=2) as r, Renderer(device=args.device, keep_scenes=1) as rg:
             info = r.ctx.info
             renderers = {"compute": r, "graphics": rg}
             for name in s.scenes:
                 base = prepare(bench_scene(name, s.data, s.quick))  # projection depends on the aspect only
                 tris = len(base.faces)
+                backends = ("compute",) if name in COMPUTE_ONLY else BACKENDS
                 for size in s.sizes:
-                    if f"{name}:{size}" in s.skip:
+                    if f"{name}:{size}" in s.skip or size not in SIZES_OF.get(name, (size,)):
                         continue
                     for mode in s.modes:
                         preps = {b: dataclasses.replace(base, width=size, height=size, mode=mode, backend=b)
-                                 for b in BACKENDS}
-                        for backend, m in measure(renderers, preps, clock, s.frames, s.warmup).items():
+                                 for b in backends}
+                        eight = {"compute rgba8": ("compute", {"output": "rgba8"})}
+                        for backend, m in measure(renderers, preps, clock, s.frames, s.warmup, eight).items():
                             m.update(scene=name, triangles=tris, size=size, mode=mode, backend=backend)
                             results.append(m)
                             print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, wall {m['wall']:.2f} ms"
@@ -408,10 +446,13 @@ def run(args) -> int:
 
     ratio_table = _table(RATIO_HEADER, ratio_rows(results, reference_ms))
     result_table = _table(RESULT_HEADER, result_rows(results))
+    rgba8_table = _table(RGBA8_HEADER, rgba8_rows(results))
     print("## compute against graphics\n")
     print(ratio_table)
     print("\n## every row\n")
     print(result_table)
+    print("\n## 8-bit output\n")
+    print(rgba8_table)
     if not s.write:
         return 0
 
@@ -419,13 +460,14 @@ def run(args) -> int:
 
     machine = report.machine(info)
     written = plot(results, s.plots, 1024 if 1024 in s.sizes else max(s.sizes))
-    body = _body(s, machine, ratio_table, result_table, written, s.out.parent, time.perf_counter() - t_start)
+    body = _body(s, machine, ratio_table, result_table, rgba8_table, written, s.out.parent,
+                 time.perf_counter() - t_start)
     report.write_section(s.out, "bench", body)
     print(f"wrote {s.out}" + "".join(f", {p}" for p in written), file=sys.stderr)
     return 0
 
 
-def _body(s, machine, ratio_table, result_table, plots, doc_dir: Path, seconds: float) -> str:
+def _body(s, machine, ratio_table, result_table, rgba8_table, plots, doc_dir: Path, seconds: float) -> str:
     skipped = (f" Rows left out (too slow for this run): {', '.join(sorted(s.skip))}." if s.skip else "")
     images = "\n".join(f"![{p.stem}]({os.path.relpath(p, doc_dir)})" for p in plots)
     return f"""## Compute against graphics (`polyshade bench`)
@@ -451,7 +493,9 @@ at 1024² over about one layer of overdraw; `fullscreen` two triangles
 covering every pixel (orthographic); `rock` a 113k-triangle scan-like stone
 read from a PLY file (generated by the bench into bench/data/ if missing:
 a jittered UV sphere with fractal relief). Light: one directional and one
-point light.
+point light. `mesh10m` is a 10-million-triangle UV sphere (4 x 1120 x 2240
+faces), compute backend only: the graphics backend keeps its faces in one
+storage buffer, which cannot hold them.
 
 {ratio_table}
 
@@ -459,5 +503,19 @@ point light.
 
 ### Every row
 
+`chunks`: the chunks of faces the scene was drawn in (one set of buffers
+each, every buffer within maxStorageBufferRange); `mesh10m` is the only
+scene that needs more than one.
+
 {result_table}
+
+### 8-bit output
+
+The compute backend's rows again with `output="rgba8"`: the shade pass
+writes the packed 8-bit image (bit for bit the codes the host makes from
+the float colours) and only those 4 bytes a pixel are read back, instead of
+16 bytes of float colour and 8 of visibility key. Host ms = wall - GPU;
+readback ms as above.
+
+{rgba8_table}
 """

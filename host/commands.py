@@ -89,22 +89,22 @@ class Recording:
         """Fill ``size`` bytes (a multiple of 4) with the 32-bit word ``value``."""
         self.vk.vkCmdFillBuffer(self.cb, buffer.handle, 0, buffer.size if size is None else size, value)
 
-    def dispatch(self, cpass, groups, push: bytes = b""):
+    def dispatch(self, cpass, groups, push: bytes = b"", set_index: int = 0):
         vk = self.vk
-        self._bind(cpass, push)
+        self._bind(cpass, push, set_index)
         gx, gy, gz = (tuple(groups) + (1, 1))[:3]
         if gx and gy and gz:
             vk.vkCmdDispatch(self.cb, gx, gy, gz)
 
-    def dispatch_indirect(self, cpass, buffer, offset: int = 0, push: bytes = b""):
-        self._bind(cpass, push)
+    def dispatch_indirect(self, cpass, buffer, offset: int = 0, push: bytes = b"", set_index: int = 0):
+        self._bind(cpass, push, set_index)
         self.vk.vkCmdDispatchIndirect(self.cb, buffer.handle, offset)
 
-    def _bind(self, cpass, push):
+    def _bind(self, cpass, push, set_index=0):
         vk = self.vk
         vk.vkCmdBindPipeline(self.cb, vk.VK_PIPELINE_BIND_POINT_COMPUTE, cpass.pipeline)
         vk.vkCmdBindDescriptorSets(
-            self.cb, vk.VK_PIPELINE_BIND_POINT_COMPUTE, cpass.layout, 0, 1, [cpass.set], 0, None
+            self.cb, vk.VK_PIPELINE_BIND_POINT_COMPUTE, cpass.layout, 0, 1, [cpass.sets[set_index]], 0, None
         )
         if push:
             if len(push) != cpass.push_size:

@@ -19,6 +19,28 @@ def quantize(color: np.ndarray, srgb: bool) -> np.ndarray:
     return np.floor(255.0 * c + 0.5).astype(np.uint8)
 
 
+def quantize_thresholds(srgb: bool) -> np.ndarray:
+    """(256,) float32: entry k (1..255) is the smallest float32 colour ``quantize`` turns into k or more.
+
+    ``quantize`` is monotone, so the 8-bit code of any float32 c is the
+    number of entries 1..255 at or below it: the GPU's 8-bit output counts
+    them (binary search) and so gives exactly the host's codes. Found by
+    bisection over the bit patterns of the float32 values in [0, 1], whose
+    order is that of the values.
+    """
+    k = np.arange(1, 256)
+    lo = np.zeros(255, np.int64)  # quantize(0.0) = 0 < k
+    hi = np.full(255, np.float32(1.0).view(np.int32), np.int64)  # quantize(1.0) = 255 >= k
+    while np.any(hi - lo > 1):
+        mid = (lo + hi) // 2
+        up = quantize(mid.astype(np.int32).view(np.float32), srgb) >= k
+        hi = np.where(up, mid, hi)
+        lo = np.where(up, lo, mid)
+    out = np.zeros(256, np.float32)
+    out[1:] = hi.astype(np.int32).view(np.float32)
+    return out
+
+
 class Frame:
     """One rendered image.
 
@@ -31,7 +53,7 @@ class Frame:
     """
 
     def __init__(self, color, visibility=None, srgb=False, timings=None, wall_ms=0.0, bands=1, auto=None,
-                 *, keys=None, to_ids=None):
+                 *, keys=None, to_ids=None, chunks=1, image=None):
         self.color = color
         self._visibility = visibility
         self._keys, self._to_ids = keys, to_ids
@@ -39,11 +61,16 @@ class Frame:
         self.timings = dict(timings or {})
         self.wall_ms = wall_ms
         self.bands = bands
+        self.chunks = chunks  # chunks of faces the scene was drawn in (polyshade.chunks)
         self.auto = auto  # mode = "auto": the AutoChoice made (polyshade.auto)
-        self._image = None
+        self._image = image  # given: the 8-bit output of the GPU (then color is None)
 
     @property
     def visibility(self) -> np.ndarray:
+        if self._visibility is None and self._to_ids is None:
+            from .errors import PolyshadeError
+
+            raise PolyshadeError("visibility: not read back (this frame was rendered with output rgba8)")
         if self._visibility is None:
             self._visibility = self._to_ids(self._keys)
             self._keys = self._to_ids = None
@@ -58,11 +85,11 @@ class Frame:
 
     @property
     def height(self) -> int:
-        return int(self.color.shape[0])
+        return int((self.color if self.color is not None else self._image).shape[0])
 
     @property
     def width(self) -> int:
-        return int(self.color.shape[1])
+        return int((self.color if self.color is not None else self._image).shape[1])
 
     @property
     def gpu_ms(self) -> float:
@@ -75,6 +102,10 @@ class Frame:
         """Write the 8-bit RGB PNG to ``path`` (and the float32 colours to ``raw`` .npy)."""
         from PIL import Image
 
-        Image.fromarray(self.image, "RGB").save(path)
+        Image.fromarray(np.ascontiguousarray(self.image), "RGB").save(path)
         if raw is not None:
+            if self.color is None:
+                from .errors import PolyshadeError
+
+                raise PolyshadeError("raw: no float colours (this frame was rendered with output rgba8)")
             np.save(raw, np.ascontiguousarray(self.color, dtype=np.float32))

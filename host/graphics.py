@@ -170,6 +170,12 @@ class GraphicsScene:
             faces[:nf, 3] = p.face_object.astype(np.uint32) | (two_sided.astype(np.uint32) << 31)
         pos = np.zeros((max(nv, 1), 4), np.float32)
         pos[:nv, :3] = p.positions - p.eye
+        limit = ctx.info.max_storage_buffer_range
+        for what, array in (("faces", faces), ("vertices", pos)):
+            if array.nbytes > limit:
+                raise InputError(f"backend graphics: {len(array):,d} {what} need {array.nbytes:,d} bytes in one "
+                                 f"storage buffer, more than the device's {limit:,d} (backend compute draws such "
+                                 f"a scene in chunks)")
         b = {"faces": self._upload(faces, "faces"), "positions": self._upload(pos, "positions")}
         if p.mode != "flat":
             nrm = np.zeros((max(nv, 1), 4), np.float32)

@@ -69,6 +69,7 @@ BINDINGS = {
     "counters": 15,
     "color_out": 16,
     "clip_list": 17,
+    "quantize": 18,
 }
 
 

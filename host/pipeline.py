@@ -15,7 +15,7 @@ from .shaders import compile_glsl
 
 class ComputePass:
     def __init__(self, ctx, shader: str, *, bindings: dict, defines: dict | None = None,
-                 push_size: int = 0, spec: dict | None = None, name: str = ""):
+                 push_size: int = 0, spec: dict | None = None, name: str = "", sets: int = 1):
         vk = ctx.vk
         self.ctx, self.name, self.shader = ctx, name or shader, shader
         self.bindings = dict(bindings)
@@ -68,43 +68,46 @@ class ComputePass:
         )
         info = vk.VkComputePipelineCreateInfo(stage=stage, layout=self.layout)
         self.pipeline = vk.vkCreateComputePipelines(dev, ctx.pipeline_cache, 1, [info], None)[0]
+        # one descriptor set per chunk of the scene (a chunk's own buffers)
         pool_sizes = {}
         for t in self._types.values():
-            pool_sizes[t] = pool_sizes.get(t, 0) + 1
+            pool_sizes[t] = pool_sizes.get(t, 0) + sets
         self.pool = vk.vkCreateDescriptorPool(
             dev,
             vk.VkDescriptorPoolCreateInfo(
-                maxSets=1,
+                maxSets=sets,
                 pPoolSizes=[vk.VkDescriptorPoolSize(type=t, descriptorCount=n) for t, n in pool_sizes.items()],
             ),
             None,
         )
-        self.set = vk.vkAllocateDescriptorSets(
-            dev, vk.VkDescriptorSetAllocateInfo(descriptorPool=self.pool, pSetLayouts=[self.set_layout])
-        )[0]
+        self.sets = list(vk.vkAllocateDescriptorSets(
+            dev, vk.VkDescriptorSetAllocateInfo(descriptorPool=self.pool, pSetLayouts=[self.set_layout] * sets)
+        ))
+        self.set = self.sets[0]
 
-    def bind(self, resources: dict):
-        """Point each binding at a Buffer or StorageImage (``{binding: resource}``)."""
+    def bind(self, resources: dict, index: int = 0):
+        """Point each binding of set ``index`` at a Buffer or StorageImage (``{binding: resource}``)."""
         vk = self.ctx.vk
         missing = set(self.bindings) - set(resources)
         if missing:
             raise ValueError(f"{self.name}: bindings {sorted(missing)} not given")
         writes, keep = [], []
+        dst = self.sets[index]
         for b, res in sorted(resources.items()):
             t = self._types[b]
             if t == vk.VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER:
                 view = res.texel_view(res.texel_format or vk.VK_FORMAT_R32G32B32A32_SFLOAT)
                 keep.append(view)
-                writes.append(vk.VkWriteDescriptorSet(dstSet=self.set, dstBinding=b, descriptorType=t,
+                writes.append(vk.VkWriteDescriptorSet(dstSet=dst, dstBinding=b, descriptorType=t,
                                                       descriptorCount=1, pTexelBufferView=[view]))
                 continue
             desc = res.descriptor()
             keep.append(desc)
             if t == vk.VK_DESCRIPTOR_TYPE_STORAGE_IMAGE:
-                writes.append(vk.VkWriteDescriptorSet(dstSet=self.set, dstBinding=b, descriptorType=t,
+                writes.append(vk.VkWriteDescriptorSet(dstSet=dst, dstBinding=b, descriptorType=t,
                                                       descriptorCount=1, pImageInfo=[desc]))
             else:
-                writes.append(vk.VkWriteDescriptorSet(dstSet=self.set, dstBinding=b, descriptorType=t,
+                writes.append(vk.VkWriteDescriptorSet(dstSet=dst, dstBinding=b, descriptorType=t,
                                                       descriptorCount=1, pBufferInfo=[desc]))
         vk.vkUpdateDescriptorSets(self.ctx.device, len(writes), writes, 0, None)
 

@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .chunks import chunk_prepared, face_ranges
 from .prepared import Prepared
 
 MODES = ("flat", "gouraud", "phong")
@@ -76,6 +77,7 @@ class Plan:
     defines: dict
     spec: dict
     counts: dict = field(default_factory=dict)  # vertices, faces, pixels
+    chunks: list = field(default_factory=list)  # [{"first_face", "faces", "vertices", "buffers"}], one if unsplit
 
     @property
     def upload_bytes(self) -> int:
@@ -135,17 +137,57 @@ def _outside_view(p: Prepared) -> list:
     return result
 
 
+def chunk_buffers(p: Prepared, lit: bool, screen: bool) -> dict:
+    """Bytes of the buffers one chunk of faces owns (``p``: the chunk; the whole scene when unsplit)."""
+    nv, nf = len(p.positions), len(p.faces)
+    real = 8 if p.precision == "fp64" else 4
+    mode = p.mode
+    two_sided = bool(p.two_sided.any()) if p.n_objects else False
+    buffers = {
+        "frame": 256,
+        "faces": 16 * max(nf, 1),
+        "positions": 32 * max(nv, 1),
+        "clip": 32 * max(nv, 1),
+    }
+    if lit and real == 4:
+        buffers["shade_positions"] = 16 * max(nv, 1)  # the face normal (flat, phong fallback), V and L
+    if mode in ("gouraud", "phong") and lit:
+        buffers["normals"] = 4 * real * max(nv, 1)
+    if mode == "gouraud":
+        buffers["colors"] = 4 * real * max(nv, 1) * (2 if two_sided else 1)
+    if mode != "flat":
+        buffers["tri_shade"] = 12 * real * max(nf, 1)
+    buffers["tri_flags"] = 4 * max(nf, 1)
+    if mode == "flat":
+        buffers["facet_colors"] = 4 * real * max(nf, 1)
+    buffers["counters"] = 64
+    buffers["clip_list"] = 4 * (clip_candidates(p) + 16)
+    buffers["pieces"] = 96 * piece_capacity(nf)
+    if screen:
+        buffers["fan_shade"] = 12 * real * FAN_CAPACITY
+    return buffers
+
+
 def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True,
-              color_image: bool = False) -> Plan:
+              color_image: bool = False, limit: int = 128 << 20, max_chunk_faces: int | None = None,
+              rgba8: bool = False, quantize_table: bool | None = None) -> Plan:
     """The plan for ``p`` in its own mode.
 
     ``band_rows``: rows per band (default: as many as keep the visibility
-    buffer within 128 MiB, lavapipe's maxStorageBufferRange).
+    buffer within ``limit``, the device's maxStorageBufferRange: 128 MiB on
+    lavapipe). A scene whose per-face or per-vertex buffers would pass the
+    limit is split into chunks of faces (``polyshade.chunks``;
+    ``max_chunk_faces`` caps a chunk below that); ``buffers`` then sums
+    every chunk's buffers and ``chunks`` lists each one's. ``rgba8``: the
+    shade pass writes the packed 8-bit image (4 bytes a pixel read back;
+    sRGB output, or a device without float64, also needs a 1 KiB table of
+    quantization thresholds: ``quantize_table``, by default for sRGB).
     ``specialize=False``: the general variant, which assumes nothing about
     the scene (every term, every buffer, light counts and camera type read
     per frame): the baseline that specialization is measured against.
     """
     mode = p.mode
+    real_bytes = 8 if p.precision == "fp64" else 4
     terms = _lighting_terms(p)
     n_dir, n_point = len(p.dir_to_light), len(p.point_position)
     lit = terms["diffuse"] or terms["specular"]
@@ -200,45 +242,31 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
 
     # --- buffers ----------------------------------------------------------------
     nv, nf = len(p.positions), len(p.faces)
-    real = 8 if p.precision == "fp64" else 4
     W, H = p.width, p.height
     if band_rows is None:
-        band_rows = max(1, min(H, (128 << 20) // (16 * W)))
+        band_rows = max(1, min(H, limit // (16 * W)))
     two_sided = bool(p.two_sided.any()) if p.n_objects else False
     screen = p.interpolation == "screen" and mode != "flat"
     if not specialize:
         lit = True
-    needs_normals = mode in ("gouraud", "phong") and lit
-    needs_positions = lit  # the face normal (flat, phong fallback), V and L need positions
-    buffers = {
-        "frame": 256,
-        "faces": 16 * max(nf, 1),
-        "positions": 32 * max(nv, 1),
-        "clip": 32 * max(nv, 1),
-    }
-    if needs_positions and real == 4:
-        buffers["shade_positions"] = 16 * max(nv, 1)
-    if needs_normals:
-        buffers["normals"] = 4 * real * max(nv, 1)
-    if mode == "gouraud":
-        buffers["colors"] = 4 * real * max(nv, 1) * (2 if two_sided else 1)
-    buffers["materials"] = 12 * real * max(p.n_objects, 1)
+    ranges = face_ranges(p, limit, max_chunk_faces)
+    chunks, buffers = [], {}
+    for first, end in ranges:
+        sub = chunk_prepared(p, first, end)
+        sizes = chunk_buffers(sub, lit, screen)
+        chunks.append({"first_face": first, "faces": end - first, "vertices": len(sub.positions),
+                       "buffers": sizes})
+        for k, v in sizes.items():
+            buffers[k] = buffers.get(k, 0) + v
+    buffers["materials"] = 12 * real_bytes * max(p.n_objects, 1)
     if lit:
-        buffers["lights"] = 12 * real * max(n_dir + n_point, 1)
-    if mode != "flat":
-        buffers["tri_shade"] = 12 * real * max(nf, 1)
-    buffers["tri_flags"] = 4 * max(nf, 1)
-    if mode == "flat":
-        buffers["facet_colors"] = 4 * real * max(nf, 1)
+        buffers["lights"] = 12 * real_bytes * max(n_dir + n_point, 1)
     buffers["visibility"] = 8 * W * band_rows
-    buffers["counters"] = 64
-    buffers["clip_list"] = 4 * (clip_candidates(p) + 16)
-    buffers["pieces"] = 96 * piece_capacity(nf)
-    if screen:
-        buffers["fan_shade"] = 12 * real * FAN_CAPACITY
     if color_image:
         buffers["color_image"] = 16 * W * band_rows
-    buffers["readback"] = 16 * W * band_rows
+    if rgba8 and (bool(p.srgb) if quantize_table is None else quantize_table):
+        buffers["quantize"] = 4 * 256
+    buffers["readback"] = (4 if rgba8 else 16) * W * band_rows
 
     defines = {
         "PRECISION": PRECISION_BITS[p.precision],
@@ -261,7 +289,8 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         constant_light=constant_light, faceted=faceted, uniform_material=bool(uniform),
         objects_outside_view=_outside_view(p), varies=varies, exact=exact, stages=stages,
         buffers=buffers, defines=defines, spec=spec,
-        counts={"vertices": nv, "faces": nf, "pixels": W * H, "bands": -(-H // band_rows)},
+        counts={"vertices": nv, "faces": nf, "pixels": W * H, "bands": -(-H // band_rows), "chunks": len(chunks)},
+        chunks=chunks,
     )
 
 
@@ -270,6 +299,11 @@ def describe(plan: Plan, names: list | None = None) -> str:
     out = [f"mode {plan.mode}, precision {plan.precision}, interpolation {plan.interpolation}"]
     c = plan.counts
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
+    if len(plan.chunks) > 1:
+        out.append(f"{len(plan.chunks)} chunks of faces (each buffer within the storage-buffer limit):")
+        for ch in plan.chunks:
+            out.append(f"  faces {ch['first_face']:,d}..{ch['first_face'] + ch['faces'] - 1:,d}: "
+                       f"{ch['vertices']:,d} vertices, {sum(ch['buffers'].values()):,d} bytes")
     out.append("terms: " + ", ".join(f"{t} {'yes' if on else 'no'}" for t, on in plan.terms.items()))
     out.append(f"lights: {plan.lights['directional']} directional, {plan.lights['point']} point")
     out.append(f"V constant: {'yes (orthographic)' if plan.constant_view else 'no (perspective)'}; "

@@ -23,15 +23,17 @@ from . import layouts as L
 from .commands import CommandPool, Recording
 from .context import Context
 from .errors import DeviceError, InputError
-from .frame import Frame
+from .frame import Frame, quantize_thresholds
 from .memory import INDIRECT, STORAGE, UNIFORM, Buffer, StorageImage
 from .pipeline import ComputePass
+from .chunks import chunk_prepared
 from .plan import FAN_CAPACITY, make_plan, piece_capacity
 from .prepared import Prepared
 
 PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
 PREPARED_OVERRIDES = ("mode", "interpolation", "precision", "raster", "backend")
 GROUP = 64  # lanes per workgroup of the vertex and facet passes
+SHADE_GROUP = (8, 8)  # pixels per workgroup of the shade passes (x, y)
 
 
 def _groups_1d(n: int) -> tuple[int, int]:
@@ -41,19 +43,35 @@ def _groups_1d(n: int) -> tuple[int, int]:
     return gx, -(-groups // gx)
 
 
+class _Chunk:
+    """One run of the scene's faces with its own buffers (polyshade.chunks)."""
+
+    def __init__(self, first: int, n_faces: int, n_vertices: int):
+        self.first, self.n_faces, self.n_vertices = first, n_faces, n_vertices
+        self.buffers: dict = {}
+        self.piece_capacity = self.fan_capacity = self.clip_capacity = 0
+
+
 class GpuScene:
     """Buffers, passes and recordings for one prepared scene (one mode, one size)."""
 
     def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, specialize: bool = True,
-                 color_target: str = "buffer"):
+                 color_target: str = "buffer", max_chunk_faces: int | None = None, output: str = "float"):
         self.ctx, self.pool, self.prep = ctx, pool, prep
         self.specialize = specialize
+        if output not in ("float", "rgba8"):
+            raise InputError(f"output {output!r}: one of float, rgba8")
+        # "rgba8": the shade pass writes the 8-bit image, packed, and only it is read back
+        self.rgba8 = output == "rgba8"
         # "buffer": shade passes write the mapped readback buffer; "image": a
         # storage image, copied to it (the scanline path writes an image)
         self.color_image = color_target == "image" or prep.raster == "scanline"
+        if self.rgba8 and self.color_image:
+            raise InputError("output rgba8: the shade pass packs the 8-bit image itself; not with color_target "
+                             "image or raster scanline")
         self._owned: list = []
         try:
-            self._build(max_band_rows)
+            self._build(max_band_rows, max_chunk_faces)
         except Exception:
             self.destroy()
             raise
@@ -71,7 +89,7 @@ class GpuScene:
         b.write(array)
         return b
 
-    def _build(self, max_band_rows):
+    def _build(self, max_band_rows, max_chunk_faces):
         ctx, p = self.ctx, self.prep
         if p.precision == "fp64" and not ctx.info.float64:
             raise DeviceError(f"precision fp64: {ctx.info.name} has no shaderFloat64")
@@ -92,69 +110,47 @@ class GpuScene:
         if max_band_rows:
             rows = max(1, min(rows, max_band_rows))
         self.band_rows = rows
-        self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image)
+        # ... and chunks of faces, for the same reason (polyshade.chunks)
+        self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image,
+                              limit=limit, max_chunk_faces=max_chunk_faces, rgba8=self.rgba8,
+                              quantize_table=self.rgba8 and (bool(p.srgb) or not ctx.info.float64))
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
-
-        # --- scene data, uploaded once (positions relative to the eye: precision
-        # is spent near the camera, and moving scene and camera together
-        # changes nothing)
-        rel = p.positions - p.eye
-        pos = np.zeros((max(nv, 1), 4), np.float64)
-        pos[:nv, :3] = rel
-        pos[:nv, 3] = p.vertex_object
-        faces = np.zeros((max(nf, 1), 4), np.uint32)
-        if nf:
-            faces[:nf, :3] = p.faces
-            faces[:nf, 3] = p.face_object.astype(np.uint32) | (p.two_sided[p.face_object].astype(np.uint32) << 31)
+        if len(self.plan.chunks) > 1 and p.raster == "scanline":
+            raise InputError(f"raster scanline: {nf} triangles need {len(self.plan.chunks)} chunks of buffers; "
+                             f"the scanline path draws at most {self.plan.chunks[0]['faces']} (use raster "
+                             f"barycentric)")
         self.face_ids = np.asarray(p.face_ids, np.int64)
 
-        frame = np.zeros(1, L.FRAME)
-        R4 = np.eye(4)
-        R4[:3, :3] = p.view[:3, :3]
-        frame["clip_from_eye_columns"][0] = (p.projection @ R4).T
-        frame["view_vector"][0] = [*p.view_vector, 1.0 if p.orthographic else 0.0]
-        frame["ambient"][0, :3] = p.ambient
-        frame["background"][0, :3] = p.background
-        frame["size"][0] = [W, H, nf, nv]
-        frame["lights"][0] = [len(p.dir_to_light), len(p.point_position), 0, 0]
-
-        # only the buffers the plan names are made (plan.py decides, for
-        # `polyshade plan` to report exactly what a render uploads)
+        # --- shared by every chunk: materials, lights, visibility, colour out
         need = self.plan.buffers
-        b = {}
-        b["frame"] = self._upload(frame, "frame", (UNIFORM,))
-        b["faces"] = self._upload(faces, "faces")
-        b["positions"] = self._upload(pos, "positions")
-        b["clip"] = self._buffer(max(nv, 1) * 32, name="clip")
-        if "shade_positions" in need:
-            b["shade_positions"] = self._upload(pos.astype(real), "shade_positions")
-        elif self.plan.defines["LIT"]:
-            b["shade_positions"] = b["positions"]  # fp64: the float64 positions serve shading as they are
-        if "normals" in need:
-            nrm = np.zeros((max(nv, 1), 4), real)
-            nrm[:nv, :3] = p.normals
-            b["normals"] = self._upload(nrm, "normals")
-        if "colors" in need:
-            b["colors"] = self._buffer(need["colors"], name="colors")
-        b["materials"] = self._upload(L.material_rows(p, real), "materials")
+        shared = {}
+        shared["materials"] = self._upload(L.material_rows(p, real), "materials")
         if "lights" in need:
-            b["lights"] = self._upload(L.light_rows(p, real), "lights")
-        for name in ("tri_shade", "tri_flags", "facet_colors", "visibility", "readback"):
-            if name in need:
-                b[name] = self._buffer(need[name], name=name)
-        b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name="counters")
-        self.clip_capacity = need["clip_list"] // 4
-        b["clip_list"] = self._buffer(need["clip_list"], name="clip_list")
-        self.readback = b.pop("readback")
+            shared["lights"] = self._upload(L.light_rows(p, real), "lights")
+        shared["visibility"] = self._buffer(need["visibility"], name="visibility")
+        # 8-bit output: linear codes are computed in float64 where the device has it; the sRGB
+        # curve (and linear codes without float64) needs the table of thresholds
+        self.quantize_table = self.rgba8 and (bool(p.srgb) or not ctx.info.float64)
+        if self.quantize_table:
+            shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize")
+        self.readback = self._buffer(need["readback"], name="readback")
         self.image = None
         if self.color_image:
             self.image = StorageImage(ctx, W, rows, "color")
             self._owned.append(self.image)
-        self.buffers = b
+        self.shared = shared
         self.screen = bool(self.plan.defines["SCREEN_INTERPOLATION"])
-        self.piece_capacity = piece_capacity(nf)
-        self.fan_capacity = FAN_CAPACITY if self.screen else 0
-        self._sized_lists()
+
+        # --- per chunk: its faces, vertices and work buffers, uploaded once
+        # (positions relative to the eye: precision is spent near the camera,
+        # and moving scene and camera together changes nothing)
+        self.chunks = []
+        for i, info in enumerate(self.plan.chunks):
+            first = info["first_face"]
+            sub = chunk_prepared(p, first, first + info["faces"])
+            self.chunks.append(self._make_chunk(sub, first, info["buffers"], background=i == 0))
+        # the buffers of a one-chunk scene by name (the scanline path and tests read them)
+        self.buffers = dict(shared, **self.chunks[0].buffers)
 
         # --- passes
         defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image))
@@ -171,7 +167,7 @@ class GpuScene:
             facet_binds.append("fan_shade")
         if p.mode == "flat":
             facet_binds += ["shade_positions", "materials", "lights", "facet_colors"]
-        shade_binds = ["frame", "tri_flags", "visibility", "color_out"]
+        shade_binds = ["frame", "tri_flags", "visibility", "color_out", "quantize"]
         if self.screen:
             shade_binds.append("fan_shade")
         shade_binds += {
@@ -198,16 +194,22 @@ class GpuScene:
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize}
         # a variant reads only what its defines let it read
-        available = set(self.buffers) | {"color_out", "pieces", "fan_shade"}
+        available = set(self.buffers) | {"color_out"}
         self._pass_binds = {k: [n for n in v if n in available] for k, v in self._pass_binds.items()}
         self.passes = {}
         for name, shader in shaders.items():
             kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
             if self.color_image and "color_out" in self._pass_binds[name]:
                 kinds[B["color_out"]] = "image"
-            cp = ComputePass(ctx, shader, bindings=kinds, defines=dict(defines, CLIP_PASS=int(name == "clip")),
+            variant = dict(defines, CLIP_PASS=int(name == "clip"))
+            if name == "shade":
+                variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(p.srgb)),
+                               QUANTIZE_TABLE=int(self.quantize_table),
+                               SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1])
+            cp = ComputePass(ctx, shader, bindings=kinds, defines=variant,
                              push_size=push.get(name, 0),
-                             spec=spec if name in ("vertex", "facet", "clip", "shade") else None, name=name)
+                             spec=spec if name in ("vertex", "facet", "clip", "shade") else None, name=name,
+                             sets=len(self.chunks))
             self.passes[name] = cp
             self._owned.append(cp)
         self._bind_all()
@@ -218,64 +220,135 @@ class GpuScene:
             self._owned.append(self.scanline)
         self._record()
 
-    def _sized_lists(self):
-        """(Re)allocate the piece list and fan table at their current capacities."""
-        b = self.buffers
-        for key in ("pieces", "fan_shade"):
-            old = b.pop(key, None)
-            if old is not None:
-                self._owned.remove(old)
-                old.destroy()
-        b["pieces"] = self._buffer(self.piece_capacity * L.PIECE.itemsize, name="pieces")
+    def _make_chunk(self, sub: Prepared, first: int, need: dict, background: bool) -> "_Chunk":
+        p = self.prep
+        real = np.float64 if p.precision == "fp64" else np.float32
+        nv, nf = len(sub.positions), len(sub.faces)
+        pos = np.zeros((max(nv, 1), 4), np.float64)
+        pos[:nv, :3] = sub.positions - p.eye
+        pos[:nv, 3] = sub.vertex_object
+        faces = np.zeros((max(nf, 1), 4), np.uint32)
+        if nf:
+            faces[:nf, :3] = sub.faces
+            faces[:nf, 3] = sub.face_object.astype(np.uint32) | (p.two_sided[sub.face_object].astype(np.uint32) << 31)
+
+        frame = np.zeros(1, L.FRAME)
+        R4 = np.eye(4)
+        R4[:3, :3] = p.view[:3, :3]
+        frame["clip_from_eye_columns"][0] = (p.projection @ R4).T
+        frame["view_vector"][0] = [*p.view_vector, 1.0 if p.orthographic else 0.0]
+        frame["ambient"][0, :3] = p.ambient
+        frame["background"][0, :3] = p.background
+        frame["size"][0] = [p.width, p.height, nf, nv]
+        frame["lights"][0] = [len(p.dir_to_light), len(p.point_position), first, int(background)]
+
+        ch = _Chunk(first, nf, nv)
+        tag = f"[{first}]" if first else ""
+        b = ch.buffers
+        # only the buffers the plan names are made (plan.py decides, for
+        # `polyshade plan` to report exactly what a render uploads)
+        b["frame"] = self._upload(frame, "frame" + tag, (UNIFORM,))
+        b["faces"] = self._upload(faces, "faces" + tag)
+        b["positions"] = self._upload(pos, "positions" + tag)
+        b["clip"] = self._buffer(max(nv, 1) * 32, name="clip" + tag)
+        if "shade_positions" in need:
+            b["shade_positions"] = self._upload(pos.astype(real), "shade_positions" + tag)
+        elif self.plan.defines["LIT"]:
+            b["shade_positions"] = b["positions"]  # fp64: the float64 positions serve shading as they are
+        if "normals" in need:
+            nrm = np.zeros((max(nv, 1), 4), real)
+            nrm[:nv, :3] = sub.normals
+            b["normals"] = self._upload(nrm, "normals" + tag)
+        for name in ("colors", "tri_shade", "tri_flags", "facet_colors"):
+            if name in need:
+                b[name] = self._buffer(need[name], name=name + tag)
+        b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name="counters" + tag)
+        ch.piece_capacity = piece_capacity(nf)
+        ch.fan_capacity = FAN_CAPACITY if self.screen else 0
+        ch.clip_capacity = need["clip_list"] // 4
+        b["clip_list"] = self._buffer(need["clip_list"], name="clip_list" + tag)
+        self._sized_lists(ch)
+        return ch
+
+    def _replace(self, ch, key, size):
+        old = ch.buffers.pop(key, None)
+        if old is not None:
+            self._owned.remove(old)
+            old.destroy()
+        ch.buffers[key] = self._buffer(size, name=key + (f"[{ch.first}]" if ch.first else ""))
+
+    def _sized_lists(self, ch):
+        """(Re)allocate a chunk's piece list and fan table at their current capacities."""
+        self._replace(ch, "pieces", ch.piece_capacity * L.PIECE.itemsize)
         if self.screen:
             real4 = 4 * (8 if self.prep.precision == "fp64" else 4)
-            b["fan_shade"] = self._buffer(max(self.fan_capacity, 1) * 3 * real4, name="fan_shade")
+            self._replace(ch, "fan_shade", max(ch.fan_capacity, 1) * 3 * real4)
 
     def _bind_all(self):
         B = L.BINDINGS
-        res = dict(self.buffers, color_out=self.image if self.color_image else self.readback)
-        for name, cp in self.passes.items():
-            cp.bind({B[k]: res[k] for k in self._pass_binds[name]})
+        for i, ch in enumerate(self.chunks):
+            res = dict(self.shared, **ch.buffers, color_out=self.image if self.color_image else self.readback)
+            for name, cp in self.passes.items():
+                cp.bind({B[k]: res[k] for k in self._pass_binds[name]}, i)
+        self.buffers = dict(self.shared, **self.chunks[0].buffers)
+
+    def _push(self, ch, y0, rows) -> bytes:
+        return np.array([(y0, rows, ch.piece_capacity, ch.fan_capacity, ch.clip_capacity)], L.PUSH).tobytes()
 
     def _record(self):
         for rec in getattr(self, "recordings", []):
+            self._owned.remove(rec)
             rec.destroy()
         self.recordings = []
-        b, P = self.buffers, self.passes
+        P = self.passes
+        chunks = list(enumerate(self.chunks))
         for band, (y0, rows) in enumerate(self.bands):
             rec = Recording(self.ctx, self.pool)
             self._owned.append(rec)
-            push = np.array([(y0, rows, self.piece_capacity, self.fan_capacity, self.clip_capacity)],
-                            L.PUSH).tobytes()
+            push = [self._push(ch, y0, rows) for ch in self.chunks]
             rec.begin()
             if self.color_image:
                 rec.image_for_shaders(self.image)
             rec.mark("start")
-            rec.fill(b["visibility"], 0xFFFFFFFF)
-            rec.fill(b["counters"], 0)
+            rec.fill(self.shared["visibility"], 0xFFFFFFFF)
+            for _, ch in chunks:
+                rec.fill(ch.buffers["counters"], 0)
             rec.barrier()
             rec.mark("clear")
+            # stage by stage over the chunks: one barrier per stage, and each
+            # stage's timestamp covers every chunk
             if band == 0:
-                rec.dispatch(P["vertex"], _groups_1d(self.n_vertices))
+                for i, ch in chunks:
+                    rec.dispatch(P["vertex"], _groups_1d(ch.n_vertices), set_index=i)
                 rec.barrier()
                 rec.mark("vertex")
-            rec.dispatch(P["facet"], _groups_1d(self.n_faces), push)
+            for i, ch in chunks:
+                rec.dispatch(P["facet"], _groups_1d(ch.n_faces), push[i], set_index=i)
             rec.barrier()
             rec.mark("facet")
-            rec.dispatch(P["setup"], (1, 1, 1))
+            for i, ch in chunks:
+                rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
             rec.barrier()
-            rec.dispatch_indirect(P["clip"], b["counters"], L.COUNTERS_CLIP_DISPATCH_OFFSET, push)
+            for i, ch in chunks:
+                rec.dispatch_indirect(P["clip"], ch.buffers["counters"], L.COUNTERS_CLIP_DISPATCH_OFFSET, push[i],
+                                      set_index=i)
             rec.barrier()
-            rec.dispatch(P["setup"], (1, 1, 1))
+            for i, ch in chunks:
+                rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
             rec.barrier()
-            rec.dispatch_indirect(P["raster_large"], b["counters"], L.COUNTERS_DISPATCH_OFFSET, push)
+            for i, ch in chunks:
+                rec.dispatch_indirect(P["raster_large"], ch.buffers["counters"], L.COUNTERS_DISPATCH_OFFSET, push[i],
+                                      set_index=i)
             rec.barrier()
             rec.mark("raster")
             W = self.prep.width
             if self.prep.raster == "scanline":
-                self.scanline.record(rec, push, rows)
+                self.scanline.record(rec, push[0], rows)
             else:
-                rec.dispatch(P["shade"], (-(-W // 8), -(-rows // 8), 1), push)
+                # every chunk's shade pass colours its own pixels (the first, the background too)
+                for i, ch in chunks:
+                    rec.dispatch(P["shade"], (-(-W // SHADE_GROUP[0]), -(-rows // SHADE_GROUP[1]), 1), push[i],
+                                 set_index=i)
             if self.color_image:
                 rec.image_for_copy(self.image)
                 rec.mark("shade")
@@ -290,6 +363,27 @@ class GpuScene:
 
     # -- running -------------------------------------------------------------
 
+    def _grow_lists(self) -> bool:
+        """After a submit: grow every list that overflowed; True if any did (then render again)."""
+        grown = False
+        for ch in self.chunks:
+            counters = ch.buffers["counters"].array(L.COUNTERS, 1)[0]
+            overflow = int(counters["overflow"])
+            if not overflow:
+                continue
+            grown = True
+            pieces = int(counters["pieces_pairs"]) >> L.PAIR_BITS
+            ch.piece_capacity = max(ch.piece_capacity, int(pieces * 1.25) + 16)
+            ch.fan_capacity = max(ch.fan_capacity, int(counters["fan_count"] * 1.25) + 16)
+            if overflow & 4:
+                ch.clip_capacity = max(ch.clip_capacity, int(counters["clip_count"] * 1.25) + 16)
+                self._replace(ch, "clip_list", 4 * ch.clip_capacity)
+            self._sized_lists(ch)
+        if grown:
+            self._bind_all()
+            self._record()
+        return grown
+
     def run_band(self, band: int, rgba_out=None, keys_out=None):
         """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms).
 
@@ -301,34 +395,25 @@ class GpuScene:
         W = self.prep.width
         for _attempt in range(8):
             rec = self.recordings[band]
-            if band > 0:
-                # the vertex pass runs in band 0 only; later bands reuse its output
-                pass
             rec.submit()
-            counters = self.buffers["counters"].array(L.COUNTERS, 1)[0]
-            overflow = int(counters["overflow"])
-            if not overflow:
+            if not self._grow_lists():
                 break
-            pieces = int(counters["pieces_pairs"]) >> L.PAIR_BITS
-            self.piece_capacity = max(self.piece_capacity, int(pieces * 1.25) + 16)
-            self.fan_capacity = max(self.fan_capacity, int(counters["fan_count"] * 1.25) + 16)
-            if overflow & 4:
-                self.clip_capacity = max(self.clip_capacity, int(counters["clip_count"] * 1.25) + 16)
-                old = self.buffers.pop("clip_list")
-                self._owned.remove(old)
-                old.destroy()
-                self.buffers["clip_list"] = self._buffer(4 * self.clip_capacity, name="clip_list")
-            self._sized_lists()
-            self._bind_all()
-            self._record()
             if band > 0:
-                self.recordings[0].submit()  # the vertex pass output is needed again
+                self.recordings[0].submit()  # the vertex pass (band 0 only) runs again for the new buffers
         else:
             raise DeviceError("piece list kept overflowing")
         ms = rec.timings()
+        if self.rgba8:
+            # the packed 8-bit image alone: one copy of 4 bytes a pixel
+            rgba8 = self.readback.array(np.uint8, rows * W * 4).reshape(rows, W, 4)
+            if rgba_out is None:
+                rgba_out = rgba8.copy()
+            else:
+                np.copyto(rgba_out, rgba8)
+            return y0, rgba_out[:, :, :3], None, ms
         # one copy of the mapped buffer; the (rows, W, 3) colours are a view of it
         rgba = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)
-        vis = self.buffers["visibility"].array(np.uint64, rows * W).reshape(rows, W)
+        vis = self.shared["visibility"].array(np.uint64, rows * W).reshape(rows, W)
         if rgba_out is None:
             rgba_out, keys_out = rgba.copy(), vis.copy()
         else:
@@ -393,19 +478,24 @@ class Renderer:
         overrides = dict(overrides)
         specialize = overrides.pop("specialize", True)
         color_target = overrides.pop("color_target", "buffer")
+        max_chunk_faces = overrides.pop("max_chunk_faces", None)
+        output = overrides.pop("output", "float")
         key = (id(scene) if isinstance(scene, Prepared) else repr(scene), tuple(sorted(overrides.items())),
-               max_band_rows, specialize, color_target)
+               max_band_rows, specialize, color_target, max_chunk_faces, output)
         gs = self._scenes.get(key)
         if gs is not None:
             self._scenes.move_to_end(key)
             return gs
         prep = self._prepared(scene, overrides)
         if prep.backend == "graphics":
+            if output != "float":
+                raise InputError(f"output {output}: the compute backend only")
             from .graphics import GraphicsScene  # lavapipe's own vertex + fragment pipeline
 
             gs = GraphicsScene(self.ctx, self.pool, prep, max_band_rows)
         else:
-            gs = GpuScene(self.ctx, self.pool, prep, max_band_rows, specialize=specialize, color_target=color_target)
+            gs = GpuScene(self.ctx, self.pool, prep, max_band_rows, specialize=specialize, color_target=color_target,
+                          max_chunk_faces=max_chunk_faces, output=output)
         gs._keep_alive = scene  # an id() key must not be reused while cached
         self._scenes[key] = gs
         while len(self._scenes) > self._keep:
@@ -438,6 +528,12 @@ class Renderer:
         measured and checked against. ``color_target="image"`` has the shade
         pass write a storage image that is then copied to the readback
         buffer, instead of writing that buffer directly.
+        ``max_chunk_faces=N`` splits the scene into chunks of at most N faces
+        (a scene too large for one storage buffer is split anyway);
+        ``max_band_rows=N`` renders in bands of at most N rows.
+        ``output="rgba8"`` has the shade pass write the 8-bit image (the
+        codes ``Frame.image`` would give) and reads back only that, 4 bytes a
+        pixel: the Frame then has ``image`` but no ``color`` or ``visibility``.
         """
         t0 = time.perf_counter()
         overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}
@@ -452,14 +548,18 @@ class Renderer:
             frame = self.render(auto.apply(scene, choice))
             frame.auto = choice
             return frame
-        gs = self._gpu_scene(scene, overrides)
+        max_band_rows = overrides.pop("max_band_rows", None)
+        gs = self._gpu_scene(scene, overrides, max_band_rows)
         H, W = gs.prep.height, gs.prep.width
         timings: dict = {}
+        chunks = len(getattr(gs, "chunks", [0]))
+        if getattr(gs, "rgba8", False):
+            return self._render_rgba8(gs, t0, chunks)
         if len(gs.bands) == 1:
             _, color, keys, timings = gs.run_band(0)
             self.ctx.check_validation()
             return Frame(color=color, keys=keys, to_ids=gs.triangle_ids, srgb=gs.prep.srgb, timings=timings,
-                         wall_ms=1e3 * (time.perf_counter() - t0))
+                         wall_ms=1e3 * (time.perf_counter() - t0), chunks=chunks)
         # bands: each copied once, straight into the whole image; the
         # visibility is made from the keys only if asked for
         rgba = np.empty((H, W, 4), np.float32)
@@ -475,7 +575,22 @@ class Renderer:
                 timings[name] = timings.get(name, 0.0) + t
         self.ctx.check_validation()
         return Frame(color=rgba[:, :, :3], keys=keys, to_ids=gs.triangle_ids, srgb=gs.prep.srgb, timings=timings,
-                     wall_ms=1e3 * (time.perf_counter() - t0), bands=len(gs.bands))
+                     wall_ms=1e3 * (time.perf_counter() - t0), bands=len(gs.bands), chunks=chunks)
+
+    def _render_rgba8(self, gs, t0, chunks) -> Frame:
+        if len(gs.bands) == 1:
+            _, image, _, timings = gs.run_band(0)
+        else:
+            rgba = np.empty((gs.prep.height, gs.prep.width, 4), np.uint8)
+            timings = {}
+            for band, (y0, rows) in enumerate(gs.bands):
+                _, _, _, ms = gs.run_band(band, rgba[y0 : y0 + rows])
+                for name, t in ms.items():
+                    timings[name] = timings.get(name, 0.0) + t
+            image = rgba[:, :, :3]
+        self.ctx.check_validation()
+        return Frame(color=None, image=image, srgb=gs.prep.srgb, timings=timings,
+                     wall_ms=1e3 * (time.perf_counter() - t0), bands=len(gs.bands), chunks=chunks)
 
     def close(self):
         if self._closed:

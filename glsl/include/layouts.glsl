@@ -11,8 +11,15 @@ struct FrameData {
     dvec4 ambient;        // I_ambient (rgb)
     dvec4 background;     // linear rgb
     ivec4 size;           // width, height, face count, vertex count
-    ivec4 lights;         // directional count, point count (read by the general variant)
+    ivec4 lights;         // directional count, point count (read by the general variant),
+                          // first face of this chunk (its visibility keys start there),
+                          // 1 if this chunk's shade pass writes the background
 };
+
+// A scene too large for one set of buffers is drawn in chunks of faces, all
+// into one visibility buffer; keys hold scene-wide face numbers.
+#define chunk_first_face() uint(frame.lights.z)
+#define chunk_writes_background() (frame.lights.w != 0)
 
 // A triangle (or piece of one) too large to rasterize in the facet pass,
 // waiting for one raster_large lane per PIECE_TILE x PIECE_TILE block.

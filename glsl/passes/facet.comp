@@ -275,7 +275,7 @@ void main() {
     write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
 #endif
     finish_triangle(t, f, back, 0u);
-    emit_piece(s0, s1, s2, t << 2);
+    emit_piece(s0, s1, s2, (chunk_first_face() + t) << 2);
 #else
     dvec4 P[5];
     dvec3 B[5];
@@ -310,7 +310,7 @@ void main() {
     finish_triangle(t, f, back, fan_base);
     for (int k = 0; k < 3; ++k) {
         if (k + 2 >= n) break;
-        emit_fan_triangle(S[0], S[k + 1], S[k + 2], (t << 2) | uint(k), size);
+        emit_fan_triangle(S[0], S[k + 1], S[k + 2], ((chunk_first_face() + t) << 2) | uint(k), size);
     }
 #endif
 }

@@ -1,6 +1,7 @@
 // Declares what every shade pass reads (frame, visibility, per-triangle
 // weights and flags, the output image) and provides the per-pixel start:
 //   bool visible_triangle(ivec2 pixel_band, out uint tri, out uint fan)
+//        false: the background (written here by the first chunk) or another chunk's triangle
 //   real3 pixel_weights(uint tri, uint fan, ivec2 pixel)     b0 + b1 + b2 = 1
 //   void write_pixel(ivec2 pixel_band, real3 color)
 //   void write_background(ivec2 pixel_band)
@@ -8,7 +9,7 @@
 #ifndef SHADE_COMMON_GLSL
 #define SHADE_COMMON_GLSL
 
-layout(local_size_x = 8, local_size_y = 8) in;
+layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 layout(std430, binding = 9) readonly buffer TriShade { sreal4 tri_shade[]; };
@@ -19,6 +20,34 @@ layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
 layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
 #if COLOR_IMAGE
 layout(binding = 16, rgba32f) uniform writeonly image2D color_out;
+#elif COLOR_RGBA8
+// 8-bit output: one packed RGBA8 word a pixel, quantized here exactly as the
+// host quantizes a float32 colour (polyshade.frame.quantize).
+layout(std430, binding = 16) writeonly buffer ColorOut { uint color_out[]; };
+#if QUANTIZE_TABLE
+// q8[k] is the smallest float32 value the host turns into k or more (k =
+// 1..255). The code comes from a float32 estimate, within one of the exact
+// code (the float32 sRGB curve is off by a few ulps), settled by the two
+// thresholds around it: two table reads a channel.
+layout(std430, binding = 18) readonly buffer Quantize { float q8[]; };
+
+uint quantize8(float c) {
+#if SRGB_OUTPUT
+    float e = c <= 0.0031308 ? 12.92 * c : 1.055 * pow(c, 1.0 / 2.4) - 0.055;
+#else
+    float e = c;
+#endif
+    uint k = uint(clamp(floor(255.0 * e + 0.5), 0.0, 255.0));
+    if (k > 0u && c < q8[k]) k -= 1u;
+    else if (k < 255u && c >= q8[k + 1u]) k += 1u;
+    return k;
+}
+#else
+// linear output: floor(255 c + 0.5) in float64, the host's very operations
+uint quantize8(float c) {
+    return uint(floor(255.0lf * double(c) + 0.5lf));
+}
+#endif
 #else
 // lavapipe stores to a storage image at ~20 ns a pixel, to a buffer at
 // ~2.5 ns: by default the colours go straight into the mapped readback buffer
@@ -27,12 +56,18 @@ layout(std430, binding = 16) writeonly buffer ColorOut { vec4 color_out[]; };
 
 DECLARE_PUSH_CONSTANTS;
 
+void write_background(ivec2 pb);
+
 bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
     uint64_t k = vis[uint(pb.y) * uint(frame.size.x) + uint(pb.x)];
+    if (k == VIS_EMPTY) {
+        if (chunk_writes_background()) write_background(pb);
+        return false;
+    }
     uint key = uint(k & 0xFFFFFFFFul);
-    tri = key >> 2;
+    tri = (key >> 2) - chunk_first_face();  // wraps past the face count for an earlier chunk's face
     fan = key & 3u;
-    return k != VIS_EMPTY;
+    return tri < uint(frame.size.z);
 }
 
 real3 pixel_weights(uint tri, uint fan, ivec2 pixel) {
@@ -56,6 +91,9 @@ real3 pixel_weights(uint tri, uint fan, ivec2 pixel) {
 void store_color(ivec2 pb, vec4 c) {
 #if COLOR_IMAGE
     imageStore(color_out, pb, c);
+#elif COLOR_RGBA8
+    color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] =
+        quantize8(c.x) | (quantize8(c.y) << 8) | (quantize8(c.z) << 16) | 0xFF000000u;
 #else
     color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] = c;
 #endif

@@ -14,6 +14,6 @@ void main() {
     ivec2 pb, pixel;
     if (!pixel_in_band(pb, pixel)) return;
     uint tri, fan;
-    if (!visible_triangle(pb, tri, fan)) { write_background(pb); return; }
+    if (!visible_triangle(pb, tri, fan)) return;
     write_pixel(pb, real3(facet_colors[tri].xyz));
 }

@@ -18,7 +18,7 @@ void main() {
     ivec2 pb, pixel;
     if (!pixel_in_band(pb, pixel)) return;
     uint tri, fan;
-    if (!visible_triangle(pb, tri, fan)) { write_background(pb); return; }
+    if (!visible_triangle(pb, tri, fan)) return;
     real3 b = pixel_weights(tri, fan, pixel);
     uvec4 f = faces[tri];
     uint side = (tri_flags[tri] >> 1) & 1u;

@@ -21,7 +21,7 @@ void main() {
     ivec2 pb, pixel;
     if (!pixel_in_band(pb, pixel)) return;
     uint tri, fan;
-    if (!visible_triangle(pb, tri, fan)) { write_background(pb); return; }
+    if (!visible_triangle(pb, tri, fan)) return;
     uvec4 f = faces[tri];
 #if !LIT
     // no diffuse or specular light anywhere: nothing to interpolate
