@@ -205,7 +205,8 @@ def measure(renderers, preps: dict, clock, frames: int, warmup: int, outputs: di
     for _ in range(warmup):
         for label, (backend, kw) in runs.items():
             renderers[backend].render(preps[backend], **kw)
-    samples = {b: {"gpu": [], "wall": [], "readback": [], "passes": {}} for b in runs}
+    samples = {b: {"gpu": [], "wall": [], "readback": [], "driver": [], "python": [], "copy": [], "passes": {}}
+               for b in runs}
     for _ in range(frames):
         for label, (backend, kw) in runs.items():
             s = samples[label]
@@ -214,6 +215,10 @@ def measure(renderers, preps: dict, clock, frames: int, warmup: int, outputs: di
             s["gpu"].append(f.gpu_ms)
             s["wall"].append(f.wall_ms)
             s["readback"].append(f.wall_ms - clock.ms)
+            if f.submit_ms is not None:  # compute backend: the host time split three ways
+                s["driver"].append(f.submit_ms - f.gpu_ms)
+                s["python"].append(f.wall_ms - f.submit_ms - f.readback_ms)
+                s["copy"].append(f.readback_ms)
             s["chunks"] = f.chunks
             for k, v in f.timings.items():
                 s["passes"].setdefault(k, []).append(v)
@@ -226,6 +231,7 @@ def measure(renderers, preps: dict, clock, frames: int, warmup: int, outputs: di
             "readback": med(s["readback"]), "passes": {k: med(v) for k, v in s["passes"].items()},
             "buffers_mb": _scene_bytes(renderers[backend], preps[backend]) / 2**20, "maxrss_mb": _maxrss_mb(),
             "chunks": s["chunks"],
+            **{k: (med(s[k]) if s[k] else None) for k in ("driver", "python", "copy")},
         }
     return out
 
@@ -255,8 +261,9 @@ def _table(header, rows) -> str:
 
 RESULT_HEADER = ["scene", "triangles", "size", "mode", "backend", "GPU ms", "wall ms", "host ms", "readback ms",
                  "passes (GPU ms)", "buffers MB", "peak RSS MB", "chunks"]
-RGBA8_HEADER = ["scene", "triangles", "size", "mode", "float wall ms", "float host ms", "float readback ms",
-                "rgba8 GPU ms", "rgba8 wall ms", "rgba8 host ms", "rgba8 readback ms", "shade float / rgba8 ms"]
+RGBA8_HEADER = ["scene", "triangles", "size", "mode", "float wall ms", "float host ms", "float copy ms",
+                "rgba8 GPU ms", "rgba8 wall ms", "rgba8 host ms", "rgba8 driver ms", "rgba8 Python ms",
+                "rgba8 copy ms", "shade float / rgba8 ms"]
 RATIO_HEADER = ["scene", "triangles", "size", "mode", "compute GPU ms", "graphics GPU ms", "GPU ratio",
                 "compute wall ms", "graphics wall ms", "wall ratio", "reference ms"]
 
@@ -281,8 +288,8 @@ def rgba8_rows(results):
         if r["backend"] != "compute" or e is None:
             continue
         shade = f"{r['passes'].get('shade', 0.0):.2f} / {e['passes'].get('shade', 0.0):.2f}"
-        rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["wall"], r["host"], r["readback"],
-                     e["gpu"], e["wall"], e["host"], e["readback"], shade])
+        rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["wall"], r["host"], r["copy"],
+                     e["gpu"], e["wall"], e["host"], e["driver"], e["python"], e["copy"], shade])
     return rows
 
 
@@ -514,8 +521,12 @@ scene that needs more than one.
 The compute backend's rows again with `output="rgba8"`: the shade pass
 writes the packed 8-bit image (bit for bit the codes the host makes from
 the float colours) and only those 4 bytes a pixel are read back, instead of
-16 bytes of float colour and 8 of visibility key. Host ms = wall - GPU;
-readback ms as above.
+16 bytes of float colour and 8 of visibility key. Host ms = wall - GPU,
+split three ways: driver ms (from vkQueueSubmit to the fence, less the
+GPU timestamps: lavapipe's own submission and wake-up), Python ms
+(polyshade's code of a re-render: scene lookup, submit, counters,
+timestamps, Frame) and copy ms (the image copied out of the mapped
+buffer: the readback).
 
 {rgba8_table}
 """

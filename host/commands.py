@@ -7,7 +7,16 @@ recorded between named timestamps (``rec.mark("raster")``); after a submit
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
+
+from .memory import Buffer
+
+
+def _check(vk, result: int, what: str):
+    if result != vk.VK_SUCCESS:
+        raise vk.exception_codes[result]()
 
 
 class CommandPool:
@@ -49,6 +58,8 @@ class Recording:
         )
         self.marks: list[str] = []
         self._pool = pool
+        self._submit_info = self._fences = self._ticks = self._query_buffer = None
+        self.submit_ms = 0.0
 
     # -- recording --------------------------------------------------------
 
@@ -59,6 +70,17 @@ class Recording:
         self.marks = []
 
     def end(self):
+        n = len(self.marks)
+        if n >= 2:
+            # the timestamps land in a mapped buffer at the end of the work:
+            # reading them costs no driver call after the fence
+            if self._query_buffer is None:
+                self._query_buffer = Buffer(self.ctx, 8 * self.max_marks, name="timestamps")
+                self._ticks = self._query_buffer.array(np.uint64, self.max_marks)
+            # WAIT: the copy waits for every timestamp to be written
+            self.vk.vkCmdCopyQueryPoolResults(self.cb, self.queries, 0, n, self._query_buffer.handle, 0, 8,
+                                              self.vk.VK_QUERY_RESULT_64_BIT | self.vk.VK_QUERY_RESULT_WAIT_BIT)
+            self.barrier()
         self.vk.vkEndCommandBuffer(self.cb)
 
     def mark(self, name: str):
@@ -156,33 +178,41 @@ class Recording:
     # -- running ----------------------------------------------------------
 
     def submit(self):
-        """Run the recording and wait for it."""
+        """Run the recording and wait for it; ``submit_ms``: host time from submit to the fence."""
         vk, dev = self.vk, self.ctx.device
-        vk.vkResetFences(dev, 1, [self.fence])
-        vk.vkQueueSubmit(self.ctx.queue, 1, [vk.VkSubmitInfo(pCommandBuffers=[self.cb])], self.fence)
-        vk.vkWaitForFences(dev, 1, [self.fence], vk.VK_TRUE, 2**63 - 1)
+        if self._submit_info is None:
+            # made once, and the driver entry points called as they are (the
+            # binding's wrappers convert every argument on every call): a
+            # re-render costs three driver calls and no allocation
+            self._submit_info = vk.VkSubmitInfo(pCommandBuffers=[self.cb])  # owns its command-buffer array
+            self._submit_ptr = vk.ffi.addressof(self._submit_info)
+            self._fences = vk.ffi.new("VkFence[1]", [self.fence])
+        lib = vk.lib
+        t0 = time.perf_counter()
+        _check(vk, lib.vkResetFences(dev, 1, self._fences), "vkResetFences")
+        _check(vk, lib.vkQueueSubmit(self.ctx.queue, 1, self._submit_ptr, self.fence), "vkQueueSubmit")
+        _check(vk, lib.vkWaitForFences(dev, 1, self._fences, vk.VK_TRUE, 2**63 - 1), "vkWaitForFences")
+        self.submit_ms = 1e3 * (time.perf_counter() - t0)
 
     def timings(self) -> dict:
         """Milliseconds of each span ``marks[i-1] -> marks[i]``, keyed by ``marks[i]``."""
-        vk, n = self.vk, len(self.marks)
-        if n < 2:
+        n = len(self.marks)
+        if n < 2 or self._ticks is None:
             return {}
-        data = vk.ffi.new("uint64_t[]", n)
-        vk.vkGetQueryPoolResults(
-            self.ctx.device, self.queries, 0, n, 8 * n, data, 8,
-            vk.VK_QUERY_RESULT_64_BIT | vk.VK_QUERY_RESULT_WAIT_BIT,
-        )
-        ticks = np.frombuffer(vk.ffi.buffer(data, 8 * n), dtype=np.uint64).astype(np.float64)
-        ms = np.diff(ticks) * self.ctx.info.timestamp_period_ns * 1e-6
+        # a few plain integers: Python arithmetic beats numpy's per-call cost here
+        ticks = self._ticks[:n].tolist()
+        scale = self.ctx.info.timestamp_period_ns * 1e-6
         out: dict = {}
-        for name, t in zip(self.marks[1:], ms):
-            out[name] = out.get(name, 0.0) + float(t)
+        for i, name in enumerate(self.marks[1:]):
+            out[name] = out.get(name, 0.0) + (ticks[i + 1] - ticks[i]) * scale
         return out
 
     def destroy(self):
         if self.fence is None:
             return
         vk, dev = self.vk, self.ctx.device
+        if self._query_buffer is not None:
+            self._query_buffer.destroy()
         vk.vkDestroyQueryPool(dev, self.queries, None)
         vk.vkDestroyFence(dev, self.fence, None)
         vk.vkFreeCommandBuffers(dev, self._pool.handle, 1, [self.cb])

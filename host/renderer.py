@@ -263,6 +263,7 @@ class GpuScene:
             if name in need:
                 b[name] = self._buffer(need[name], name=name + tag)
         b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name="counters" + tag)
+        ch.overflow = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["overflow"][1])
         ch.piece_capacity = piece_capacity(nf)
         ch.fan_capacity = FAN_CAPACITY if self.screen else 0
         ch.clip_capacity = need["clip_list"] // 4
@@ -367,10 +368,10 @@ class GpuScene:
         """After a submit: grow every list that overflowed; True if any did (then render again)."""
         grown = False
         for ch in self.chunks:
+            if not ch.overflow[0]:  # a view of the counters' overflow word, made once
+                continue
             counters = ch.buffers["counters"].array(L.COUNTERS, 1)[0]
             overflow = int(counters["overflow"])
-            if not overflow:
-                continue
             grown = True
             pieces = int(counters["pieces_pairs"]) >> L.PAIR_BITS
             ch.piece_capacity = max(ch.piece_capacity, int(pieces * 1.25) + 16)
@@ -393,9 +394,11 @@ class GpuScene:
         """
         y0, rows = self.bands[band]
         W = self.prep.width
+        self.submit_ms = 0.0
         for _attempt in range(8):
             rec = self.recordings[band]
             rec.submit()
+            self.submit_ms += rec.submit_ms
             if not self._grow_lists():
                 break
             if band > 0:
@@ -403,6 +406,7 @@ class GpuScene:
         else:
             raise DeviceError("piece list kept overflowing")
         ms = rec.timings()
+        t0 = time.perf_counter()
         if self.rgba8:
             # the packed 8-bit image alone: one copy of 4 bytes a pixel
             rgba8 = self.readback.array(np.uint8, rows * W * 4).reshape(rows, W, 4)
@@ -410,6 +414,7 @@ class GpuScene:
                 rgba_out = rgba8.copy()
             else:
                 np.copyto(rgba_out, rgba8)
+            self.copy_ms = 1e3 * (time.perf_counter() - t0)
             return y0, rgba_out[:, :, :3], None, ms
         # one copy of the mapped buffer; the (rows, W, 3) colours are a view of it
         rgba = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)
@@ -419,6 +424,7 @@ class GpuScene:
         else:
             np.copyto(rgba_out, rgba)
             np.copyto(keys_out, vis)
+        self.copy_ms = 1e3 * (time.perf_counter() - t0)
         return y0, rgba_out[:, :, :3], keys_out, ms
 
     def triangle_ids(self, keys: np.ndarray) -> np.ndarray:
@@ -551,46 +557,42 @@ class Renderer:
         max_band_rows = overrides.pop("max_band_rows", None)
         gs = self._gpu_scene(scene, overrides, max_band_rows)
         H, W = gs.prep.height, gs.prep.width
-        timings: dict = {}
         chunks = len(getattr(gs, "chunks", [0]))
-        if getattr(gs, "rgba8", False):
-            return self._render_rgba8(gs, t0, chunks)
+        rgba8 = getattr(gs, "rgba8", False)
+        compute = isinstance(gs, GpuScene)
+        timings: dict = {}
+        submit_ms = copy_ms = 0.0
         if len(gs.bands) == 1:
             _, color, keys, timings = gs.run_band(0)
-            self.ctx.check_validation()
-            return Frame(color=color, keys=keys, to_ids=gs.triangle_ids, srgb=gs.prep.srgb, timings=timings,
-                         wall_ms=1e3 * (time.perf_counter() - t0), chunks=chunks)
-        # bands: each copied once, straight into the whole image; the
-        # visibility is made from the keys only if asked for
-        rgba = np.empty((H, W, 4), np.float32)
-        keys = np.empty((H, W), np.uint64)
-        for band, (y0, rows) in enumerate(gs.bands):
-            if isinstance(gs, GpuScene):
-                _, _, _, ms = gs.run_band(band, rgba[y0 : y0 + rows], keys[y0 : y0 + rows])
-            else:
-                _, c, k, ms = gs.run_band(band)
-                rgba[y0 : y0 + rows, :, :3] = c
-                keys[y0 : y0 + rows] = k
-            for name, t in ms.items():
-                timings[name] = timings.get(name, 0.0) + t
-        self.ctx.check_validation()
-        return Frame(color=rgba[:, :, :3], keys=keys, to_ids=gs.triangle_ids, srgb=gs.prep.srgb, timings=timings,
-                     wall_ms=1e3 * (time.perf_counter() - t0), bands=len(gs.bands), chunks=chunks)
-
-    def _render_rgba8(self, gs, t0, chunks) -> Frame:
-        if len(gs.bands) == 1:
-            _, image, _, timings = gs.run_band(0)
+            if compute:
+                submit_ms, copy_ms = gs.submit_ms, gs.copy_ms
         else:
-            rgba = np.empty((gs.prep.height, gs.prep.width, 4), np.uint8)
-            timings = {}
+            # bands: each copied once, straight into the whole image; the
+            # visibility is made from the keys only if asked for
+            rgba = np.empty((H, W, 4), np.uint8 if rgba8 else np.float32)
+            keys = None if rgba8 else np.empty((H, W), np.uint64)
             for band, (y0, rows) in enumerate(gs.bands):
-                _, _, _, ms = gs.run_band(band, rgba[y0 : y0 + rows])
+                if compute:
+                    _, _, _, ms = gs.run_band(band, rgba[y0 : y0 + rows], None if rgba8 else keys[y0 : y0 + rows])
+                    submit_ms += gs.submit_ms
+                    copy_ms += gs.copy_ms
+                else:
+                    _, c, k, ms = gs.run_band(band)
+                    rgba[y0 : y0 + rows, :, :3] = c
+                    keys[y0 : y0 + rows] = k
                 for name, t in ms.items():
                     timings[name] = timings.get(name, 0.0) + t
-            image = rgba[:, :, :3]
+            color = rgba[:, :, :3]
         self.ctx.check_validation()
-        return Frame(color=None, image=image, srgb=gs.prep.srgb, timings=timings,
-                     wall_ms=1e3 * (time.perf_counter() - t0), bands=len(gs.bands), chunks=chunks)
+        wall_ms = 1e3 * (time.perf_counter() - t0)
+        common = dict(srgb=gs.prep.srgb, timings=timings, wall_ms=wall_ms, bands=len(gs.bands), chunks=chunks)
+        if rgba8:
+            frame = Frame(color=None, image=color, **common)
+        else:
+            frame = Frame(color=color, keys=keys, to_ids=gs.triangle_ids, **common)
+        # host time from submit to fence, and copying out of the mapped buffers (compute backend)
+        frame.submit_ms, frame.readback_ms = (submit_ms, copy_ms) if compute else (None, None)
+        return frame
 
     def close(self):
         if self._closed:

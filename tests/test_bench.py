@@ -36,7 +36,7 @@ def table_rows(text: str, first_header: str, columns: int) -> list[list[str]]:
 def test_quick_bench_prints_every_row(tmp_path):
     r = bench("--data", str(tmp_path / "data"), cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    every = table_rows(r.stdout.split("## every row", 1)[1], "scene", 12)
+    every = table_rows(r.stdout.split("## every row", 1)[1], "scene", 13)
     got = {(row[0], row[2], row[3], row[4]) for row in every}
     want = {(s, "96²", m, b) for s in QUICK_SCENES for m in MODES for b in BACKENDS}
     assert got == want
@@ -46,6 +46,17 @@ def test_quick_bench_prints_every_row(tmp_path):
         assert re.fullmatch(r"\w+ \d+\.\d\d(, \w+ \d+\.\d\d)*", row[9])  # GPU ms per pass
         if row[4] == "graphics":
             assert [p.split()[0] for p in row[9].split(", ")] == ["clear", "draw", "copy"]
+        else:
+            assert [p.split()[0] for p in row[9].split(", ")] == ["clear", "vertex", "facet", "raster", "shade"]
+        assert all(float(p.split()[1]) >= 0 for p in row[9].split(", "))
+        assert row[12] == "1"  # chunks: every quick scene fits one set of buffers
+    # the 8-bit output of every compute row, its host time split into driver, Python and copy
+    eight = table_rows(r.stdout.split("## 8-bit output", 1)[1], "scene", 14)
+    assert {(row[0], row[3]) for row in eight} == {(s, m) for s in QUICK_SCENES for m in MODES}
+    for row in eight:
+        # Python and copy are measured inside the wall time, after and around the submit
+        python, copy = float(row[11]), float(row[12])
+        assert python >= 0 and copy >= 0 and float(row[8]) >= python + copy - 0.02
     ratios = table_rows(r.stdout, "scene", 11)
     assert {(row[0], row[3]) for row in ratios} == {(s, m) for s in QUICK_SCENES for m in MODES}
     for row in ratios:
