@@ -43,12 +43,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 BACKENDS = ("compute", "graphics")
 MODES = ("flat", "gouraud", "phong")
-FULL_SCENES = ("ico4", "ico6", "ico8", "soup2k", "fullscreen", "rock", "mesh10m")
+FULL_SCENES = ("ico4", "ico6", "ico8", "soup2k", "fullscreen", "fullscreen4", "rock", "mesh10m")
 QUICK_SCENES = ("ico4", "soup2k", "fullscreen", "rock")
 # the 10-million-triangle mesh: compute only (the graphics backend keeps its
 # faces in one storage buffer, which cannot hold them), at 1024² only
 COMPUTE_ONLY = {"mesh10m"}
-SIZES_OF = {"mesh10m": (1024,)}
+SIZES_OF = {"mesh10m": (1024,), "fullscreen4": (1024,)}
 
 
 # -- scenes ---------------------------------------------------------------------
@@ -59,6 +59,13 @@ def _lights():
 
     return [Light(type="directional", direction=(-1.0, -1.0, -1.0), intensity=(0.8, 0.8, 0.8)),
             Light(type="point", position=(2.0, 2.0, 2.0), intensity=(0.8, 0.8, 0.8))]
+
+
+def _four_point_lights():
+    from .scene import Light
+
+    return [Light(type="point", position=(x, y, 1.5), intensity=(0.5, 0.5, 0.5), attenuation=(1.0, 0.1, 0.05))
+            for x, y in ((-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0))]
 
 
 def _write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray):
@@ -135,10 +142,12 @@ def bench_scene(name: str, data: Path, quick: bool):
         path = soup_mesh(data / ("soup200.ply" if quick else "soup2k.ply"), count=200 if quick else 2000)
         return Scene(image=image, camera=Camera(eye=(0.0, 0.0, 3.0), fov_y=45.0), lights=_lights(),
                      objects=[Object(mesh=str(path), material=material)])
-    if name == "fullscreen":
-        # orthographic, the square plane a little larger than the view: two triangles, every pixel
+    if name in ("fullscreen", "fullscreen4"):
+        # orthographic, the square plane a little larger than the view: two triangles, every pixel;
+        # fullscreen4: under four point lights (the Phong shade pass's goal)
+        lights = _lights() if name == "fullscreen" else _four_point_lights()
         return Scene(image=image, camera=Camera(type="orthographic", eye=(0.0, 0.0, 3.0), height=2.0),
-                     lights=_lights(), objects=[Object(primitive="plane", params={"size": 2.2}, material=material)])
+                     lights=lights, objects=[Object(primitive="plane", params={"size": 2.2}, material=material)])
     if name == "mesh10m":
         # a UV sphere of 4 * 1120 * 2240 = 10,035,200 triangles, drawn in chunks of faces
         return Scene(image=image, camera=Camera(eye=(0.0, 0.0, 2.6), fov_y=45.0), lights=_lights(),
@@ -276,6 +285,46 @@ def result_rows(results):
         passes = ", ".join(f"{k} {v:.2f}" for k, v in r["passes"].items())
         rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["backend"], r["gpu"], r["wall"],
                      r["host"], r["readback"], passes, r["buffers_mb"], r["maxrss_mb"], r["chunks"]])
+    return rows
+
+
+GOAL_HEADER = ["goal (1024²)", "scene", "flat", "gouraud", "phong", "target", "met"]
+
+
+def goal_rows(results):
+    """The issue's goals, each as measured in this run, and by how much each is met or missed."""
+    by = {(r["scene"], r["size"], r["mode"], r["backend"]): r for r in results}
+    rows = []
+
+    def ratio(scene, mode):
+        c, g = by.get((scene, 1024, mode, "compute")), by.get((scene, 1024, mode, "graphics"))
+        return None if c is None or g is None else g["gpu"] / c["gpu"]
+
+    for label, scene, target in (("1M+ triangles of ~1 px: GPU ratio", "ico8", 4.0),
+                                 ("~100k triangles of ~10 px: GPU ratio", "ico6", 2.0),
+                                 ("~100k triangles of ~10 px: GPU ratio", "rock", 2.0),
+                                 ("2k triangles of ~500 px: GPU ratio", "soup2k", 0.7),
+                                 ("two triangles covering the screen: GPU ratio", "fullscreen", 0.67)):
+        values = [ratio(scene, m) for m in MODES]
+        if all(v is None for v in values):
+            continue
+        met = [v >= target for v in values if v is not None]
+        worst = min(v for v in values if v is not None)
+        verdict = "yes" if all(met) else f"no: worst {worst:.2f}, {100 * (target - worst) / target:.0f}% short"
+        rows.append([label, scene, *("-" if v is None else f"{v:.2f}" for v in values), f">= {target}", verdict])
+    shade = by.get(("fullscreen4", 1024, "phong", "compute"))
+    if shade is not None:
+        ms = shade["passes"].get("shade", 0.0)
+        rows.append(["Phong shade pass, 4 point lights, every pixel: ms", "fullscreen4", "-", "-", f"{ms:.2f}",
+                     "<= 4", "yes" if ms <= 4 else f"no: {ms / 4:.1f}x the target"])
+    for label, key, target in (("re-render Python ms (8-bit output)", "python", 0.2),
+                               ("8-bit image readback ms", "copy", 1.0)):
+        values = [by.get(("fullscreen", 1024, m, "compute rgba8"), {}).get(key) for m in MODES]
+        if all(v is None for v in values):
+            continue
+        worst = max(v for v in values if v is not None)
+        rows.append([label, "fullscreen", *("-" if v is None else f"{v:.2f}" for v in values), f"<= {target}",
+                     "yes" if worst <= target else f"no: worst {worst:.2f}, {worst / target:.1f}x the target"])
     return rows
 
 
@@ -454,7 +503,10 @@ def run(args) -> int:
     ratio_table = _table(RATIO_HEADER, ratio_rows(results, reference_ms))
     result_table = _table(RESULT_HEADER, result_rows(results))
     rgba8_table = _table(RGBA8_HEADER, rgba8_rows(results))
-    print("## compute against graphics\n")
+    goal_table = _table(GOAL_HEADER, goal_rows(results))
+    print("## goals\n")
+    print(goal_table)
+    print("\n## compute against graphics\n")
     print(ratio_table)
     print("\n## every row\n")
     print(result_table)
@@ -467,14 +519,15 @@ def run(args) -> int:
 
     machine = report.machine(info)
     written = plot(results, s.plots, 1024 if 1024 in s.sizes else max(s.sizes))
-    body = _body(s, machine, ratio_table, result_table, rgba8_table, written, s.out.parent,
+    body = _body(s, machine, goal_table, ratio_table, result_table, rgba8_table, written, s.out.parent,
                  time.perf_counter() - t_start)
     report.write_section(s.out, "bench", body)
     print(f"wrote {s.out}" + "".join(f", {p}" for p in written), file=sys.stderr)
     return 0
 
 
-def _body(s, machine, ratio_table, result_table, rgba8_table, plots, doc_dir: Path, seconds: float) -> str:
+def _body(s, machine, goal_table, ratio_table, result_table, rgba8_table, plots, doc_dir: Path,
+          seconds: float) -> str:
     skipped = (f" Rows left out (too slow for this run): {', '.join(sorted(s.skip))}." if s.skip else "")
     images = "\n".join(f"![{p.stem}]({os.path.relpath(p, doc_dir)})" for p in plots)
     return f"""## Compute against graphics (`polyshade bench`)
@@ -502,7 +555,17 @@ read from a PLY file (generated by the bench into bench/data/ if missing:
 a jittered UV sphere with fractal relief). Light: one directional and one
 point light. `mesh10m` is a 10-million-triangle UV sphere (4 x 1120 x 2240
 faces), compute backend only: the graphics backend keeps its faces in one
-storage buffer, which cannot hold them.
+storage buffer, which cannot hold them. `fullscreen4` is `fullscreen` under
+four point lights, for the Phong shade pass's goal.
+
+### Goals
+
+Each goal as measured in this run (GPU ratio = graphics / compute, per
+mode), and by how much it is missed where it is.
+
+{goal_table}
+
+### Compute against graphics
 
 {ratio_table}
 

@@ -78,6 +78,7 @@ class Plan:
     spec: dict
     counts: dict = field(default_factory=dict)  # vertices, faces, pixels
     chunks: list = field(default_factory=list)  # [{"first_face", "faces", "vertices", "buffers"}], one if unsplit
+    shade_run: int = 1  # consecutive pixels of a row a shade lane colours (shade_run_for)
 
     @property
     def upload_bytes(self) -> int:
@@ -135,6 +136,20 @@ def _outside_view(p: Prepared) -> list:
         if sel.any() and outside[sel].all(axis=0).any():
             result.append(obj)
     return result
+
+
+def shade_run_for(pixels: int, faces: int) -> int:
+    """Pixels a shade lane colours in a row, from the pixels there are per triangle.
+
+    A lane reads a triangle's data once per run of pixels showing it
+    (glsl/shade/run.glsl): long runs pay off where triangles are large, and
+    cost divergence where they are a few pixels across. Measured at 1024²
+    (docs/benchmarks.md): two full-screen triangles, Gouraud shade 15.8 ms
+    with one pixel a lane, 10.5 with four, 9.0 with eight; Phong 41.8, 32.6,
+    28.5; 82k triangles (13 px each) no better than one pixel a lane.
+    """
+    per_triangle = pixels / max(faces, 1)
+    return 1 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
 
 
 def chunk_buffers(p: Prepared, lit: bool, screen: bool) -> dict:
@@ -290,7 +305,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         objects_outside_view=_outside_view(p), varies=varies, exact=exact, stages=stages,
         buffers=buffers, defines=defines, spec=spec,
         counts={"vertices": nv, "faces": nf, "pixels": W * H, "bands": -(-H // band_rows), "chunks": len(chunks)},
-        chunks=chunks,
+        chunks=chunks, shade_run=shade_run_for(W * H, nf),
     )
 
 
@@ -299,6 +314,7 @@ def describe(plan: Plan, names: list | None = None) -> str:
     out = [f"mode {plan.mode}, precision {plan.precision}, interpolation {plan.interpolation}"]
     c = plan.counts
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
+    out.append(f"shade pass: {plan.shade_run} pixel(s) a lane")
     if len(plan.chunks) > 1:
         out.append(f"{len(plan.chunks)} chunks of faces (each buffer within the storage-buffer limit):")
         for ch in plan.chunks:

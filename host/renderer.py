@@ -33,7 +33,7 @@ from .prepared import Prepared
 PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
 PREPARED_OVERRIDES = ("mode", "interpolation", "precision", "raster", "backend")
 GROUP = 64  # lanes per workgroup of the vertex and facet passes
-SHADE_GROUP = (8, 8)  # pixels per workgroup of the shade passes (x, y)
+SHADE_GROUP = (8, 8)  # lanes per workgroup of the shade passes (x, y)
 
 
 def _groups_1d(n: int) -> tuple[int, int]:
@@ -56,7 +56,8 @@ class GpuScene:
     """Buffers, passes and recordings for one prepared scene (one mode, one size)."""
 
     def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, specialize: bool = True,
-                 color_target: str = "buffer", max_chunk_faces: int | None = None, output: str = "float"):
+                 color_target: str = "buffer", max_chunk_faces: int | None = None, output: str = "float",
+                 shade_run: int | None = None):
         self.ctx, self.pool, self.prep = ctx, pool, prep
         self.specialize = specialize
         if output not in ("float", "rgba8"):
@@ -71,7 +72,7 @@ class GpuScene:
                              "image or raster scanline")
         self._owned: list = []
         try:
-            self._build(max_band_rows, max_chunk_faces)
+            self._build(max_band_rows, max_chunk_faces, shade_run)
         except Exception:
             self.destroy()
             raise
@@ -89,7 +90,7 @@ class GpuScene:
         b.write(array)
         return b
 
-    def _build(self, max_band_rows, max_chunk_faces):
+    def _build(self, max_band_rows, max_chunk_faces, shade_run):
         ctx, p = self.ctx, self.prep
         if p.precision == "fp64" and not ctx.info.float64:
             raise DeviceError(f"precision fp64: {ctx.info.name} has no shaderFloat64")
@@ -115,6 +116,10 @@ class GpuScene:
                               limit=limit, max_chunk_faces=max_chunk_faces, rgba8=self.rgba8,
                               quantize_table=self.rgba8 and (bool(p.srgb) or not ctx.info.float64))
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
+        if shade_run is not None:
+            if shade_run not in (1, 2, 4, 8, 16):
+                raise InputError(f"shade_run {shade_run!r}: one of 1, 2, 4, 8, 16")
+            self.plan.shade_run = shade_run
         if len(self.plan.chunks) > 1 and p.raster == "scanline":
             raise InputError(f"raster scanline: {nf} triangles need {len(self.plan.chunks)} chunks of buffers; "
                              f"the scanline path draws at most {self.plan.chunks[0]['faces']} (use raster "
@@ -205,7 +210,7 @@ class GpuScene:
             if name == "shade":
                 variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(p.srgb)),
                                QUANTIZE_TABLE=int(self.quantize_table),
-                               SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1])
+                               SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run)
             cp = ComputePass(ctx, shader, bindings=kinds, defines=variant,
                              push_size=push.get(name, 0),
                              spec=spec if name in ("vertex", "facet", "clip", "shade") else None, name=name,
@@ -348,8 +353,9 @@ class GpuScene:
             else:
                 # every chunk's shade pass colours its own pixels (the first, the background too)
                 for i, ch in chunks:
-                    rec.dispatch(P["shade"], (-(-W // SHADE_GROUP[0]), -(-rows // SHADE_GROUP[1]), 1), push[i],
-                                 set_index=i)
+                    run = self.plan.shade_run  # pixels a lane (glsl/shade/run.glsl)
+                    rec.dispatch(P["shade"], (-(-W // (SHADE_GROUP[0] * run)), -(-rows // SHADE_GROUP[1]), 1),
+                                 push[i], set_index=i)
             if self.color_image:
                 rec.image_for_copy(self.image)
                 rec.mark("shade")
@@ -486,8 +492,9 @@ class Renderer:
         color_target = overrides.pop("color_target", "buffer")
         max_chunk_faces = overrides.pop("max_chunk_faces", None)
         output = overrides.pop("output", "float")
+        shade_run = overrides.pop("shade_run", None)
         key = (id(scene) if isinstance(scene, Prepared) else repr(scene), tuple(sorted(overrides.items())),
-               max_band_rows, specialize, color_target, max_chunk_faces, output)
+               max_band_rows, specialize, color_target, max_chunk_faces, output, shade_run)
         gs = self._scenes.get(key)
         if gs is not None:
             self._scenes.move_to_end(key)
@@ -501,7 +508,7 @@ class Renderer:
             gs = GraphicsScene(self.ctx, self.pool, prep, max_band_rows)
         else:
             gs = GpuScene(self.ctx, self.pool, prep, max_band_rows, specialize=specialize, color_target=color_target,
-                          max_chunk_faces=max_chunk_faces, output=output)
+                          max_chunk_faces=max_chunk_faces, output=output, shade_run=shade_run)
         gs._keep_alive = scene  # an id() key must not be reused while cached
         self._scenes[key] = gs
         while len(self._scenes) > self._keep:
@@ -540,6 +547,8 @@ class Renderer:
         ``output="rgba8"`` has the shade pass write the 8-bit image (the
         codes ``Frame.image`` would give) and reads back only that, 4 bytes a
         pixel: the Frame then has ``image`` but no ``color`` or ``visibility``.
+        ``shade_run=N`` (1, 2, 4, 8, 16) overrides the pixels a shade lane
+        colours, which the plan chooses from the pixels per triangle.
         """
         t0 = time.perf_counter()
         overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}

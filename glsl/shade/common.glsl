@@ -2,13 +2,16 @@
 // weights and flags, the output image) and provides the per-pixel start:
 //   bool visible_triangle(ivec2 pixel_band, out uint tri, out uint fan)
 //        false: the background (written here by the first chunk) or another chunk's triangle
-//   real3 pixel_weights(uint tri, uint fan, ivec2 pixel)     b0 + b1 + b2 = 1
+//   WeightRows weight_rows(uint tri, uint fan)                a triangle's weights, read once
+//   real3 weights_at(WeightRows w, ivec2 pixel)               b0 + b1 + b2 = 1
 //   void write_pixel(ivec2 pixel_band, real3 color)
 //   void write_background(ivec2 pixel_band)
 // Requires real.glsl, layouts.glsl, raster.glsl.
 #ifndef SHADE_COMMON_GLSL
 #define SHADE_COMMON_GLSL
 
+// SHADE_RUN pixels a lane (consecutive in a row, run.glsl), lanes of a
+// workgroup SHADE_GROUP_X x SHADE_GROUP_Y
 layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
@@ -70,21 +73,28 @@ bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
     return tri < uint(frame.size.z);
 }
 
-real3 pixel_weights(uint tri, uint fan, ivec2 pixel) {
-    sreal4 r0, r1, r2;
+// The three rows of a triangle's (or fan piece's) interpolation weights,
+// read once for every pixel of the triangle a lane shades in a row.
+struct WeightRows { sreal4 r0, r1, r2; };
+
+WeightRows weight_rows(uint tri, uint fan) {
+    WeightRows w;
 #if SCREEN_INTERPOLATION
     if (fan != 0u) {
         uint slot = 3u * ((tri_flags[tri] >> 2) - 1u + fan - 1u);
-        r0 = fan_shade[slot]; r1 = fan_shade[slot + 1u]; r2 = fan_shade[slot + 2u];
-    } else
-#endif
-    {
-        r0 = tri_shade[3u * tri]; r1 = tri_shade[3u * tri + 1u]; r2 = tri_shade[3u * tri + 2u];
+        w.r0 = fan_shade[slot]; w.r1 = fan_shade[slot + 1u]; w.r2 = fan_shade[slot + 2u];
+        return w;
     }
+#endif
+    w.r0 = tri_shade[3u * tri]; w.r1 = tri_shade[3u * tri + 1u]; w.r2 = tri_shade[3u * tri + 2u];
+    return w;
+}
+
+real3 weights_at(WeightRows w, ivec2 pixel) {
     // offsets from the stored origin are small integers + 0.5: exact in float32
-    vec2 d = vec2(pixel) + 0.5 - vec2(float(r0.w), float(r1.w));
+    vec2 d = vec2(pixel) + 0.5 - vec2(float(w.r0.w), float(w.r1.w));
     real3 q = real3(real(d.x), real(d.y), R(1));
-    real3 e = real3(dot(real3(r0.xyz), q), dot(real3(r1.xyz), q), dot(real3(r2.xyz), q));
+    real3 e = real3(dot(real3(w.r0.xyz), q), dot(real3(w.r1.xyz), q), dot(real3(w.r2.xyz), q));
     return e / (e.x + e.y + e.z);
 }
 
@@ -105,12 +115,6 @@ void write_pixel(ivec2 pb, real3 color) {
 
 void write_background(ivec2 pb) {
     store_color(pb, vec4(vec3(frame.background.xyz), 1.0));
-}
-
-bool pixel_in_band(out ivec2 pb, out ivec2 pixel) {
-    pb = ivec2(gl_GlobalInvocationID.xy);
-    pixel = ivec2(pb.x, pb.y + pc.band_y0);
-    return pb.x < frame.size.x && pb.y < pc.band_rows;
 }
 
 #endif

@@ -10,10 +10,14 @@
 
 layout(std430, binding = 12) readonly buffer FacetColors { sreal4 facet_colors[]; };
 
-void main() {
-    ivec2 pb, pixel;
-    if (!pixel_in_band(pb, pixel)) return;
-    uint tri, fan;
-    if (!visible_triangle(pb, tri, fan)) return;
-    write_pixel(pb, real3(facet_colors[tri].xyz));
+struct TriangleData { real3 color; };
+
+TriangleData load_triangle(uint tri, uint fan) {
+    return TriangleData(real3(facet_colors[tri].xyz));
 }
+
+real3 shade_pixel(TriangleData d, ivec2 pixel) {
+    return d.color;
+}
+
+#include "run.glsl"

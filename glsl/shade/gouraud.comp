@@ -14,15 +14,20 @@ real3 vertex_color(uint v, uint side) {
     return real3(colors[TWO_SIDED != 0 ? 2u * v + side : v].xyz);
 }
 
-void main() {
-    ivec2 pb, pixel;
-    if (!pixel_in_band(pb, pixel)) return;
-    uint tri, fan;
-    if (!visible_triangle(pb, tri, fan)) return;
-    real3 b = pixel_weights(tri, fan, pixel);
+// C0 and the differences C1 - C0, C2 - C0, with the weights' rows
+struct TriangleData { WeightRows w; real3 c0, d1, d2; };
+
+TriangleData load_triangle(uint tri, uint fan) {
     uvec4 f = faces[tri];
     uint side = (tri_flags[tri] >> 1) & 1u;
-    // C0 + b1 (C1 - C0) + b2 (C2 - C0): equal vertex colours give exactly that colour
     real3 c0 = vertex_color(f.x, side);
-    write_pixel(pb, c0 + b.y * (vertex_color(f.y, side) - c0) + b.z * (vertex_color(f.z, side) - c0));
+    return TriangleData(weight_rows(tri, fan), c0, vertex_color(f.y, side) - c0, vertex_color(f.z, side) - c0);
 }
+
+real3 shade_pixel(TriangleData d, ivec2 pixel) {
+    real3 b = weights_at(d.w, pixel);
+    // C0 + b1 (C1 - C0) + b2 (C2 - C0): equal vertex colours give exactly that colour
+    return d.c0 + b.y * d.d1 + b.z * d.d2;
+}
+
+#include "run.glsl"

@@ -15,29 +15,52 @@ layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
 #if LIT
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
 layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
+
+// positions and normals as A0 and the halved / plain differences to A1, A2
+struct TriangleData {
+    WeightRows w;
+    real3 p0, p1, p2, h1, h2, n0, m1, m2;
+    uint object;
+    bool back;
+};
+
+TriangleData load_triangle(uint tri, uint fan) {
+    uvec4 f = faces[tri];
+    TriangleData d;
+    d.w = weight_rows(tri, fan);
+    d.p0 = TO_REAL3(shade_positions[f.x].xyz); d.p1 = TO_REAL3(shade_positions[f.y].xyz);
+    d.p2 = TO_REAL3(shade_positions[f.z].xyz);
+    // in halves, guards.glsl HALF_SUB3: huge coordinates must not overflow
+    d.h1 = HALF_SUB3(d.p1, d.p0); d.h2 = HALF_SUB3(d.p2, d.p0);
+    d.n0 = real3(normals[f.x].xyz);
+    d.m1 = real3(normals[f.y].xyz) - d.n0; d.m2 = real3(normals[f.z].xyz) - d.n0;
+    d.object = f.w & 0x7FFFFFFFu;
+    d.back = ((tri_flags[tri] >> 1) & 1u) != 0u;
+    return d;
+}
+
+real3 shade_pixel(TriangleData d, ivec2 pixel) {
+    real3 b = weights_at(d.w, pixel);
+    // A0 + b1 (A1 - A0) + b2 (A2 - A0): equal vertex values interpolate to exactly that value
+    real3 P = R(2) * (R(0.5) * d.p0 + b.y * d.h1 + b.z * d.h2);
+    real3 N = d.n0 + b.y * d.m1 + b.z * d.m2;
+    real len = length(N);
+    N = (GUARD_SHORT_NORMAL != 0 && len < SHORT_NORMAL) ? face_normal(d.p0, d.p1, d.p2) : N / len;
+    if (d.back) N = -N;
+    real3 V = view_vector(-P);
+    return shade_point(P, N, V, d.object, TO_REAL3(frame.ambient.xyz));
+}
+#else
+// no diffuse or specular light anywhere: nothing to interpolate
+struct TriangleData { uint object; };
+
+TriangleData load_triangle(uint tri, uint fan) {
+    return TriangleData(faces[tri].w & 0x7FFFFFFFu);
+}
+
+real3 shade_pixel(TriangleData d, ivec2 pixel) {
+    return ambient_term(d.object, TO_REAL3(frame.ambient.xyz));
+}
 #endif
 
-void main() {
-    ivec2 pb, pixel;
-    if (!pixel_in_band(pb, pixel)) return;
-    uint tri, fan;
-    if (!visible_triangle(pb, tri, fan)) return;
-    uvec4 f = faces[tri];
-#if !LIT
-    // no diffuse or specular light anywhere: nothing to interpolate
-    write_pixel(pb, ambient_term(f.w & 0x7FFFFFFFu, TO_REAL3(frame.ambient.xyz)));
-#else
-    real3 b = pixel_weights(tri, fan, pixel);
-    real3 p0 = TO_REAL3(shade_positions[f.x].xyz), p1 = TO_REAL3(shade_positions[f.y].xyz), p2 = TO_REAL3(shade_positions[f.z].xyz);
-    // A0 + b1 (A1 - A0) + b2 (A2 - A0): equal vertex values interpolate to exactly that value
-    // (in halves, guards.glsl HALF_SUB3: huge coordinates must not overflow)
-    real3 P = R(2) * (R(0.5) * p0 + b.y * HALF_SUB3(p1, p0) + b.z * HALF_SUB3(p2, p0));
-    real3 n0 = real3(normals[f.x].xyz);
-    real3 N = n0 + b.y * (real3(normals[f.y].xyz) - n0) + b.z * (real3(normals[f.z].xyz) - n0);
-    real len = length(N);
-    N = (GUARD_SHORT_NORMAL != 0 && len < SHORT_NORMAL) ? face_normal(p0, p1, p2) : N / len;
-    if (((tri_flags[tri] >> 1) & 1u) != 0u) N = -N;
-    real3 V = view_vector(-P);
-    write_pixel(pb, shade_point(P, N, V, f.w & 0x7FFFFFFFu, TO_REAL3(frame.ambient.xyz)));
-#endif
-}
+#include "run.glsl"
