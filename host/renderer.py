@@ -528,8 +528,12 @@ class Renderer:
             t0 = time.perf_counter()
             y0, color, keys, ms = gs.run_band(band)
             self.ctx.check_validation()
-            yield y0, Frame(color=color, visibility=gs.triangle_ids(keys), srgb=gs.prep.srgb, timings=ms,
-                            wall_ms=1e3 * (time.perf_counter() - t0))
+            wall_ms = 1e3 * (time.perf_counter() - t0)
+            if getattr(gs, "rgba8", False):  # the band's 8-bit image only
+                yield y0, Frame(color=None, image=color, srgb=gs.prep.srgb, timings=ms, wall_ms=wall_ms)
+            else:
+                yield y0, Frame(color=color, visibility=gs.triangle_ids(keys), srgb=gs.prep.srgb, timings=ms,
+                                wall_ms=wall_ms)
 
     def render(self, scene, mode: str | None = None, **overrides) -> Frame:
         """Render ``scene`` (a Scene or Prepared); keyword overrides as on the command line.

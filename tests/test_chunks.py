@@ -130,3 +130,20 @@ def test_scanline_path_refuses_chunks(renderer):
                   objects=[Object(primitive="icosphere", params={"subdivisions": 1}, material=RED)])
     with pytest.raises(InputError, match="raster scanline: 80 triangles need 4 chunks"):
         renderer.render(scene.replace(raster="scanline"), max_chunk_faces=20)
+
+
+def test_plan_describes_its_chunks():
+    from polyshade.plan import describe
+
+    scene = Scene(image=Image(width=32, height=32), lights=[SUN],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 2}, material=RED)])
+    prep = prepare(scene.replace(mode="gouraud"))  # 320 faces
+    plan = make_plan(prep, max_chunk_faces=100)
+    text = describe(plan)
+    assert "4 chunks of faces" in text
+    assert "faces 0..99:" in text and "faces 300..319:" in text
+    assert plan.counts["chunks"] == 4
+    # the totals are the sums of the chunks' buffers
+    for name in ("faces", "tri_shade", "colors"):
+        assert plan.buffers[name] == sum(ch["buffers"][name] for ch in plan.chunks)
+    assert plan.buffers["faces"] == 16 * 320

@@ -68,6 +68,14 @@ def test_rgba8_in_bands_and_chunks(renderer, tmp_path):
     assert np.array_equal(fast.image, full.image)
 
 
+def test_rgba8_band_by_band(renderer, tmp_path):
+    scene = cylinder_srgb_background(tmp_path).replace(mode="gouraud")
+    full = renderer.render(scene)
+    parts = list(renderer.render_bands(scene, output="rgba8", max_band_rows=20))
+    assert [y0 for y0, _ in parts] == [0, 20, 40, 60]
+    assert np.array_equal(np.concatenate([f.image for _, f in parts]), full.image)
+
+
 def test_rgba8_saturated_and_background_codes(renderer):
     """Ambient light far too bright saturates: ka I_a Cd = 0.5 * 9 * (1, 0.5, 0.2)
     = (4.5, 2.25, 0.9) before the diffuse and specular terms (never negative)
