@@ -135,18 +135,36 @@ void raster_small_int32(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint k
     }
 }
 
+// The pixels whose centres a snapped triangle's bounding box holds, within
+// the image and the band (empty: x > z or y > w).
+ivec4 candidate_box(ivec2 a, ivec2 b, ivec2 c) {
+    // pixel i is a candidate when its centre 256 i + 128 lies in [min, max]
+    int minx = min(a.x, min(b.x, c.x)), maxx = max(a.x, max(b.x, c.x));
+    int miny = min(a.y, min(b.y, c.y)), maxy = max(a.y, max(b.y, c.y));
+    ivec4 box = ivec4((minx - 128 + 255) >> 8, (miny - 128 + 255) >> 8, (maxx - 128) >> 8, (maxy - 128) >> 8);
+    return ivec4(max(box.x, 0), max(box.y, pc.band_y0),
+                 min(box.z, frame.size.x - 1), min(box.w, pc.band_y0 + pc.band_rows - 1));
+}
+
+// False when the snapped triangle can cover no pixel centre of the band:
+// zero snapped area, or no pixel centre in its box. Such a triangle needs
+// neither weights nor (flat) a colour: no pixel will ever name it.
+bool may_cover_a_pixel(dvec3 s0, dvec3 s1, dvec3 s2) {
+    ivec2 a = snap(s0.xy), b = snap(s1.xy), c = snap(s2.xy);
+    if (edge(a, b, c) == 0l) return false;
+    ivec4 box = candidate_box(a, b, c);
+    return box.x <= box.z && box.y <= box.w;
+}
+
 void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
     ivec2 a = snap(s0.xy), b = snap(s1.xy), c = snap(s2.xy);
     dvec3 z = dvec3(s0.z, s1.z, s2.z);
     int64_t area = edge(a, b, c);
     if (area == 0l) return;
     if (area < 0l) { ivec2 t = b; b = c; c = t; z = z.xzy; area = -area; }
-    // pixel i is a candidate when its centre 256 i + 128 lies in [min, max]
     int minx = min(a.x, min(b.x, c.x)), maxx = max(a.x, max(b.x, c.x));
     int miny = min(a.y, min(b.y, c.y)), maxy = max(a.y, max(b.y, c.y));
-    ivec4 box = ivec4((minx - 128 + 255) >> 8, (miny - 128 + 255) >> 8, (maxx - 128) >> 8, (maxy - 128) >> 8);
-    box = ivec4(max(box.x, 0), max(box.y, pc.band_y0),
-                min(box.z, frame.size.x - 1), min(box.w, pc.band_y0 + pc.band_rows - 1));
+    ivec4 box = candidate_box(a, b, c);
     if (box.x > box.z || box.y > box.w) return;
     if (box.z - box.x < SMALL && box.w - box.y < SMALL) {
         if (maxx - minx < 4096 && maxy - miny < 4096) {
@@ -268,6 +286,9 @@ void main() {
         append_to_clip_list(t);
         return;
     }
+    // most triangles of a mesh finer than the pixels cover no pixel centre:
+    // they stop here, before their weights and their (flat) lighting
+    if (!may_cover_a_pixel(s0, s1, s2)) return;
     dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
 #if NEED_WEIGHTS && SCREEN_INTERPOLATION
     write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false);
