@@ -369,17 +369,28 @@ def plot(results, out_dir: Path, size_for_triangles: int) -> list[Path]:
     style = {"compute": "-", "graphics": "--"}
     written = []
 
+    def guide(ax, x, y, label):
+        """A dotted line of slope 1 (cost proportional to x) through (x, y), over two decades below."""
+        xs = np.array([x / 100.0, x])
+        ax.plot(xs, y * xs / x, ":", color="grey", linewidth=1.2)
+        ax.annotate(label, (xs[0], y / 100.0), fontsize=7, color="grey", textcoords="offset points", xytext=(2, 4))
+
     fig, ax = plt.subplots(figsize=(7, 5))
     for mode in MODES:
         for backend in BACKENDS:
+            # fullscreen4 is fullscreen under other lights: not a point of its own on this axis
             rows = sorted((r for r in results if r["size"] == size_for_triangles and r["mode"] == mode
-                           and r["backend"] == backend), key=lambda r: r["triangles"])
+                           and r["backend"] == backend and r["scene"] != "fullscreen4"), key=lambda r: r["triangles"])
             if rows:
                 ax.plot([r["triangles"] for r in rows], [r["gpu"] for r in rows], style[backend], marker="o",
                         color=colors[mode], label=f"{backend} {mode}")
                 for r in rows if mode == "phong" and backend == "compute" else []:
                     ax.annotate(r["scene"], (r["triangles"], r["gpu"]), fontsize=7, textcoords="offset points",
                                 xytext=(3, -10))
+    top = max((r for r in results if r["size"] == size_for_triangles and r["backend"] == "compute"
+               and r["mode"] == "phong"), key=lambda r: r["triangles"], default=None)
+    if top is not None and top["triangles"] >= 1000:
+        guide(ax, top["triangles"], top["gpu"], "cost proportional to triangles")
     ax.set(xscale="log", yscale="log", xlabel="triangles", ylabel="GPU ms per frame (median)",
            title=f"Time against triangle count, {size_for_triangles}x{size_for_triangles}")
     ax.grid(True, which="both", alpha=0.3)
@@ -400,6 +411,10 @@ def plot(results, out_dir: Path, size_for_triangles: int) -> list[Path]:
             if len(rows) > 1:
                 ax.plot([r["size"] ** 2 for r in rows], [r["gpu"] for r in rows], style[backend], marker="o",
                         color=cmap(i), label=f"{scene} {backend}")
+    full = max((r for r in results if r["scene"] == "fullscreen" and r["backend"] == "compute"
+                and r["mode"] == "phong"), key=lambda r: r["size"], default=None)
+    if full is not None and full["size"] >= 256:
+        guide(ax, full["size"] ** 2, full["gpu"], "cost proportional to pixels")
     ax.set(xscale="log", yscale="log", xlabel="pixels", ylabel="GPU ms per frame (median)",
            title="Time against pixel count, phong (solid: compute, dashed: graphics)")
     ax.grid(True, which="both", alpha=0.3)
