@@ -147,3 +147,47 @@ def test_plan_describes_its_chunks():
     for name in ("faces", "tri_shade", "colors"):
         assert plan.buffers[name] == sum(ch["buffers"][name] for ch in plan.chunks)
     assert plan.buffers["faces"] == 16 * 320
+
+
+def _with_limit(renderer, monkeypatch, limit):
+    """The renderer as if its device's maxStorageBufferRange were ``limit`` bytes (scenes made after)."""
+    import dataclasses
+
+    renderer._scenes.clear()
+    monkeypatch.setattr(renderer.ctx, "info", dataclasses.replace(renderer.ctx.info, max_storage_buffer_range=limit))
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_a_scene_past_the_limit_is_split_without_being_asked(renderer, tmp_path, monkeypatch, mode):
+    """A device limit of 4 KiB: the 320-face icosphere's 5,120 bytes of faces
+    cannot be one buffer, so it is drawn in chunks of at most 4096 / 48 = 85
+    faces (fp32 Gouraud and Phong weights: 48 bytes a face) or 256 (flat:
+    16 bytes of face indices), and the 48-pixel-wide image in bands of
+    4096 / (16 * 48) = 5 rows; the image still matches the reference."""
+    scene = Scene(image=Image(width=48, height=40), lights=[SUN],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 2}, material=RED)])
+    scene = scene.replace(mode=mode)
+    prep = prepare(scene)
+    assert len(prep.faces) == 320
+    _with_limit(renderer, monkeypatch, 4096)
+    try:
+        frame = renderer.render(scene)
+        per_chunk = 256 if mode == "flat" else 85
+        assert frame.chunks >= -(-320 // per_chunk)
+        assert frame.bands == 8
+        compare(frame, reference.render(prep), max_coverage_mismatch=0, name=f"auto_chunks_{mode}")
+    finally:
+        renderer._scenes.clear()
+
+
+def test_graphics_backend_refuses_what_one_buffer_cannot_hold(renderer, monkeypatch):
+    scene = Scene(image=Image(width=16, height=16), lights=[SUN],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 2}, material=RED)])
+    _with_limit(renderer, monkeypatch, 4096)
+    try:
+        with pytest.raises(InputError, match=r"backend graphics: 320 faces need 5,120 bytes in one storage buffer, "
+                                             r"more than the device's 4,096 \(backend compute draws such a scene "
+                                             r"in chunks\)"):
+            renderer.render(scene, backend="graphics")
+    finally:
+        renderer._scenes.clear()
