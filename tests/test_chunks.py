@@ -149,11 +149,17 @@ def test_plan_describes_its_chunks():
     assert plan.buffers["faces"] == 16 * 320
 
 
+def _drop_scenes(renderer):
+    for gs in renderer._scenes.values():
+        gs.destroy()
+    renderer._scenes.clear()
+
+
 def _with_limit(renderer, monkeypatch, limit):
     """The renderer as if its device's maxStorageBufferRange were ``limit`` bytes (scenes made after)."""
     import dataclasses
 
-    renderer._scenes.clear()
+    _drop_scenes(renderer)
     monkeypatch.setattr(renderer.ctx, "info", dataclasses.replace(renderer.ctx.info, max_storage_buffer_range=limit))
 
 
@@ -177,7 +183,7 @@ def test_a_scene_past_the_limit_is_split_without_being_asked(renderer, tmp_path,
         assert frame.bands == 8
         compare(frame, reference.render(prep), max_coverage_mismatch=0, name=f"auto_chunks_{mode}")
     finally:
-        renderer._scenes.clear()
+        _drop_scenes(renderer)
 
 
 def test_graphics_backend_refuses_what_one_buffer_cannot_hold(renderer, monkeypatch):
@@ -190,4 +196,4 @@ def test_graphics_backend_refuses_what_one_buffer_cannot_hold(renderer, monkeypa
                                              r"in chunks\)"):
             renderer.render(scene, backend="graphics")
     finally:
-        renderer._scenes.clear()
+        _drop_scenes(renderer)
