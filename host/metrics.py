@@ -199,8 +199,9 @@ def work(mode: str, n_vertices: int, n_faces: int, pixels_covered: int) -> dict:
 def bytes_uploaded(gpu_scene) -> dict:
     """Bytes the host wrote into the GpuScene's buffers, and bytes of device buffers allocated.
 
-    Reads ``gpu_scene.buffers`` (name -> Buffer with ``.size``) and
-    ``gpu_scene._owned``; a buffer bound under two names counts once.
+    Reads ``gpu_scene.buffers`` (name -> Buffer with ``.size``; with chunks
+    of faces, every chunk's) and ``gpu_scene._owned``; a buffer bound under
+    two names counts once.
     Values are None for a scene object without those attributes.
     """
     buffers = getattr(gpu_scene, "buffers", None)
@@ -208,10 +209,13 @@ def bytes_uploaded(gpu_scene) -> dict:
     if buffers is None:
         return {"uploaded": None, "allocated": None}
     seen, up = set(), 0
-    for name in UPLOADED:
-        b = buffers.get(name)
-        if b is not None and id(b) not in seen:
-            seen.add(id(b))
-            up += int(b.size)
+    # a scene drawn in chunks of faces: every chunk's buffers, and the shared ones once
+    tables = [dict(getattr(gpu_scene, "shared", {}), **ch.buffers) for ch in getattr(gpu_scene, "chunks", [])]
+    for table in tables or [buffers]:
+        for name in UPLOADED:
+            b = table.get(name)
+            if b is not None and id(b) not in seen:
+                seen.add(id(b))
+                up += int(b.size)
     allocated = sum(int(o.size) for o in (owned or buffers.values()) if hasattr(o, "size") and hasattr(o, "write"))
     return {"uploaded": up, "allocated": allocated}
