@@ -163,28 +163,6 @@ def bench_scene(name: str, data: Path, quick: bool):
 # -- measuring --------------------------------------------------------------------
 
 
-class _SubmitClock:
-    """Host time spent in Recording.submit (queue submit + fence wait), for readback = wall - this."""
-
-    def __init__(self):
-        from .commands import Recording
-
-        self._cls, self._orig, self.ms = Recording, Recording.submit, 0.0
-        clock = self
-
-        def timed_submit(rec):
-            t0 = time.perf_counter()
-            try:
-                return clock._orig(rec)
-            finally:
-                clock.ms += 1e3 * (time.perf_counter() - t0)
-
-        Recording.submit = timed_submit
-
-    def close(self):
-        self._cls.submit = self._orig
-
-
 def _scene_bytes(renderer, prep) -> int:
     """Bytes of buffers and images held by the cached scenes made for ``prep`` (largest of them)."""
     try:
@@ -199,7 +177,7 @@ def _maxrss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kilobytes
 
 
-def measure(renderers, preps: dict, clock, frames: int, warmup: int, outputs: dict | None = None) -> dict:
+def measure(renderers, preps: dict, frames: int, warmup: int, outputs: dict | None = None) -> dict:
     """Medians per backend of ``preps`` ({backend: Prepared}); the backends' frames alternate,
     so that a change in the machine's speed hits both alike. ``renderers``: one Renderer
     per backend ({backend: Renderer}): once lavapipe has drawn with a graphics pipeline in
@@ -219,15 +197,14 @@ def measure(renderers, preps: dict, clock, frames: int, warmup: int, outputs: di
     for _ in range(frames):
         for label, (backend, kw) in runs.items():
             s = samples[label]
-            clock.ms = 0.0
             f = renderers[backend].render(preps[backend], **kw)
             s["gpu"].append(f.gpu_ms)
             s["wall"].append(f.wall_ms)
-            s["readback"].append(f.wall_ms - clock.ms)
-            if f.submit_ms is not None:  # compute backend: the host time split three ways
-                s["driver"].append(f.submit_ms - f.gpu_ms)
-                s["python"].append(f.wall_ms - f.submit_ms - f.readback_ms)
-                s["copy"].append(f.readback_ms)
+            s["readback"].append(f.wall_ms - f.submit_ms)
+            # the host time split three ways
+            s["driver"].append(f.submit_ms - f.gpu_ms)
+            s["python"].append(f.wall_ms - f.submit_ms - f.readback_ms)
+            s["copy"].append(f.readback_ms)
             s["chunks"] = f.chunks
             for k, v in f.timings.items():
                 s["passes"].setdefault(k, []).append(v)
@@ -240,7 +217,7 @@ def measure(renderers, preps: dict, clock, frames: int, warmup: int, outputs: di
             "readback": med(s["readback"]), "passes": {k: med(v) for k, v in s["passes"].items()},
             "buffers_mb": _scene_bytes(renderers[backend], preps[backend]) / 2**20, "maxrss_mb": _maxrss_mb(),
             "chunks": s["chunks"],
-            **{k: (med(s[k]) if s[k] else None) for k in ("driver", "python", "copy")},
+            **{k: med(s[k]) for k in ("driver", "python", "copy")},
         }
     return out
 
@@ -484,36 +461,32 @@ def run(args) -> int:
 
     s = _settings(args)
     results, reference_ms = [], {}
-    clock = _SubmitClock()
     t_start = time.perf_counter()
-    try:
-        # the two backends' scenes of the row being measured, no more: memory stays that of the row
-        # the compute renderer keeps the row's float and 8-bit variants
-        with Renderer(device=args.device, keep_scenes=2) as r, Renderer(device=args.device, keep_scenes=1) as rg:
-            info = r.ctx.info
-            renderers = {"compute": r, "graphics": rg}
-            for name in s.scenes:
-                base = prepare(bench_scene(name, s.data, s.quick))  # projection depends on the aspect only
-                tris = len(base.faces)
-                backends = ("compute",) if name in COMPUTE_ONLY else BACKENDS
-                for size in s.sizes:
-                    if f"{name}:{size}" in s.skip or size not in SIZES_OF.get(name, (size,)):
-                        continue
-                    for mode in s.modes:
-                        preps = {b: dataclasses.replace(base, width=size, height=size, mode=mode, backend=b)
-                                 for b in backends}
-                        eight = {"compute rgba8": ("compute", {"output": "rgba8"})}
-                        for backend, m in measure(renderers, preps, clock, s.frames, s.warmup, eight).items():
-                            m.update(scene=name, triangles=tris, size=size, mode=mode, backend=backend)
-                            results.append(m)
-                            print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, wall {m['wall']:.2f} ms"
-                                  f" ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
-                        if size in s.reference_sizes:
-                            prep = dataclasses.replace(base, width=size, height=size, mode=mode)
-                            reference_ms[(name, size, mode)] = time_reference(prep, runs=1 if s.quick else 3)
-                del base
-    finally:
-        clock.close()
+    # the two backends' scenes of the row being measured, no more: memory stays that of the row
+    # the compute renderer keeps the row's float and 8-bit variants
+    with Renderer(device=args.device, keep_scenes=2) as r, Renderer(device=args.device, keep_scenes=1) as rg:
+        info = r.ctx.info
+        renderers = {"compute": r, "graphics": rg}
+        for name in s.scenes:
+            base = prepare(bench_scene(name, s.data, s.quick))  # projection depends on the aspect only
+            tris = len(base.faces)
+            backends = ("compute",) if name in COMPUTE_ONLY else BACKENDS
+            for size in s.sizes:
+                if f"{name}:{size}" in s.skip or size not in SIZES_OF.get(name, (size,)):
+                    continue
+                for mode in s.modes:
+                    preps = {b: dataclasses.replace(base, width=size, height=size, mode=mode, backend=b)
+                             for b in backends}
+                    eight = {"compute rgba8": ("compute", {"output": "rgba8"})}
+                    for backend, m in measure(renderers, preps, s.frames, s.warmup, eight).items():
+                        m.update(scene=name, triangles=tris, size=size, mode=mode, backend=backend)
+                        results.append(m)
+                        print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, wall {m['wall']:.2f} ms"
+                              f" ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
+                    if size in s.reference_sizes:
+                        prep = dataclasses.replace(base, width=size, height=size, mode=mode)
+                        reference_ms[(name, size, mode)] = time_reference(prep, runs=1 if s.quick else 3)
+            del base
 
     ratio_table = _table(RATIO_HEADER, ratio_rows(results, reference_ms))
     result_table = _table(RESULT_HEADER, result_rows(results))

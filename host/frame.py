@@ -64,7 +64,7 @@ class Frame:
         self.chunks = chunks  # chunks of faces the scene was drawn in (polyshade.chunks)
         self.auto = auto  # mode = "auto": the AutoChoice made (polyshade.auto)
         self._image = image  # given: the 8-bit output of the GPU (then color is None)
-        # compute backend: host ms from submit to fence, and ms copying out of the mapped buffers
+        # set by Renderer.render: host ms from submit to fence, and ms copying out of the mapped buffers
         self.submit_ms = self.readback_ms = None
 
     @property

@@ -46,6 +46,7 @@ Choices:
 from __future__ import annotations
 
 import struct
+import time
 
 import numpy as np
 
@@ -392,14 +393,21 @@ class GraphicsScene:
     # -- running -------------------------------------------------------------
 
     def run_band(self, band: int):
-        """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms)."""
+        """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms).
+
+        ``submit_ms`` and ``copy_ms`` then hold the band's host time from
+        submit to fence and copying out of the mapped buffers.
+        """
         y0, rows = self.bands[band]
         W = self.prep.width
         rec = self.recordings[band]
         rec.submit()
+        self.submit_ms = rec.submit_ms
         ms = rec.timings()
+        t0 = time.perf_counter()
         color = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)[:, :, :3].copy()
         keys = self.key_readback.array(np.uint64, rows * W).reshape(rows, W).copy()
+        self.copy_ms = 1e3 * (time.perf_counter() - t0)
         return y0, color, keys, ms
 
     def triangle_ids(self, keys: np.ndarray) -> np.ndarray:

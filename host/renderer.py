@@ -577,8 +577,7 @@ class Renderer:
         submit_ms = copy_ms = 0.0
         if len(gs.bands) == 1:
             _, color, keys, timings = gs.run_band(0)
-            if compute:
-                submit_ms, copy_ms = gs.submit_ms, gs.copy_ms
+            submit_ms, copy_ms = gs.submit_ms, gs.copy_ms
         else:
             # bands: each copied once, straight into the whole image; the
             # visibility is made from the keys only if asked for
@@ -587,12 +586,12 @@ class Renderer:
             for band, (y0, rows) in enumerate(gs.bands):
                 if compute:
                     _, _, _, ms = gs.run_band(band, rgba[y0 : y0 + rows], None if rgba8 else keys[y0 : y0 + rows])
-                    submit_ms += gs.submit_ms
-                    copy_ms += gs.copy_ms
                 else:
                     _, c, k, ms = gs.run_band(band)
                     rgba[y0 : y0 + rows, :, :3] = c
                     keys[y0 : y0 + rows] = k
+                submit_ms += gs.submit_ms
+                copy_ms += gs.copy_ms
                 for name, t in ms.items():
                     timings[name] = timings.get(name, 0.0) + t
             color = rgba[:, :, :3]
@@ -603,8 +602,8 @@ class Renderer:
             frame = Frame(color=None, image=color, **common)
         else:
             frame = Frame(color=color, keys=keys, to_ids=gs.triangle_ids, **common)
-        # host time from submit to fence, and copying out of the mapped buffers (compute backend)
-        frame.submit_ms, frame.readback_ms = (submit_ms, copy_ms) if compute else (None, None)
+        # host time from submit to fence, and copying out of the mapped buffers
+        frame.submit_ms, frame.readback_ms = submit_ms, copy_ms
         return frame
 
     def close(self):
