@@ -16,7 +16,7 @@ from .memory import Buffer
 
 def _check(vk, result: int, what: str):
     if result != vk.VK_SUCCESS:
-        raise vk.exception_codes[result]()
+        raise vk.exception_codes[result](what)
 
 
 class CommandPool:

@@ -23,10 +23,11 @@ def quantize_thresholds(srgb: bool) -> np.ndarray:
     """(256,) float32: entry k (1..255) is the smallest float32 colour ``quantize`` turns into k or more.
 
     ``quantize`` is monotone, so the 8-bit code of any float32 c is the
-    number of entries 1..255 at or below it: the GPU's 8-bit output counts
-    them (binary search) and so gives exactly the host's codes. Found by
-    bisection over the bit patterns of the float32 values in [0, 1], whose
-    order is that of the values.
+    number of entries 1..255 at or below it: the GPU's sRGB 8-bit output
+    settles its float32 estimate against the two entries around it and so
+    gives exactly the host's codes. Found by bisection over the bit
+    patterns of the float32 values in [0, 1], whose order is that of the
+    values.
     """
     k = np.arange(1, 256)
     lo = np.zeros(255, np.int64)  # quantize(0.0) = 0 < k
@@ -87,11 +88,16 @@ class Frame:
 
     @property
     def height(self) -> int:
-        return int((self.color if self.color is not None else self._image).shape[0])
+        return int(self._pixels.shape[0])
 
     @property
     def width(self) -> int:
-        return int((self.color if self.color is not None else self._image).shape[1])
+        return int(self._pixels.shape[1])
+
+    @property
+    def _pixels(self) -> np.ndarray:
+        # the float colours, or for output rgba8 the 8-bit image
+        return self.color if self.color is not None else self._image
 
     @property
     def gpu_ms(self) -> float:

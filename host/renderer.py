@@ -51,6 +51,10 @@ class _Chunk:
         self.buffers: dict = {}
         self.piece_capacity = self.fan_capacity = self.clip_capacity = 0
 
+    def name(self, buffer: str) -> str:
+        """A buffer's debug name: the first chunk's plain, the others' with their first face."""
+        return f"{buffer}[{self.first}]" if self.first else buffer
+
 
 class GpuScene:
     """Buffers, passes and recordings for one prepared scene (one mode, one size)."""
@@ -112,9 +116,12 @@ class GpuScene:
             rows = max(1, min(rows, max_band_rows))
         self.band_rows = rows
         # ... and chunks of faces, for the same reason (polyshade.chunks)
+        # 8-bit output: linear codes are computed in float64 where the device has it; the sRGB
+        # curve (and linear codes without float64) needs the table of thresholds
+        self.quantize_table = self.rgba8 and (bool(p.srgb) or not ctx.info.float64)
         self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image,
                               limit=limit, max_chunk_faces=max_chunk_faces, rgba8=self.rgba8,
-                              quantize_table=self.rgba8 and (bool(p.srgb) or not ctx.info.float64))
+                              quantize_table=self.quantize_table)
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
         if shade_run is not None:
             if shade_run not in (1, 2, 4, 8, 16):
@@ -133,9 +140,6 @@ class GpuScene:
         if "lights" in need:
             shared["lights"] = self._upload(L.light_rows(p, real), "lights")
         shared["visibility"] = self._buffer(need["visibility"], name="visibility")
-        # 8-bit output: linear codes are computed in float64 where the device has it; the sRGB
-        # curve (and linear codes without float64) needs the table of thresholds
-        self.quantize_table = self.rgba8 and (bool(p.srgb) or not ctx.info.float64)
         if self.quantize_table:
             shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize")
         self.readback = self._buffer(need["readback"], name="readback")
@@ -248,31 +252,30 @@ class GpuScene:
         frame["lights"][0] = [len(p.dir_to_light), len(p.point_position), first, int(background)]
 
         ch = _Chunk(first, nf, nv)
-        tag = f"[{first}]" if first else ""
         b = ch.buffers
         # only the buffers the plan names are made (plan.py decides, for
         # `polyshade plan` to report exactly what a render uploads)
-        b["frame"] = self._upload(frame, "frame" + tag, (UNIFORM,))
-        b["faces"] = self._upload(faces, "faces" + tag)
-        b["positions"] = self._upload(pos, "positions" + tag)
-        b["clip"] = self._buffer(max(nv, 1) * 32, name="clip" + tag)
+        b["frame"] = self._upload(frame, ch.name("frame"), (UNIFORM,))
+        b["faces"] = self._upload(faces, ch.name("faces"))
+        b["positions"] = self._upload(pos, ch.name("positions"))
+        b["clip"] = self._buffer(max(nv, 1) * 32, name=ch.name("clip"))
         if "shade_positions" in need:
-            b["shade_positions"] = self._upload(pos.astype(real), "shade_positions" + tag)
+            b["shade_positions"] = self._upload(pos.astype(real), ch.name("shade_positions"))
         elif self.plan.defines["LIT"]:
             b["shade_positions"] = b["positions"]  # fp64: the float64 positions serve shading as they are
         if "normals" in need:
             nrm = np.zeros((max(nv, 1), 4), real)
             nrm[:nv, :3] = sub.normals
-            b["normals"] = self._upload(nrm, "normals" + tag)
+            b["normals"] = self._upload(nrm, ch.name("normals"))
         for name in ("colors", "tri_shade", "tri_flags", "facet_colors"):
             if name in need:
-                b[name] = self._buffer(need[name], name=name + tag)
-        b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name="counters" + tag)
+                b[name] = self._buffer(need[name], name=ch.name(name))
+        b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name=ch.name("counters"))
         ch.overflow = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["overflow"][1])
         ch.piece_capacity = piece_capacity(nf)
         ch.fan_capacity = FAN_CAPACITY if self.screen else 0
         ch.clip_capacity = need["clip_list"] // 4
-        b["clip_list"] = self._buffer(need["clip_list"], name="clip_list" + tag)
+        b["clip_list"] = self._buffer(need["clip_list"], name=ch.name("clip_list"))
         self._sized_lists(ch)
         return ch
 
@@ -281,7 +284,7 @@ class GpuScene:
         if old is not None:
             self._owned.remove(old)
             old.destroy()
-        ch.buffers[key] = self._buffer(size, name=key + (f"[{ch.first}]" if ch.first else ""))
+        ch.buffers[key] = self._buffer(size, name=ch.name(key))
 
     def _sized_lists(self, ch):
         """(Re)allocate a chunk's piece list and fan table at their current capacities."""
@@ -352,10 +355,10 @@ class GpuScene:
                 self.scanline.record(rec, push[0], rows)
             else:
                 # every chunk's shade pass colours its own pixels (the first, the background too)
+                run = self.plan.shade_run  # pixels a lane (glsl/shade/run.glsl)
+                groups = (-(-W // (SHADE_GROUP[0] * run)), -(-rows // SHADE_GROUP[1]), 1)
                 for i, ch in chunks:
-                    run = self.plan.shade_run  # pixels a lane (glsl/shade/run.glsl)
-                    rec.dispatch(P["shade"], (-(-W // (SHADE_GROUP[0] * run)), -(-rows // SHADE_GROUP[1]), 1),
-                                 push[i], set_index=i)
+                    rec.dispatch(P["shade"], groups, push[i], set_index=i)
             if self.color_image:
                 rec.image_for_copy(self.image)
                 rec.mark("shade")
