@@ -135,40 +135,42 @@ void raster_small_int32(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint k
     }
 }
 
-// The pixels whose centres a snapped triangle's bounding box holds, within
-// the image and the band (empty: x > z or y > w).
-ivec4 candidate_box(ivec2 a, ivec2 b, ivec2 c) {
-    // pixel i is a candidate when its centre 256 i + 128 lies in [min, max]
-    int minx = min(a.x, min(b.x, c.x)), maxx = max(a.x, max(b.x, c.x));
-    int miny = min(a.y, min(b.y, c.y)), maxy = max(a.y, max(b.y, c.y));
-    ivec4 box = ivec4((minx - 128 + 255) >> 8, (miny - 128 + 255) >> 8, (maxx - 128) >> 8, (maxy - 128) >> 8);
-    return ivec4(max(box.x, 0), max(box.y, pc.band_y0),
-                 min(box.z, frame.size.x - 1), min(box.w, pc.band_y0 + pc.band_rows - 1));
+// A triangle snapped to 1/256 px, counter-clockwise on screen, with its
+// depths, twice its area and the pixels whose centres its bounding box
+// holds within the image and the band (empty: box.x > box.z or box.y > box.w).
+struct Snapped { ivec2 a, b, c; dvec3 z; int64_t area; ivec2 lo, hi; ivec4 box; };
+
+Snapped snap_triangle(dvec3 s0, dvec3 s1, dvec3 s2) {
+    Snapped t;
+    t.a = snap(s0.xy); t.b = snap(s1.xy); t.c = snap(s2.xy);
+    t.z = dvec3(s0.z, s1.z, s2.z);
+    t.area = edge(t.a, t.b, t.c);
+    if (t.area < 0l) { ivec2 v = t.b; t.b = t.c; t.c = v; t.z = t.z.xzy; t.area = -t.area; }
+    t.lo = min(t.a, min(t.b, t.c));
+    t.hi = max(t.a, max(t.b, t.c));
+    // pixel i is a candidate when its centre 256 i + 128 lies in [lo, hi]
+    ivec4 box = ivec4((t.lo - 128 + 255) >> 8, (t.hi - 128) >> 8);
+    t.box = ivec4(max(box.x, 0), max(box.y, pc.band_y0),
+                  min(box.z, frame.size.x - 1), min(box.w, pc.band_y0 + pc.band_rows - 1));
+    return t;
 }
 
-// False when the snapped triangle can cover no pixel centre of the band:
+// True when the snapped triangle can cover no pixel centre of the band:
 // zero snapped area, or no pixel centre in its box. Such a triangle needs
 // neither weights nor (flat) a colour: no pixel will ever name it.
-bool may_cover_a_pixel(dvec3 s0, dvec3 s1, dvec3 s2) {
-    ivec2 a = snap(s0.xy), b = snap(s1.xy), c = snap(s2.xy);
-    if (edge(a, b, c) == 0l) return false;
-    ivec4 box = candidate_box(a, b, c);
-    return box.x <= box.z && box.y <= box.w;
+bool draws_nothing(Snapped t) {
+    return t.area == 0l || t.box.x > t.box.z || t.box.y > t.box.w;
 }
 
-void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
-    ivec2 a = snap(s0.xy), b = snap(s1.xy), c = snap(s2.xy);
-    dvec3 z = dvec3(s0.z, s1.z, s2.z);
-    int64_t area = edge(a, b, c);
-    if (area == 0l) return;
-    if (area < 0l) { ivec2 t = b; b = c; c = t; z = z.xzy; area = -area; }
-    int minx = min(a.x, min(b.x, c.x)), maxx = max(a.x, max(b.x, c.x));
-    int miny = min(a.y, min(b.y, c.y)), maxy = max(a.y, max(b.y, c.y));
-    ivec4 box = candidate_box(a, b, c);
-    if (box.x > box.z || box.y > box.w) return;
+// Rasterize a snapped triangle here if small, else append it to the piece list.
+void emit_snapped(Snapped t, uint key) {
+    ivec2 a = t.a, b = t.b, c = t.c;
+    dvec3 z = t.z;
+    int64_t area = t.area;
+    ivec4 box = t.box;
     if (box.z - box.x < SMALL && box.w - box.y < SMALL) {
-        if (maxx - minx < 4096 && maxy - miny < 4096) {
-            raster_small_int32(a, b, c, area, z, key, box, ivec2(minx, miny));
+        if (t.hi.x - t.lo.x < 4096 && t.hi.y - t.lo.y < 4096) {
+            raster_small_int32(a, b, c, area, z, key, box, t.lo);
         } else {
             raster_small(a, b, c, area, z, key, box);
         }
@@ -186,6 +188,11 @@ void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
     piece.b = ivec4(c, tx0, ty0);
     piece.info = uvec4(key, tiles_x, uint(old & 0xFFFFFFFFFFul), tiles_y);
     pieces[index] = piece;
+}
+
+void emit_piece(dvec3 s0, dvec3 s1, dvec3 s2, uint key) {
+    Snapped t = snap_triangle(s0, s1, s2);
+    if (!draws_nothing(t)) emit_snapped(t, key);
 }
 
 #if CLIP_PASS
@@ -288,7 +295,8 @@ void main() {
     }
     // most triangles of a mesh finer than the pixels cover no pixel centre:
     // they stop here, before their weights and their (flat) lighting
-    if (!may_cover_a_pixel(s0, s1, s2)) return;
+    Snapped snapped = snap_triangle(s0, s1, s2);
+    if (draws_nothing(snapped)) return;
     dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
 #if NEED_WEIGHTS && SCREEN_INTERPOLATION
     write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false);
@@ -296,7 +304,7 @@ void main() {
     write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
 #endif
     finish_triangle(t, f, back, 0u);
-    emit_piece(s0, s1, s2, (chunk_first_face() + t) << 2);
+    emit_snapped(snapped, (chunk_first_face() + t) << 2);
 #else
     dvec4 P[5];
     dvec3 B[5];
