@@ -78,3 +78,8 @@ def chunk_prepared(p: Prepared, first: int, end: int) -> Prepared:
         face_ids=p.face_ids[first:end],
         face_object=p.face_object[first:end],
     )
+
+
+def split(p: Prepared, limit: int, max_faces: int | None = None) -> list[tuple[int, Prepared]]:
+    """``[(first face, chunk), ...]``: ``p`` in chunks whose buffers stay within ``limit`` bytes."""
+    return [(first, chunk_prepared(p, first, end)) for first, end in face_ranges(p, limit, max_faces)]

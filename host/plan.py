@@ -23,7 +23,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .chunks import chunk_prepared, face_ranges
+from .chunks import split
 from .prepared import Prepared
 
 MODES = ("flat", "gouraud", "phong")
@@ -185,7 +185,7 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool) -> dict:
 
 def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True,
               color_image: bool = False, limit: int = 128 << 20, max_chunk_faces: int | None = None,
-              rgba8: bool = False, quantize_table: bool | None = None) -> Plan:
+              rgba8: bool = False, quantize_table: bool | None = None, parts: list | None = None) -> Plan:
     """The plan for ``p`` in its own mode.
 
     ``band_rows``: rows per band (default: as many as keep the visibility
@@ -264,12 +264,12 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     screen = p.interpolation == "screen" and mode != "flat"
     if not specialize:
         lit = True
-    ranges = face_ranges(p, limit, max_chunk_faces)
+    if parts is None:
+        parts = split(p, limit, max_chunk_faces)
     chunks, buffers = [], {}
-    for first, end in ranges:
-        sub = chunk_prepared(p, first, end)
+    for first, sub in parts:
         sizes = chunk_buffers(sub, lit, screen)
-        chunks.append({"first_face": first, "faces": end - first, "vertices": len(sub.positions),
+        chunks.append({"first_face": first, "faces": len(sub.faces), "vertices": len(sub.positions),
                        "buffers": sizes})
         for k, v in sizes.items():
             buffers[k] = buffers.get(k, 0) + v

@@ -20,13 +20,13 @@ from collections import OrderedDict
 import numpy as np
 
 from . import layouts as L
+from .chunks import split
 from .commands import CommandPool, Recording
 from .context import Context
 from .errors import DeviceError, InputError
 from .frame import Frame, quantize_thresholds
 from .memory import INDIRECT, STORAGE, UNIFORM, Buffer, StorageImage
 from .pipeline import ComputePass
-from .chunks import chunk_prepared
 from .plan import FAN_CAPACITY, make_plan, piece_capacity
 from .prepared import Prepared
 
@@ -119,9 +119,9 @@ class GpuScene:
         # 8-bit output: linear codes are computed in float64 where the device has it; the sRGB
         # curve (and linear codes without float64) needs the table of thresholds
         self.quantize_table = self.rgba8 and (bool(p.srgb) or not ctx.info.float64)
+        parts = split(p, limit, max_chunk_faces)
         self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image,
-                              limit=limit, max_chunk_faces=max_chunk_faces, rgba8=self.rgba8,
-                              quantize_table=self.quantize_table)
+                              rgba8=self.rgba8, quantize_table=self.quantize_table, parts=parts)
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
         if shade_run is not None:
             if shade_run not in (1, 2, 4, 8, 16):
@@ -154,9 +154,7 @@ class GpuScene:
         # (positions relative to the eye: precision is spent near the camera,
         # and moving scene and camera together changes nothing)
         self.chunks = []
-        for i, info in enumerate(self.plan.chunks):
-            first = info["first_face"]
-            sub = chunk_prepared(p, first, first + info["faces"])
+        for i, ((first, sub), info) in enumerate(zip(parts, self.plan.chunks)):
             self.chunks.append(self._make_chunk(sub, first, info["buffers"], background=i == 0))
         # the buffers of a one-chunk scene by name (the scanline path and tests read them)
         self.buffers = dict(shared, **self.chunks[0].buffers)
