@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import report  # noqa: E402
 
 from polyshade import Camera, Image, Light, Material, Object, Renderer, Scene  # noqa: E402
-from polyshade.prepare import prepare  # noqa: E402
+from polyshade.scene.prepare import prepare  # noqa: E402
 
 PASSES = ["clear", "vertex", "facet", "raster", "shade"]  # raster includes the clip pass
 

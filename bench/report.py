@@ -1,7 +1,7 @@
-"""The benchmark scripts' report helpers: polyshade.report, and the repository root."""
+"""The benchmark scripts' report helpers: polyshade.science.report, and the repository root."""
 
 from pathlib import Path
 
-from polyshade.report import machine, markdown_table, write_section  # noqa: F401
+from polyshade.science.report import machine, markdown_table, write_section  # noqa: F401
 
 ROOT = Path(__file__).resolve().parent.parent

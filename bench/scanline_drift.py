@@ -8,7 +8,7 @@ W pixels long (two, split at the diagonal) and every attribute changes
 along it. Each configuration is rendered three ways: the scanline path
 (raster = "scanline"), the barycentric path (direct evaluation per pixel),
 both with interpolation = "screen" at the given precision, and the float64
-reference (polyshade.reference). The tables give the max and RMS of the
+reference (polyshade.science.reference). The tables give the max and RMS of the
 linear colour differences over the covered pixels (all channels), and the
 same for a tall image (--tall-width wide, thousands of rows: long edges,
 the row-to-row form) and for a perspective view of a tilted quad with
@@ -29,9 +29,9 @@ import report  # noqa: E402
 
 from polyshade import reference  # noqa: E402
 from polyshade import scanline as scanline_module  # noqa: E402
-from polyshade.prepare import prepare  # noqa: E402
-from polyshade.renderer import Renderer  # noqa: E402
-from polyshade.scene import Camera, Image, Light, Material, Object, Scene  # noqa: E402
+from polyshade.scene.prepare import prepare  # noqa: E402
+from polyshade.render.renderer import Renderer  # noqa: E402
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene  # noqa: E402
 
 MATERIAL = Material(color=(0.85, 0.55, 0.3), ka=0.1, kd=0.75, ks=0.6, shininess=20.0)
 LIGHTS = [Light(type="directional", direction=(-0.3, -0.2, -1.0), intensity=(1.0, 1.0, 1.0))]

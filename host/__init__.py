@@ -9,11 +9,11 @@
 
 __version__ = "0.1.0"
 
-from . import reference  # noqa: E402  (the float64 reference renderer)
-from .errors import DeviceError, InputError, PolyshadeError  # noqa: E402
-from .frame import Frame  # noqa: E402
-from .renderer import Renderer  # noqa: E402
-from .scene import Camera, Image, Light, Material, Object, RenderSettings, Scene  # noqa: E402
+from polyshade.science import reference  # noqa: E402  (the float64 reference renderer)
+from polyshade.errors import DeviceError, InputError, PolyshadeError  # noqa: E402
+from polyshade.render.frame import Frame  # noqa: E402
+from polyshade.render.renderer import Renderer  # noqa: E402
+from polyshade.scene.format import Camera, Image, Light, Material, Object, RenderSettings, Scene  # noqa: E402
 
 __all__ = [
     "Camera", "DeviceError", "Frame", "Image", "InputError", "Light", "Material", "Object",

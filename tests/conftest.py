@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from polyshade.renderer import Renderer
+from polyshade.render.renderer import Renderer
 
 
 @pytest.fixture(scope="session")

@@ -51,7 +51,7 @@ def _uint8(img, srgb: bool) -> np.ndarray:
         return img.to_uint8()
     if hasattr(img, "image"):
         return img.image
-    from polyshade.frame import quantize
+    from polyshade.render.frame import quantize
 
     return quantize(img.color, srgb)
 

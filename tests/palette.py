@@ -1,6 +1,6 @@
 """The modes, materials and lights the image-comparison tests share."""
 
-from polyshade.scene import Light, Material
+from polyshade.scene.format import Light, Material
 
 MODES = ("flat", "gouraud", "phong")
 INTERPOLATIONS = ("perspective", "screen")

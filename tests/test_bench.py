@@ -10,7 +10,7 @@ import re
 import subprocess
 import sys
 
-from polyshade.cmd_bench import BACKENDS, MODES, QUICK_SCENES
+from polyshade.cli.bench import BACKENDS, MODES, QUICK_SCENES
 
 
 def bench(*args, cwd):

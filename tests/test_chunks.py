@@ -1,4 +1,4 @@
-"""Scenes drawn in chunks of faces (polyshade.chunks) against the float64 reference.
+"""Scenes drawn in chunks of faces (polyshade.render.chunks) against the float64 reference.
 
 A scene whose buffers would pass maxStorageBufferRange (128 MiB on
 lavapipe; 8.4 million triangles of face indices alone) is drawn in chunks.
@@ -15,12 +15,12 @@ import pytest
 
 from imagecheck import compare
 from palette import BLUE, INTERPOLATIONS, MODES, RED, SUN
-from polyshade import reference
-from polyshade.chunks import chunk_prepared, face_ranges
+from polyshade.science import reference
+from polyshade.render.chunks import chunk_prepared, face_ranges
 from polyshade.errors import InputError
-from polyshade.plan import make_plan
-from polyshade.prepare import prepare
-from polyshade.scene import Camera, Image, Object, Scene
+from polyshade.render.plan import make_plan
+from polyshade.scene.prepare import prepare
+from polyshade.scene.format import Camera, Image, Object, Scene
 from test_render_vs_reference import (
     ground_through_near_plane,
     mirrored_torus,
@@ -133,7 +133,7 @@ def test_scanline_path_refuses_chunks(renderer):
 
 
 def test_plan_describes_its_chunks():
-    from polyshade.plan import describe
+    from polyshade.render.plan import describe
 
     scene = Scene(image=Image(width=32, height=32), lights=[SUN],
                   objects=[Object(primitive="icosphere", params={"subdivisions": 2}, material=RED)])
@@ -204,7 +204,7 @@ def test_bytes_uploaded_counts_every_chunk(renderer):
     its own vertices: 32 bytes of float64 positions, 16 of float32 shading
     positions and 16 of normals each (fp32 Gouraud), counted here from the
     faces of each run of 80 with numpy, plus a 256-byte frame per chunk."""
-    from polyshade.metrics import bytes_uploaded
+    from polyshade.science.metrics import bytes_uploaded
 
     scene = Scene(image=Image(width=24, height=24), lights=[SUN],
                   objects=[Object(primitive="icosphere", params={"subdivisions": 2}, material=RED)])

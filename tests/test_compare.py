@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from PIL import Image as PILImage
 
-from polyshade import cli
-from polyshade.cmd_compare import compare_figure
-from polyshade.scene import Image, Light, Object, Scene
+from polyshade.cli.main import main as cli
+from polyshade.cli.compare import compare_figure
+from polyshade.scene.format import Image, Light, Object, Scene
 
 SCENE = """
 [image]

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from imagecheck import compare, interior_mask
-from polyshade import reference
-from polyshade.frame import Frame
-from polyshade.prepare import prepare
-from polyshade.scene import Image, Light, Material, Object, Scene
+from polyshade.science import reference
+from polyshade.render.frame import Frame
+from polyshade.scene.prepare import prepare
+from polyshade.scene.format import Image, Light, Material, Object, Scene
 
 
 @pytest.fixture(scope="module")

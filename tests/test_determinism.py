@@ -10,7 +10,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from polyshade.scene import Camera, Image, Light, Material, Object, Scene
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 
 
 def busy_scene():
@@ -48,7 +48,7 @@ SCRIPT = textwrap.dedent(
     import numpy as np
     sys.path.insert(0, {tests!r})
     from test_determinism import busy_scene
-    from polyshade.renderer import Renderer
+    from polyshade.render.renderer import Renderer
     out = sys.argv[1]
     with Renderer(validation=True) as r:
         for mode, interpolation in [("flat", "perspective"), ("gouraud", "screen"), ("phong", "perspective"), ("phong", "screen")]:

@@ -1,4 +1,4 @@
-"""The catalogue of extreme cases (polyshade.extremes), each a named test.
+"""The catalogue of extreme cases (polyshade.science.extremes), each a named test.
 
 Every case, in every mode and precision: no NaN or Inf, the visible
 triangle of every pixel equal to the float64 reference's exact integer
@@ -19,8 +19,8 @@ import sys
 import numpy as np
 import pytest
 
-from polyshade import extremes as X
-from polyshade import reference
+from polyshade.science import extremes as X
+from polyshade.science import reference
 
 SIZE = 24
 _REFS: dict = {}

@@ -34,8 +34,8 @@ import pytest
 
 from imagecheck import compare, interior_mask
 from palette import BLUE, DULL, GREEN, INTERPOLATIONS, LAMP, MODES, RED, SUN
-from polyshade.prepare import prepare
-from polyshade.scene import Camera, Image, Light, Object, Scene
+from polyshade.scene.prepare import prepare
+from polyshade.scene.format import Camera, Image, Light, Object, Scene
 
 
 

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from polyshade.commands import Recording
-from polyshade.memory import Buffer
-from polyshade.pipeline import ComputePass
+from polyshade.gpu.commands import Recording
+from polyshade.gpu.memory import Buffer
+from polyshade.gpu.pipeline import ComputePass
 
 PROBE = Path(__file__).resolve().parent / "shaders" / "guard_probe.comp"
 

@@ -16,10 +16,10 @@ import re
 import numpy as np
 import pytest
 
-from polyshade import extremes as X
-from polyshade import reference
-from polyshade.renderer import Renderer
-from polyshade.shaders import INCLUDE_DIR
+from polyshade.science import extremes as X
+from polyshade.science import reference
+from polyshade.render.renderer import Renderer
+from polyshade.gpu.shaders import INCLUDE_DIR
 
 
 def render(monkeypatch, prep, mode, precision, disable=None):

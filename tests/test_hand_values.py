@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from polyshade.scene import Camera, Image, Light, Material, Object, Scene
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 
 TOL = 1e-5  # float32 shading arithmetic
 

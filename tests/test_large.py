@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from polyshade.scene import Camera, Image, Light, Material, Object, Scene
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 
 N = 16384
 

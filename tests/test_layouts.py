@@ -13,8 +13,8 @@ import subprocess
 
 import pytest
 
-from polyshade import layouts as L
-from polyshade.shaders import GLSL_DIR, INCLUDE_DIR
+from polyshade.gpu import layouts as L
+from polyshade.gpu.shaders import GLSL_DIR, INCLUDE_DIR
 
 
 def spirv_text(shader: str) -> str:

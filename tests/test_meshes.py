@@ -5,8 +5,8 @@ import pytest
 import trimesh
 
 from polyshade.errors import InputError
-from polyshade.meshes import PRIMITIVES, fan_triangulate, load_mesh, plane, primitive_mesh
-from polyshade.normals import vertex_normals
+from polyshade.scene.meshes import PRIMITIVES, fan_triangulate, load_mesh, plane, primitive_mesh
+from polyshade.scene.normals import vertex_normals
 
 # A square in z = 0 whose stored normals tilt away from the computed +z, so a
 # loader that recomputes normals instead of reading them is caught.

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from polyshade import metrics
+from polyshade.science import metrics
 
 
 def test_luminance_weights():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from polyshade.normals import unit_rows, vertex_normals
+from polyshade.scene.normals import unit_rows, vertex_normals
 
 # Two triangles sharing the origin (vertex 0):
 #   A = (0, (2,0,0), (2,2,0)): normal +z, area 2, angle 45 degrees at the origin

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 from polyshade import Camera, Image, Light, Material, Object, Scene
-from polyshade.plan import make_plan
-from polyshade.prepare import prepare
+from polyshade.render.plan import make_plan
+from polyshade.scene.prepare import prepare
 
 SCENES = sorted(glob.glob(str(Path(__file__).resolve().parent.parent / "scenes" / "*.toml")))
 

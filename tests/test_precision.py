@@ -15,12 +15,12 @@ import textwrap
 import numpy as np
 import pytest
 
-from polyshade import extremes as X
-from polyshade import reference
-from polyshade.demo import demo_scene
+from polyshade.science import extremes as X
+from polyshade.science import reference
+from polyshade.scene.demo import demo_scene
 from polyshade.errors import DeviceError
-from polyshade.prepare import prepare
-from polyshade.scene import Light, Material, Object, Scene, Image, Camera
+from polyshade.scene.prepare import prepare
+from polyshade.scene.format import Light, Material, Object, Scene, Image, Camera
 
 
 def ordinary_scenes():
@@ -88,8 +88,8 @@ def test_device_without_the_feature_gives_a_clear_error(renderer, monkeypatch, p
 
 DIGESTS = textwrap.dedent("""
     import hashlib, json
-    from polyshade.renderer import Renderer
-    from polyshade import extremes as X
+    from polyshade.render.renderer import Renderer
+    from polyshade.science import extremes as X
     out = {}
     with Renderer() as r:
         for name in ("near_plane_crossing", "subpixel", "coincident", "light_inside"):

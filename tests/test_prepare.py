@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
-import polyshade.prepare as prep
-from polyshade.camera import orthographic, perspective, view_matrix
-from polyshade.demo import demo_scene
+import polyshade.scene.prepare as prep
+from polyshade.scene.camera import orthographic, perspective, view_matrix
+from polyshade.scene.demo import demo_scene
 from polyshade.errors import InputError
-from polyshade.prepare import prepare
-from polyshade.scene import Camera, Light, Material, Object, Scene
+from polyshade.scene.prepare import prepare
+from polyshade.scene.format import Camera, Light, Material, Object, Scene
 
 
 def obj_file(tmp_path, text, name="m.obj"):

@@ -17,8 +17,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from polyshade import extremes as X
-from polyshade import reference
+from polyshade.science import extremes as X
+from polyshade.science import reference
 
 SETTINGS = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 modes = st.sampled_from(X.MODES)

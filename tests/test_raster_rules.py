@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from imagecheck import compare, interior_mask
-from polyshade import reference
-from polyshade.prepare import prepare
-from polyshade.renderer import Renderer
-from polyshade.scene import Camera, Image, Light, Material, Object, Scene
+from polyshade.science import reference
+from polyshade.scene.prepare import prepare
+from polyshade.render.renderer import Renderer
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 
 MAT = Material(color=(0.8, 0.3, 0.2), ka=0.2, kd=0.7, ks=0.3, shininess=16.0)
 

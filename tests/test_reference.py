@@ -13,9 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from polyshade import reference
-from polyshade.prepared import Prepared
-from polyshade.reference import lighting, render, srgb_encode
+from polyshade.science import reference
+from polyshade.scene.prepared import Prepared
+from polyshade.science.reference import lighting, render, srgb_encode
 
 
 # ---------------------------------------------------------------------------

@@ -1,7 +1,7 @@
 """Every shading mode and both interpolations against the float64 reference.
 
 Each scene is rendered by the GPU pipeline (lavapipe) and by
-``polyshade.reference`` and compared with ``imagecheck.compare``: the visible
+``polyshade.science.reference`` and compared with ``imagecheck.compare``: the visible
 triangle must agree on every pixel (bound 0: both snap to the same 1/256 px
 grid and use the same exact integer edge tests and float32 depth), and the
 linear colour within 1/255 on interior pixels.
@@ -15,9 +15,9 @@ import trimesh
 
 from imagecheck import compare
 from palette import BLUE, DULL, GREEN, INTERPOLATIONS, LAMP, MODES, RED, SUN
-from polyshade import reference
-from polyshade.prepare import prepare
-from polyshade.scene import Camera, Image, Light, Material, Object, Scene
+from polyshade.science import reference
+from polyshade.scene.prepare import prepare
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 
 
 

@@ -2,7 +2,7 @@
 
 The GPU counts how many of the host's quantization thresholds lie at or
 below each float32 colour; the thresholds are found from
-``polyshade.frame.quantize`` itself, so the codes must equal, bit for bit,
+``polyshade.render.frame.quantize`` itself, so the codes must equal, bit for bit,
 those the host makes from the float output of the same scene. The float
 output is checked against the float64 reference elsewhere; here the
 thresholds are checked against SCENE.md's formula, floor(255 c + 0.5) after
@@ -16,8 +16,8 @@ import pytest
 
 from palette import LAMP, MODES, RED, SUN
 from polyshade.errors import InputError, PolyshadeError
-from polyshade.frame import quantize_thresholds
-from polyshade.scene import Camera, Image, Material, Object, Scene
+from polyshade.render.frame import quantize_thresholds
+from polyshade.scene.format import Camera, Image, Material, Object, Scene
 from test_render_vs_reference import cylinder_srgb_background, overlapping_objects
 
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from polyshade import scanline
-from polyshade.renderer import Renderer
-from polyshade.scene import Camera, Image, Light, Material, Object, Scene
+from polyshade.render import scanline
+from polyshade.render.renderer import Renderer
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 
 RED = Material(color=(0.8, 0.3, 0.2), ka=0.1, kd=0.7, ks=0.5, shininess=32.0)
 SUN = Light(type="directional", direction=(-1.0, -1.0, -1.0), intensity=(0.9, 0.9, 0.9))
@@ -188,7 +188,7 @@ def test_image_width_span_16384(r, poison, tmp_path):
 
 def test_bands(r, poison):
     # several bands: each records its own spans over its own rows
-    from polyshade.prepare import prepare
+    from polyshade.scene.prepare import prepare
 
     prep = prepare(sphere(64, 64).replace(mode="phong", interpolation="screen"))
     whole = r.render(prep, raster="scanline")

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from polyshade.errors import InputError
-from polyshade.scene import Camera, Light, Material, Object, Scene
+from polyshade.scene.format import Camera, Light, Material, Object, Scene
 
 
 def write(tmp_path, text, name="scene.toml"):

@@ -14,9 +14,9 @@ import pytest
 
 from imagecheck import compare
 from palette import INTERPOLATIONS, MODES
-from polyshade import reference
-from polyshade.plan import make_plan, shade_run_for
-from polyshade.prepare import prepare
+from polyshade.science import reference
+from polyshade.render.plan import make_plan, shade_run_for
+from polyshade.scene.prepare import prepare
 from test_render_vs_reference import ground_through_near_plane, overlapping_objects, plane_from_behind
 
 RUNS = (1, 2, 4, 8, 16)

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from polyshade import shaders
+from polyshade.gpu import shaders
 from polyshade.errors import DeviceError, ShaderCompileError
 
 
@@ -83,7 +83,7 @@ def test_pipeline_cache_is_saved_and_reloaded(tmp_path):
     # in a subprocess: the cache directory is read when the Context opens
     code = (
         "import polyshade\n"
-        "from polyshade.demo import demo_scene\n"
+        "from polyshade.scene.demo import demo_scene\n"
         "with polyshade.Renderer() as r:\n"
         "    r.render(demo_scene(), width=32, height=32)\n"
     )

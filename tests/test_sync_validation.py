@@ -14,8 +14,8 @@ import sys
 import textwrap
 
 RENDERS = textwrap.dedent("""
-    from polyshade.renderer import Renderer
-    from polyshade import extremes as X
+    from polyshade.render.renderer import Renderer
+    from polyshade.science import extremes as X
     r = Renderer()
     assert r.ctx.validation
     for name in ("near_plane_crossing", "subpixel", "huge_1e5"):
@@ -30,9 +30,9 @@ RENDERS = textwrap.dedent("""
 """)
 
 MISSING_BARRIER = textwrap.dedent("""
-    from polyshade.commands import Recording
-    from polyshade.memory import Buffer
-    from polyshade.renderer import Renderer
+    from polyshade.gpu.commands import Recording
+    from polyshade.gpu.memory import Buffer
+    from polyshade.render.renderer import Renderer
     r = Renderer()
     buf = Buffer(r.ctx, 4096, name="scratch")
     rec = Recording(r.ctx, r.pool)

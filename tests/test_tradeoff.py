@@ -10,9 +10,9 @@ import sys
 import numpy as np
 import pytest
 
-from polyshade import cmd_tradeoff as T
+from polyshade.cli import tradeoff as T
 from polyshade.errors import InputError, PolyshadeError
-from polyshade.scene import Camera, Image, Light, Object, Scene
+from polyshade.scene.format import Camera, Image, Light, Object, Scene
 
 SIZE = 64
 LEVELS = range(5)
@@ -121,7 +121,7 @@ def test_scanline_status_reports_a_raising_renderer():
 
     class Ignores:
         def render(self, scene, **kw):
-            from polyshade.frame import Frame
+            from polyshade.render.frame import Frame
 
             return Frame(color=np.zeros((2, 2, 3), np.float32), visibility=np.zeros((2, 2), np.int64),
                          timings={"shade": 1.0})

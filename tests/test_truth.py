@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from polyshade import truth
+from polyshade.science import truth
 from polyshade.errors import InputError
-from polyshade.scene import Camera, Image, Light, Material, Object, Scene
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 
 ORTHO = Camera(type="orthographic", eye=(0.0, 0.0, 3.0), height=3.0)
 

@@ -1,0 +1,1 @@
+"""The command line: polyshade.cli.main parses, and each command is one module of this package."""

@@ -1,0 +1,35 @@
+"""Where the commands write: output paths checked before anything is written.
+
+An existing file is never overwritten without ``--force``, and an output
+path that is one of the command's inputs is refused (exit status 2).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from polyshade.errors import InputError
+
+
+def check_output(path: str, flag: str, force: bool, inputs: list[Path] = ()) -> Path:
+    """The output path, unless writing it would lose something the user has (exit 2)."""
+    out = Path(path)
+    if any(out.resolve() == Path(i).resolve() for i in inputs):
+        raise InputError(f"{flag} {path}: that is an input file; refusing to overwrite it")
+    if out.exists() and not force:
+        raise InputError(f"{flag} {path}: file exists; pass --force to overwrite it")
+    if out.is_dir():
+        raise InputError(f"{flag} {path}: is a directory")
+    if not out.parent.exists():
+        raise InputError(f"{flag} {path}: directory {out.parent} does not exist")
+    return out
+
+
+def number_or_text(value):
+    """A command-line value as a float where it reads as one, else the text."""
+    if value is None:
+        return None
+    try:
+        return float(value)
+    except ValueError:
+        return value

@@ -1,0 +1,71 @@
+"""``polyshade render``: a scene file (or the built-in demo) to PNG, and ``--raw`` float32."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from polyshade.cli.output import check_output, number_or_text
+from polyshade.errors import InputError
+
+
+def add_parser(sub):
+    r = sub.add_parser("render", help="render a scene file (or the built-in demo) to PNG")
+    r.add_argument("scene", nargs="?", help="scene TOML file; none renders the built-in demo")
+    r.add_argument("-o", "--output", help="PNG to write (default: SCENE.png, or demo.png)")
+    r.add_argument("--raw", help="also write the linear float32 colours (H, W, 3) to this .npy")
+    r.add_argument("--mode", help="flat | gouraud | phong | auto")
+    r.add_argument("--tolerance", help="mode auto: largest error, linear (0.004) or 8-bit steps ('1 steps')")
+    r.add_argument("--width", type=int)
+    r.add_argument("--height", type=int)
+    r.add_argument("--precision", help="fp16 | fp32 | fp64")
+    r.add_argument("--interpolation", help="perspective | screen")
+    r.add_argument("--raster", help="barycentric | scanline")
+    r.add_argument("--backend", help="compute | graphics")
+    r.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
+    r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from polyshade.scene.demo import DEMO_MODES, demo_scene
+    from polyshade.render.frame import quantize
+    from polyshade.render.renderer import Renderer
+    from polyshade.scene.format import Scene
+
+    inputs = []
+    if args.scene:
+        scene = Scene.load(args.scene)
+        inputs.append(Path(args.scene))
+        inputs += [Path(o.mesh) for o in scene.objects if o.mesh]
+        default_out = Path(args.scene).with_suffix(".png").name
+    else:
+        scene = demo_scene()
+        default_out = "demo.png"
+    out = check_output(args.output or default_out, "-o", args.force, inputs)
+    raw = check_output(args.raw, "--raw", args.force, inputs) if args.raw else None
+    if raw is not None and raw.resolve() == out.resolve():
+        raise InputError(f"--raw {args.raw}: same file as -o")
+    scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
+                          interpolation=args.interpolation, mode=args.mode, raster=args.raster,
+                          tolerance=number_or_text(args.tolerance),
+                          backend=args.backend)
+    modes = [scene.render.mode] if (args.scene or args.mode) else list(DEMO_MODES)
+
+    with Renderer(device=args.device) as r:
+        frames = [r.render(scene, mode=m) for m in modes]
+        device = r.device_name
+    color = np.concatenate([f.color for f in frames], axis=1)
+    from PIL import Image
+
+    Image.fromarray(quantize(color, scene.image.srgb), "RGB").save(out)
+    if raw is not None:
+        np.save(raw, color.astype(np.float32))
+    for m, f in zip(modes, frames):
+        if f.auto is not None:
+            print(f.auto.summary())
+            m = f.auto.mode
+        passes = ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())
+        print(f"{m}: {f.width}x{f.height}, {f.gpu_ms:.2f} ms GPU ({passes}), {f.wall_ms:.1f} ms wall")
+    print(f"wrote {out}" + (f" and {raw}" if raw else "") + f" on {device}")
+    return 0

@@ -1,0 +1,350 @@
+"""What a scene requires: the scene plan.
+
+``make_plan(prepared)`` derives, from a prepared scene and its mode, what
+each term of the lighting model depends on and where it is evaluated:
+
+- which terms exist at all (ambient; diffuse; specular, absent when every
+  ks or Cs is zero), the light kinds and counts;
+- what varies across a facet: N (smooth vertex normals), L (point lights),
+  V (a perspective camera, which matters only to the specular term), the
+  attenuation (point lights);
+- from that, which modes give the same image (exactness) and why;
+- per stage, what is computed per vertex, per facet and per pixel;
+- which buffers the GPU needs and their byte sizes, and which shader
+  variant (defines and specialization constants) runs.
+
+The renderer builds exactly the buffers and the variant the plan names, so
+`polyshade plan` reports what a render really uploads and runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from polyshade.render.chunks import split
+from polyshade.scene.prepared import Prepared
+
+MODES = ("flat", "gouraud", "phong")
+PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
+# relative cost order used when the plan proves several modes equal
+COST_ORDER = {"flat": 0, "gouraud": 1, "phong": 2}
+FAN_CAPACITY = 64  # fan-table entries to start with; the renderer grows it on overflow
+
+
+def piece_capacity(n_faces: int) -> int:
+    """Large-triangle pieces to make room for at first; the renderer grows it on overflow."""
+    return max(256, min(n_faces, 4096))
+
+
+GUARD_PX = 2097152.0  # glsl/include/geometry.glsl: the guard band's half-width, pixels
+
+
+def clip_candidates(p: Prepared) -> int:
+    """Triangles that may need the clip pass: a vertex outside near/far or the guard band."""
+    if not len(p.faces):
+        return 0
+    with np.errstate(all="ignore"):
+        c = np.c_[p.positions, np.ones(len(p.positions))] @ (p.projection @ p.view).T
+        x, y, z, w = c.T
+        xs = (x / w * 0.5) * p.width
+        ys = (y / w * 0.5) * p.height
+        odd = (z + w < 0) | (w - z < 0) | ~(np.abs(xs) <= GUARD_PX) | ~(np.abs(ys) <= GUARD_PX)
+    return int(odd[p.faces].any(axis=1).sum())
+
+
+# vertex normals this close to the face normal (1 - dot) count as faceted
+FACETED_TOLERANCE = 1e-12
+
+
+@dataclass
+class Plan:
+    mode: str
+    precision: str
+    interpolation: str
+    terms: dict  # {"ambient": bool, "diffuse": bool, "specular": bool}
+    lights: dict  # {"directional": n, "point": n}
+    constant_view: bool  # orthographic: V is one vector for the whole image
+    constant_light: bool  # every light directional: L is one vector per light
+    faceted: bool  # every face's vertex normals equal its face normal
+    uniform_material: bool
+    objects_outside_view: list  # indices of objects no part of which is in the view volume
+    varies: list  # what varies across a facet, in words
+    exact: list  # [{"modes": [...], "why": "..."}]
+    stages: dict  # stage -> {"per_vertex": [...], "per_facet": [...], "per_pixel": [...]}
+    buffers: dict  # name -> bytes
+    defines: dict
+    spec: dict
+    counts: dict = field(default_factory=dict)  # vertices, faces, pixels
+    chunks: list = field(default_factory=list)  # [{"first_face", "faces", "vertices", "buffers"}], one if unsplit
+    shade_run: int = 1  # consecutive pixels of a row a shade lane colours (shade_run_for)
+
+    @property
+    def upload_bytes(self) -> int:
+        """Bytes of the buffers filled from the host (scene data), not the work buffers."""
+        return int(sum(self.buffers[k] for k in UPLOADED if k in self.buffers))
+
+    def equal_modes(self, mode: str) -> list:
+        """Modes proven to give this scene the same image as ``mode`` (including itself)."""
+        for e in self.exact:
+            if mode in e["modes"]:
+                return list(e["modes"])
+        return [mode]
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["upload_bytes"] = self.upload_bytes
+        return d
+
+
+UPLOADED = ("frame", "faces", "positions", "shade_positions", "normals", "materials", "lights")
+
+
+def _lighting_terms(p: Prepared) -> dict:
+    has_dir = len(p.dir_to_light) and np.any(p.dir_intensity > 0)
+    has_point = len(p.point_position) and np.any(p.point_intensity > 0)
+    lit = bool(has_dir or has_point)
+    ambient = bool(np.any(p.ambient > 0) and np.any((p.ka[:, None] * p.color) > 0)) if p.n_objects else False
+    diffuse = lit and bool(np.any((p.kd[:, None] * p.color) > 0)) if p.n_objects else False
+    specular = lit and bool(np.any((p.ks[:, None] * p.specular_color) > 0)) if p.n_objects else False
+    return {"ambient": ambient, "diffuse": diffuse, "specular": specular}
+
+
+def _faceted(p: Prepared) -> bool:
+    if not len(p.faces):
+        return True
+    tri = p.positions[p.faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+    vn = p.normals[p.faces]  # (F, 3, 3)
+    dots = np.einsum("fkc,fc->fk", vn, n)
+    return bool(np.all(dots >= 1.0 - FACETED_TOLERANCE))
+
+
+def _outside_view(p: Prepared) -> list:
+    if not len(p.positions):
+        return []
+    h = np.c_[p.positions, np.ones(len(p.positions))]
+    clip = h @ (p.projection @ p.view).T
+    x, y, z, w = clip.T
+    outside = np.stack([x < -w, x > w, y < -w, y > w, z < -w, z > w], axis=1)  # (V, 6)
+    result = []
+    for obj in range(p.n_objects):
+        sel = p.vertex_object == obj
+        if sel.any() and outside[sel].all(axis=0).any():
+            result.append(obj)
+    return result
+
+
+def shade_run_for(pixels: int, faces: int) -> int:
+    """Pixels a shade lane colours in a row, from the pixels there are per triangle.
+
+    A lane reads a triangle's data once per run of pixels showing it
+    (glsl/shade/run.glsl): long runs pay off where triangles are large, and
+    cost divergence where they are a few pixels across. Measured at 1024²
+    (docs/benchmarks.md): two full-screen triangles, Gouraud shade 15.8 ms
+    with one pixel a lane, 10.5 with four, 9.0 with eight; Phong 41.8, 32.6,
+    28.5; 82k triangles (13 px each) no better than one pixel a lane.
+    """
+    per_triangle = pixels / max(faces, 1)
+    return 1 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
+
+
+def chunk_buffers(p: Prepared, lit: bool, screen: bool) -> dict:
+    """Bytes of the buffers one chunk of faces owns (``p``: the chunk; the whole scene when unsplit)."""
+    nv, nf = len(p.positions), len(p.faces)
+    real = 8 if p.precision == "fp64" else 4
+    mode = p.mode
+    two_sided = bool(p.two_sided.any()) if p.n_objects else False
+    buffers = {
+        "frame": 256,
+        "faces": 16 * max(nf, 1),
+        "positions": 32 * max(nv, 1),
+        "clip": 32 * max(nv, 1),
+    }
+    if lit and real == 4:
+        buffers["shade_positions"] = 16 * max(nv, 1)  # the face normal (flat, phong fallback), V and L
+    if mode in ("gouraud", "phong") and lit:
+        buffers["normals"] = 4 * real * max(nv, 1)
+    if mode == "gouraud":
+        buffers["colors"] = 4 * real * max(nv, 1) * (2 if two_sided else 1)
+    if mode != "flat":
+        buffers["tri_shade"] = 12 * real * max(nf, 1)
+    buffers["tri_flags"] = 4 * max(nf, 1)
+    if mode == "flat":
+        buffers["facet_colors"] = 4 * real * max(nf, 1)
+    buffers["counters"] = 64
+    buffers["clip_list"] = 4 * (clip_candidates(p) + 16)
+    buffers["pieces"] = 96 * piece_capacity(nf)
+    if screen:
+        buffers["fan_shade"] = 12 * real * FAN_CAPACITY
+    return buffers
+
+
+def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True,
+              color_image: bool = False, limit: int = 128 << 20, max_chunk_faces: int | None = None,
+              rgba8: bool = False, quantize_table: bool | None = None, parts: list | None = None) -> Plan:
+    """The plan for ``p`` in its own mode.
+
+    ``band_rows``: rows per band (default: as many as keep the visibility
+    buffer within ``limit``, the device's maxStorageBufferRange: 128 MiB on
+    lavapipe). A scene whose per-face or per-vertex buffers would pass the
+    limit is split into chunks of faces (``polyshade.render.chunks``;
+    ``max_chunk_faces`` caps a chunk below that); ``buffers`` then sums
+    every chunk's buffers and ``chunks`` lists each one's. ``rgba8``: the
+    shade pass writes the packed 8-bit image (4 bytes a pixel read back;
+    sRGB output, or a device without float64, also needs a 1 KiB table of
+    quantization thresholds: ``quantize_table``, by default for sRGB).
+    ``specialize=False``: the general variant, which assumes nothing about
+    the scene (every term, every buffer, light counts and camera type read
+    per frame): the baseline that specialization is measured against.
+    """
+    mode = p.mode
+    real_bytes = 8 if p.precision == "fp64" else 4
+    terms = _lighting_terms(p)
+    n_dir, n_point = len(p.dir_to_light), len(p.point_position)
+    lit = terms["diffuse"] or terms["specular"]
+    constant_view = bool(p.orthographic)
+    constant_light = n_point == 0
+    faceted = _faceted(p)
+    uniform = p.n_objects <= 1 or all(
+        np.array_equal(a, a[:1].repeat(len(a), axis=0))
+        for a in (p.color, p.specular_color, p.ka[:, None], p.kd[:, None], p.ks[:, None], p.shininess[:, None])
+    )
+
+    varies = []
+    if lit and not faceted:
+        varies.append("N: vertex normals differ within a facet (smooth normals)")
+    if lit and n_point:
+        varies.append("L: point lights are seen from a different direction at every point")
+        varies.append("attenuation: point-light distance changes across a facet")
+    if terms["specular"] and not constant_view:
+        varies.append("V: a perspective camera sees every point from a different direction")
+
+    exact = []
+    if not varies:
+        if not lit:
+            why = "no diffuse or specular term reaches the image: every pixel is ka * I_ambient * Cd of its object"
+        else:
+            reasons = ["faceted normals (N constant per facet)"]
+            reasons.append("directional lights only (L constant)")
+            reasons.append("orthographic camera (V constant)" if constant_view else "no specular term (V unused)")
+            why = "lighting is constant across every facet: " + ", ".join(reasons)
+        exact.append({"modes": list(MODES), "why": why})
+
+    # --- per-stage work -------------------------------------------------------
+    per = {"vertex": [], "facet": [], "raster": [], "shade": []}
+    per["vertex"].append(("per_vertex", "clip-space position (float64)"))
+    per["facet"].append(("per_facet", "facing, near/far clip, snap, bounding box"))
+    per["raster"].append(("per_pixel", "coverage and depth (facet pass for small triangles, tiles for large)"))
+    lighting = "lighting (" + ", ".join(t for t, on in terms.items() if on) + ")" if any(terms.values()) else "no light"
+    if mode == "flat":
+        per["facet"].append(("per_facet", f"{lighting} at the centroid with the face normal"))
+        per["shade"].append(("per_pixel", "copy the facet colour"))
+    elif mode == "gouraud":
+        sides = " (front and back)" if p.two_sided.any() else ""
+        per["vertex"].append(("per_vertex", f"{lighting}{sides}, clamped"))
+        per["facet"].append(("per_facet", "interpolation weights"))
+        per["shade"].append(("per_pixel", "interpolate the vertex colours"))
+    else:
+        per["facet"].append(("per_facet", "interpolation weights"))
+        what = "interpolate normal and position, renormalize, " if lit else ""
+        per["shade"].append(("per_pixel", f"{what}{lighting}"))
+    stages = {s: {k: [w for kk, w in items if kk == k] for k in ("per_vertex", "per_facet", "per_pixel")}
+              for s, items in per.items()}
+
+    # --- buffers ----------------------------------------------------------------
+    nv, nf = len(p.positions), len(p.faces)
+    W, H = p.width, p.height
+    if band_rows is None:
+        band_rows = max(1, min(H, limit // (16 * W)))
+    two_sided = bool(p.two_sided.any()) if p.n_objects else False
+    screen = p.interpolation == "screen" and mode != "flat"
+    if not specialize:
+        lit = True
+    if parts is None:
+        parts = split(p, limit, max_chunk_faces)
+    chunks, buffers = [], {}
+    for first, sub in parts:
+        sizes = chunk_buffers(sub, lit, screen)
+        chunks.append({"first_face": first, "faces": len(sub.faces), "vertices": len(sub.positions),
+                       "buffers": sizes})
+        for k, v in sizes.items():
+            buffers[k] = buffers.get(k, 0) + v
+    buffers["materials"] = 12 * real_bytes * max(p.n_objects, 1)
+    if lit:
+        buffers["lights"] = 12 * real_bytes * max(n_dir + n_point, 1)
+    buffers["visibility"] = 8 * W * band_rows
+    if color_image:
+        buffers["color_image"] = 16 * W * band_rows
+    if rgba8 and (bool(p.srgb) if quantize_table is None else quantize_table):
+        buffers["quantize"] = 4 * 256
+    buffers["readback"] = (4 if rgba8 else 16) * W * band_rows
+
+    defines = {
+        "PRECISION": PRECISION_BITS[p.precision],
+        "FLAT": int(mode == "flat"),
+        "GOURAUD": int(mode == "gouraud"),
+        "TWO_SIDED": int(two_sided),
+        "SCREEN_INTERPOLATION": int(screen),
+        "NEED_WEIGHTS": int(mode != "flat"),
+        "LIT": int(lit),
+        "SPECIALIZED": int(specialize),
+        "DIFFUSE": int(terms["diffuse"] or not specialize),
+        "SPECULAR": int(terms["specular"] or not specialize),
+        "ORTHOGRAPHIC": (1 if constant_view else 0) if specialize else -1,
+        "UNIFORM_MATERIAL": int(bool(uniform) and specialize),
+    }
+    spec = {"N_DIR": n_dir, "N_POINT": n_point} if specialize else {}
+    return Plan(
+        mode=mode, precision=p.precision, interpolation=p.interpolation, terms=terms,
+        lights={"directional": n_dir, "point": n_point}, constant_view=constant_view,
+        constant_light=constant_light, faceted=faceted, uniform_material=bool(uniform),
+        objects_outside_view=_outside_view(p), varies=varies, exact=exact, stages=stages,
+        buffers=buffers, defines=defines, spec=spec,
+        counts={"vertices": nv, "faces": nf, "pixels": W * H, "bands": -(-H // band_rows), "chunks": len(chunks)},
+        chunks=chunks, shade_run=shade_run_for(W * H, nf),
+    )
+
+
+def describe(plan: Plan, names: list | None = None) -> str:
+    """The plan for people, as plain text."""
+    out = [f"mode {plan.mode}, precision {plan.precision}, interpolation {plan.interpolation}"]
+    c = plan.counts
+    out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
+    out.append(f"shade pass: {plan.shade_run} pixel(s) a lane")
+    if len(plan.chunks) > 1:
+        out.append(f"{len(plan.chunks)} chunks of faces (each buffer within the storage-buffer limit):")
+        for ch in plan.chunks:
+            out.append(f"  faces {ch['first_face']:,d}..{ch['first_face'] + ch['faces'] - 1:,d}: "
+                       f"{ch['vertices']:,d} vertices, {sum(ch['buffers'].values()):,d} bytes")
+    out.append("terms: " + ", ".join(f"{t} {'yes' if on else 'no'}" for t, on in plan.terms.items()))
+    out.append(f"lights: {plan.lights['directional']} directional, {plan.lights['point']} point")
+    out.append(f"V constant: {'yes (orthographic)' if plan.constant_view else 'no (perspective)'}; "
+               f"L constant: {'yes' if plan.constant_light else 'no (point lights)'}; "
+               f"normals faceted: {'yes' if plan.faceted else 'no'}; "
+               f"material uniform: {'yes' if plan.uniform_material else 'no'}")
+    if plan.objects_outside_view:
+        label = [names[i] if names and i < len(names) else f"object[{i}]" for i in plan.objects_outside_view]
+        out.append("outside the view: " + ", ".join(label))
+    out.append("stages:")
+    for stage, work in plan.stages.items():
+        for where, items in work.items():
+            for item in items:
+                out.append(f"  {stage:<8} {where.replace('_', ' '):<10} {item}")
+    out.append("buffers:")
+    for name, size in plan.buffers.items():
+        out.append(f"  {name:<16} {size:>12,d} bytes")
+    out.append(f"  uploaded from the host: {plan.upload_bytes:,d} bytes")
+    out.append("variant: " + " ".join(f"{k}={v}" for k, v in plan.defines.items()) + "  "
+               + " ".join(f"{k}={v}" for k, v in plan.spec.items()))
+    if plan.exact:
+        for e in plan.exact:
+            out.append(f"exact: {' = '.join(e['modes'])}, because {e['why']}")
+    else:
+        out.append("exact: no cheaper mode gives the same image; across a facet these vary:")
+    for v in plan.varies:
+        out.append(f"  varies: {v}")
+    return "\n".join(out)

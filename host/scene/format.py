@@ -1,0 +1,504 @@
+"""The TOML scene format (see shared/SCENE.md): dataclasses, loading, validation.
+
+A scene is read with ``Scene.load(path)`` or built in code from the
+dataclasses below, whose defaults are the contract's. Every value is checked
+by the same code path (``Scene.from_dict``): a code-built scene is checked by
+``scene.validate()``, which ``prepare`` calls. Any fault raises
+``InputError`` with one line of the form ``<source>: <key path>: <problem>``,
+e.g. ``scene.toml: object[2].material.ks: must be >= 0, got -0.5``. Array
+entries are numbered from 0 in file order.
+
+Positions and directions are world-space tuples of three floats; colours and
+intensities are linear RGB tuples; angles are degrees.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from polyshade.errors import InputError
+from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
+
+Vec3 = tuple[float, float, float]
+
+MODES = ("flat", "gouraud", "phong", "auto")  # auto: the cheapest that meets render.tolerance
+INTERPOLATIONS = ("perspective", "screen")
+PRECISIONS = ("fp16", "fp32", "fp64")
+RASTERS = ("barycentric", "scanline")
+BACKENDS = ("compute", "graphics")
+NORMAL_METHODS = ("average", "area", "angle", "file", "facet")  # facet: an extension, one normal per face
+CULLS = ("back", "none")
+CAMERA_TYPES = ("perspective", "orthographic")
+LIGHT_TYPES = ("directional", "point")
+MAX_IMAGE_SIZE = 16384
+
+
+@dataclass
+class Image:
+    width: int = 640  # pixels
+    height: int = 480  # pixels
+    background: Vec3 = (0.0, 0.0, 0.0)  # linear RGB
+    srgb: bool = False  # encode linear -> sRGB before quantizing
+
+
+@dataclass
+class Camera:
+    type: str = "perspective"  # "perspective" | "orthographic"
+    eye: Vec3 = (0.0, 0.0, 3.0)  # world
+    target: Vec3 = (0.0, 0.0, 0.0)  # world
+    up: Vec3 = (0.0, 1.0, 0.0)  # world direction
+    fov_y: float = 45.0  # degrees, perspective only
+    height: float = 2.0  # world units of the vertical extent, orthographic only
+    near: float = 0.1  # eye-space distance
+    far: float = 100.0
+
+
+@dataclass
+class Light:
+    type: str  # "directional" | "point"
+    direction: Vec3 = (-1.0, -1.0, -1.0)  # world; the way the light travels (directional)
+    position: Vec3 = (2.0, 2.0, 2.0)  # world (point)
+    intensity: Vec3 = (1.0, 1.0, 1.0)  # linear RGB
+    attenuation: Vec3 = (1.0, 0.0, 0.0)  # constant, linear, quadratic (point)
+
+
+LIGHT_KEYS = {
+    "directional": ("type", "direction", "intensity"),
+    "point": ("type", "position", "intensity", "attenuation"),
+}
+
+
+@dataclass
+class Material:
+    color: Vec3 = (0.8, 0.3, 0.2)  # Cd, diffuse and ambient colour
+    specular_color: Vec3 = (1.0, 1.0, 1.0)  # Cs
+    ka: float = 0.1
+    kd: float = 0.7
+    ks: float = 0.5
+    shininess: float = 32.0  # n_shiny
+
+
+@dataclass
+class Object:
+    """One mesh: a file (``mesh``, absolute once validated) or a ``primitive``.
+
+    ``params`` holds the primitive's parameters (see ``meshes.PRIMITIVES``);
+    after validation every parameter is present. ``name`` is only used in
+    messages; it defaults to the file name or the primitive name.
+    """
+
+    mesh: str | None = None
+    primitive: str | None = None
+    params: dict = field(default_factory=dict)
+    normals: str = "average"  # average | area | angle | file | facet (each face its own normal)
+    translate: Vec3 = (0.0, 0.0, 0.0)  # world units
+    rotate: Vec3 = (0.0, 0.0, 0.0)  # Euler degrees, applied X then Y then Z
+    scale: float | Vec3 = 1.0
+    cull: str = "back"  # back | none
+    material: Material = field(default_factory=Material)
+    name: str | None = None
+
+
+@dataclass
+class RenderSettings:
+    mode: str = "phong"
+    interpolation: str = "perspective"
+    precision: str = "fp32"
+    raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
+    tolerance: float = 1.0 / 255.0  # mode = "auto": largest error allowed, linear intensity
+    backend: str = "compute"  # compute | graphics (lavapipe's own vertex + fragment pipeline)
+
+
+@dataclass
+class Scene:
+    image: Image = field(default_factory=Image)
+    camera: Camera = field(default_factory=Camera)
+    ambient: Vec3 = (1.0, 1.0, 1.0)  # I_ambient, linear RGB
+    lights: list[Light] = field(default_factory=list)
+    objects: list[Object] = field(default_factory=list)
+    render: RenderSettings = field(default_factory=RenderSettings)
+    source: str = "scene"  # what error messages start with (the file name)
+    base_dir: str = "."  # relative mesh paths are relative to this
+
+    # -- reading -------------------------------------------------------------
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> Scene:
+        """Read and validate a TOML scene file; mesh paths are relative to it."""
+        source = os.fspath(path)
+        try:
+            with open(path, "rb") as f:
+                data = tomllib.load(f)
+        except FileNotFoundError:
+            raise InputError(f"{source}: scene file not found") from None
+        except tomllib.TOMLDecodeError as e:
+            # the message already says "(at line L, column C)"
+            raise InputError(f"{source}: TOML syntax error: {e}") from None
+        except UnicodeDecodeError as e:
+            raise InputError(f"{source}: not UTF-8 text: {e}") from None
+        except OSError as e:
+            raise InputError(f"{source}: cannot read: {e.strerror or e}") from None
+        return cls.from_dict(data, Path(path).resolve().parent, source=source)
+
+    @classmethod
+    def from_dict(cls, d: dict, base_dir: str | os.PathLike = ".", source: str = "scene") -> Scene:
+        """Validate a TOML-shaped dict (as ``tomllib`` returns) into a Scene."""
+        return _Parser(source, base_dir).scene(d)
+
+    def to_dict(self) -> dict:
+        """The TOML-shaped dict of this scene (the inverse of ``from_dict``)."""
+        objects = []
+        for o in self.objects:
+            d = {k: v for k, v in dataclasses.asdict(o).items() if k not in ("params", "material")}
+            d = {k: v for k, v in d.items() if v is not None}
+            d.update(o.params if isinstance(o.params, dict) else {})
+            d["material"] = dataclasses.asdict(o.material) if dataclasses.is_dataclass(o.material) else o.material
+            objects.append(d)
+        lights = []
+        for light in self.lights:
+            keys = LIGHT_KEYS.get(light.type, ("type",))
+            lights.append({k: getattr(light, k) for k in keys})
+        return {
+            "image": dataclasses.asdict(self.image),
+            "camera": dataclasses.asdict(self.camera),
+            "ambient": {"intensity": self.ambient},
+            "light": lights,
+            "object": objects,
+            "render": dataclasses.asdict(self.render),
+        }
+
+    def validate(self) -> Scene:
+        """A checked copy of this scene (raises InputError naming the key)."""
+        return Scene.from_dict(self.to_dict(), self.base_dir, source=self.source)
+
+    # -- overriding ----------------------------------------------------------
+
+    def replace(self, **changes: Any) -> Scene:
+        """A copy with some settings changed; ``None`` values are ignored.
+
+        Besides the dataclass fields (``image=``, ``camera=``, ...), the
+        command-line overrides ``mode``, ``interpolation``, ``precision``,
+        ``width``, ``height``, ``srgb`` and ``background`` are accepted; they
+        are checked and a bad one is reported as ``--width: ...`` etc.
+        """
+        changes = {k: v for k, v in changes.items() if v is not None}
+        p = _Parser("command line", self.base_dir)
+        render, image, top = {}, {}, {}
+        for key, value in changes.items():
+            opt = "--" + key.replace("_", "-")
+            if key == "mode":
+                render[key] = p.choice(value, opt, MODES)
+            elif key == "interpolation":
+                render[key] = p.choice(value, opt, INTERPOLATIONS)
+            elif key == "precision":
+                render[key] = p.choice(value, opt, PRECISIONS)
+            elif key == "raster":
+                render[key] = p.choice(value, opt, RASTERS)
+            elif key == "tolerance":
+                render[key] = p.tolerance(value, opt)
+            elif key == "backend":
+                render[key] = p.choice(value, opt, BACKENDS)
+            elif key in ("width", "height"):
+                image[key] = p.integer(value, opt, 1, MAX_IMAGE_SIZE)
+            elif key == "srgb":
+                image[key] = p.boolean(value, opt)
+            elif key == "background":
+                image[key] = p.vec3(value, opt, minimum=0.0)
+            elif key in {f.name for f in dataclasses.fields(self)}:
+                top[key] = value
+            else:
+                raise InputError(f"{opt}: unknown setting")
+        new = dataclasses.replace(self, **top)
+        if render:
+            new.render = dataclasses.replace(new.render, **render)
+        if image:
+            new.image = dataclasses.replace(new.image, **image)
+        return new
+
+    with_overrides = replace
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, dict):
+        return "a table"
+    return repr(value)
+
+
+class _Parser:
+    """Checks one TOML-shaped value at a time; ``key`` is its dotted path."""
+
+    def __init__(self, source: str, base_dir: str | os.PathLike):
+        self.source = source
+        self.base_dir = os.path.abspath(os.fspath(base_dir))
+
+    def fail(self, key: str, problem: str):
+        raise InputError(f"{self.source}: {key}: {problem}" if self.source != "command line" else f"{key}: {problem}")
+
+    # -- scalars ---------------------------------------------------------------
+
+    def number(self, v, key, minimum=None, above=None, below=None) -> float:
+        """A finite float (ints accepted, bools not) within the given bounds."""
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(key, f"must be a number, got {_fmt(v)}")
+        if isinstance(v, int):
+            try:
+                x = float(v)
+            except OverflowError:
+                self.fail(key, f"must be a finite number, got {v}")
+        else:
+            x = v
+        if not math.isfinite(x):
+            self.fail(key, f"must be a finite number, got {v!r}")
+        if minimum is not None and x < minimum:
+            self.fail(key, f"must be >= {minimum:g}, got {v!r}")
+        if above is not None and x <= above:
+            self.fail(key, f"must be > {above:g}, got {v!r}")
+        if below is not None and x >= below:
+            self.fail(key, f"must be < {below:g}, got {v!r}")
+        return x
+
+    def integer(self, v, key, lo, hi) -> int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            self.fail(key, f"must be an integer, got {_fmt(v)}")
+        if not lo <= v <= hi:
+            self.fail(key, f"must be in {lo}..{hi}, got {v}")
+        return int(v)
+
+    def boolean(self, v, key) -> bool:
+        if not isinstance(v, bool):
+            self.fail(key, f"must be true or false, got {_fmt(v)}")
+        return v
+
+    def tolerance(self, v, key) -> float:
+        """Linear intensity (a number), or 8-bit steps as a string such as "2 steps"."""
+        if isinstance(v, str):
+            words = v.split()
+            if len(words) == 2 and words[1] in ("step", "steps"):
+                try:
+                    return self.number(float(words[0]), key, minimum=0.0) / 255.0
+                except ValueError:
+                    pass
+            self.fail(key, f"must be a number (linear intensity) or \"N steps\" (8-bit steps), got {v!r}")
+        return self.number(v, key, minimum=0.0)
+
+    def choice(self, v, key, choices) -> str:
+        if not isinstance(v, str):
+            self.fail(key, f"must be a string, one of {', '.join(choices)}; got {_fmt(v)}")
+        if v not in choices:
+            self.fail(key, f"must be one of {', '.join(choices)}; got {v!r}")
+        return v
+
+    def vec3(self, v, key, minimum=None, nonzero=False) -> Vec3:
+        if not isinstance(v, (list, tuple)) or len(v) != 3:
+            self.fail(key, f"must be a list of 3 numbers, got {_fmt(v)}")
+        out = tuple(self.number(x, f"{key}[{i}]", minimum=minimum) for i, x in enumerate(v))
+        if nonzero and not any(out):
+            self.fail(key, f"must not be all zero, got {list(v)!r}")
+        return out
+
+    def table(self, d, key, allowed) -> dict:
+        if not isinstance(d, dict):
+            self.fail(key, f"must be a table, got {_fmt(d)}")
+        for k in d:
+            if k not in allowed:
+                where = f"{key}.{k}" if key else k
+                self.fail(where, f"unknown key (expected one of: {', '.join(allowed)})")
+        return d
+
+    def array_of_tables(self, v, key) -> list:
+        if isinstance(v, dict):
+            v = [v]
+        if not isinstance(v, (list, tuple)):
+            self.fail(key, f"must be an array of tables ([[{key}]]), got {_fmt(v)}")
+        return list(v)
+
+    # -- sections --------------------------------------------------------------
+
+    def scene(self, d) -> Scene:
+        self.table(d, "", ("image", "camera", "ambient", "light", "object", "render"))
+        ambient = self.table(d.get("ambient", {}), "ambient", ("intensity",))
+        lights = self.array_of_tables(d.get("light", []), "light")
+        objects = self.array_of_tables(d.get("object", []), "object")
+        return Scene(
+            image=self.image(d.get("image", {})),
+            camera=self.camera(d.get("camera", {})),
+            ambient=self.vec3(ambient.get("intensity", Scene.ambient), "ambient.intensity", minimum=0.0),
+            lights=[self.light(x, f"light[{i}]") for i, x in enumerate(lights)],
+            objects=[self.object(x, f"object[{i}]") for i, x in enumerate(objects)],
+            render=self.render(d.get("render", {})),
+            source=self.source,
+            base_dir=self.base_dir,
+        )
+
+    def image(self, d) -> Image:
+        keys = [f.name for f in dataclasses.fields(Image)]
+        d = {**dataclasses.asdict(Image()), **self.table(d, "image", keys)}
+        return Image(
+            width=self.integer(d["width"], "image.width", 1, MAX_IMAGE_SIZE),
+            height=self.integer(d["height"], "image.height", 1, MAX_IMAGE_SIZE),
+            background=self.vec3(d["background"], "image.background", minimum=0.0),
+            srgb=self.boolean(d["srgb"], "image.srgb"),
+        )
+
+    def camera(self, d) -> Camera:
+        # fov_y and height are both accepted whatever the type: the contract's
+        # own defaults block lists both, and the unused one is ignored.
+        keys = [f.name for f in dataclasses.fields(Camera)]
+        d = {**dataclasses.asdict(Camera()), **self.table(d, "camera", keys)}
+        kind = self.choice(d["type"], "camera.type", CAMERA_TYPES)
+        perspective = kind == "perspective"
+        near = self.number(d["near"], "camera.near", above=0.0 if perspective else None)
+        far = self.number(d["far"], "camera.far")
+        if not near < far:
+            self.fail("camera.far", f"must be > camera.near ({near:g}), got {d['far']!r}")
+        eye = self.vec3(d["eye"], "camera.eye")
+        target = self.vec3(d["target"], "camera.target")
+        up = self.vec3(d["up"], "camera.up", nonzero=True)
+        if eye == target:
+            self.fail("camera.target", f"must differ from camera.eye, got {list(target)!r}")
+        forward = [t - e for t, e in zip(target, eye)]
+        cross = [
+            forward[1] * up[2] - forward[2] * up[1],
+            forward[2] * up[0] - forward[0] * up[2],
+            forward[0] * up[1] - forward[1] * up[0],
+        ]
+        if max(abs(c) for c in cross) <= 1e-12 * math.hypot(*forward) * math.hypot(*up):
+            self.fail("camera.up", f"must not be parallel to the view direction (target - eye), got {list(up)!r}")
+        return Camera(
+            type=kind,
+            eye=eye,
+            target=target,
+            up=up,
+            fov_y=self.number(d["fov_y"], "camera.fov_y", above=0.0, below=180.0),
+            height=self.number(d["height"], "camera.height", above=0.0),
+            near=near,
+            far=far,
+        )
+
+    def light(self, d, key) -> Light:
+        if not isinstance(d, dict):
+            self.fail(key, f"must be a table, got {_fmt(d)}")
+        if "type" not in d:
+            self.fail(f"{key}.type", f"missing (one of: {', '.join(LIGHT_TYPES)})")
+        kind = self.choice(d["type"], f"{key}.type", LIGHT_TYPES)
+        for k in d:
+            if k not in LIGHT_KEYS[kind]:
+                self.fail(f"{key}.{k}", f"unknown key for a {kind} light (expected one of: {', '.join(LIGHT_KEYS[kind])})")
+        base = Light(type=kind)
+        if kind == "directional":
+            return Light(
+                type=kind,
+                direction=self.vec3(d.get("direction", base.direction), f"{key}.direction", nonzero=True),
+                intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0),
+            )
+        return Light(
+            type=kind,
+            position=self.vec3(d.get("position", base.position), f"{key}.position"),
+            intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0),
+            attenuation=self.vec3(d.get("attenuation", base.attenuation), f"{key}.attenuation", minimum=0.0, nonzero=True),
+        )
+
+    def material(self, d, key) -> Material:
+        keys = [f.name for f in dataclasses.fields(Material)]
+        d = {**dataclasses.asdict(Material()), **self.table(d, key, keys)}
+        return Material(
+            color=self.vec3(d["color"], f"{key}.color", minimum=0.0),
+            specular_color=self.vec3(d["specular_color"], f"{key}.specular_color", minimum=0.0),
+            ka=self.number(d["ka"], f"{key}.ka", minimum=0.0),
+            kd=self.number(d["kd"], f"{key}.kd", minimum=0.0),
+            ks=self.number(d["ks"], f"{key}.ks", minimum=0.0),
+            shininess=self.number(d["shininess"], f"{key}.shininess", minimum=0.0),
+        )
+
+    def object(self, d, key) -> Object:
+        if not isinstance(d, dict):
+            self.fail(key, f"must be a table, got {_fmt(d)}")
+        common = ("mesh", "primitive", "normals", "translate", "rotate", "scale", "cull", "material", "name")
+        has_mesh, has_prim = "mesh" in d, "primitive" in d
+        if has_mesh and has_prim:
+            self.fail(f"{key}.primitive", "an object has a mesh or a primitive, not both")
+        if not (has_mesh or has_prim):
+            self.fail(key, "needs a mesh (a file) or a primitive")
+
+        params: dict = {}
+        mesh = primitive = None
+        if has_prim:
+            primitive = self.choice(d["primitive"], f"{key}.primitive", tuple(PRIMITIVES))
+            spec = PRIMITIVES[primitive]
+            self.table(d, key, common + tuple(spec))
+            for name, (kind, default, lo, hi) in spec.items():
+                v = d.get(name, default)
+                pkey = f"{key}.{name}"
+                if kind == "int":
+                    params[name] = self.integer(v, pkey, lo, hi)
+                elif kind == "vec3":
+                    params[name] = self.vec3(v, pkey, minimum=0.0)
+                    if min(params[name]) <= 0:
+                        self.fail(pkey, f"every component must be > 0, got {list(v)!r}")
+                else:
+                    params[name] = self.number(v, pkey, above=0.0)
+        else:
+            self.table(d, key, common)
+            if not isinstance(d["mesh"], str) or not d["mesh"]:
+                self.fail(f"{key}.mesh", f"must be a file name, got {_fmt(d['mesh'])}")
+            mesh = os.path.join(self.base_dir, os.path.expanduser(d["mesh"]))
+            ext = _mesh_extension(mesh)
+            if ext not in MESH_FORMATS:
+                self.fail(f"{key}.mesh", f"unsupported format {ext or '(none)'!r} (one of: {', '.join(MESH_FORMATS)})")
+            if not os.path.isfile(mesh):
+                self.fail(f"{key}.mesh", f"file not found: {d['mesh']}")
+
+        normals = self.choice(d.get("normals", "average"), f"{key}.normals", NORMAL_METHODS)
+        if normals == "file" and primitive is not None:
+            self.fail(f"{key}.normals", "'file' needs a mesh file; a primitive has no stored normals")
+        scale = d.get("scale", 1.0)
+        if isinstance(scale, (list, tuple)):
+            scale = self.vec3(scale, f"{key}.scale")
+            bad = [s for s in scale if s == 0]
+        else:
+            scale = self.number(scale, f"{key}.scale")
+            bad = [scale] if scale == 0 else []
+        if bad:
+            self.fail(f"{key}.scale", f"must not be zero, got {d['scale']!r}")
+        name = d.get("name")
+        if name is not None and not isinstance(name, str):
+            self.fail(f"{key}.name", f"must be a string, got {_fmt(name)}")
+        return Object(
+            mesh=mesh,
+            primitive=primitive,
+            params=params,
+            normals=normals,
+            translate=self.vec3(d.get("translate", (0.0, 0.0, 0.0)), f"{key}.translate"),
+            rotate=self.vec3(d.get("rotate", (0.0, 0.0, 0.0)), f"{key}.rotate"),
+            scale=scale,
+            cull=self.choice(d.get("cull", "back"), f"{key}.cull", CULLS),
+            material=self.material(d.get("material", {}), f"{key}.material"),
+            name=name,
+        )
+
+    def render(self, d) -> RenderSettings:
+        keys = [f.name for f in dataclasses.fields(RenderSettings)]
+        d = {**dataclasses.asdict(RenderSettings()), **self.table(d, "render", keys)}
+        return RenderSettings(
+            mode=self.choice(d["mode"], "render.mode", MODES),
+            interpolation=self.choice(d["interpolation"], "render.interpolation", INTERPOLATIONS),
+            precision=self.choice(d["precision"], "render.precision", PRECISIONS),
+            raster=self.choice(d["raster"], "render.raster", RASTERS),
+            tolerance=self.tolerance(d["tolerance"], "render.tolerance"),
+            backend=self.choice(d["backend"], "render.backend", BACKENDS),
+        )
+
+
+def _mesh_extension(path: str) -> str:
+    """The lower-case format name trimesh would use ("obj", "ply", ...)."""
+    return Path(path).suffix.lower().lstrip(".")

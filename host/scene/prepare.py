@@ -1,0 +1,191 @@
+"""Scene -> Prepared: every object loaded, given normals, moved to world space.
+
+The renderers never see files, primitives or transforms; see
+``polyshade.scene.prepared`` for the arrays this fills.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from polyshade.scene.camera import orthographic, perspective, view_matrix
+from polyshade.errors import InputError
+from polyshade.scene.meshes import load_mesh, primitive_mesh
+from polyshade.scene.normals import facet_cross, unit_rows, vertex_normals
+from polyshade.scene.prepared import Prepared
+from polyshade.scene.format import Object, Scene
+
+# (path, mtime_ns, size) or (primitive, params) -> (vertices, faces, file_normals),
+# and the same key plus a normal method -> normals; all arrays read-only.
+_MESH_CACHE: dict = {}
+_NORMAL_CACHE: dict = {}
+
+
+def clear_cache() -> None:
+    """Forget every loaded mesh (tests use this; files are re-read anyway when they change)."""
+    _MESH_CACHE.clear()
+    _NORMAL_CACHE.clear()
+
+
+def _frozen(*arrays):
+    for a in arrays:
+        if a is not None:
+            a.setflags(write=False)
+    return arrays
+
+
+def _object_mesh(obj: Object, where: str):
+    """(key, vertices, faces, file_normals) of an object in object space."""
+    if obj.mesh is not None:
+        try:
+            st = os.stat(obj.mesh)
+        except OSError:
+            raise InputError(f"{where}.mesh: file not found: {obj.mesh}") from None
+        key = (os.path.abspath(obj.mesh), st.st_mtime_ns, st.st_size)
+        if key not in _MESH_CACHE:
+            _MESH_CACHE[key] = _frozen(*load_mesh(obj.mesh, where))
+    else:
+        key = (obj.primitive, tuple(sorted((k, _hashable(v)) for k, v in obj.params.items())))
+        if key not in _MESH_CACHE:
+            _MESH_CACHE[key] = _frozen(*primitive_mesh(obj.primitive, obj.params, where))
+    return (key, *_MESH_CACHE[key])
+
+
+def _hashable(v):
+    return tuple(v) if isinstance(v, (list, tuple)) else v
+
+
+def rotation_matrix(rotate_deg) -> np.ndarray:
+    """(3, 3) float64 Rz @ Ry @ Rx for Euler angles in degrees (X applied first)."""
+    ax, ay, az = (math.radians(a) for a in rotate_deg)
+    cx, sx, cy, sy, cz, sz = math.cos(ax), math.sin(ax), math.cos(ay), math.sin(ay), math.cos(az), math.sin(az)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+    ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
+    rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    return rz @ ry @ rx
+
+
+def object_transform(obj: Object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(M, t, N): world = M @ p + t for object-space p; N = inverse transpose of M.
+
+    M = Rz Ry Rx S (3, 3), t (3,), N = R S^-1 (3, 3), all float64. N is
+    formed from R and 1/s directly rather than by inverting M, which would
+    lose digits for very uneven scales.
+    """
+    s = np.broadcast_to(np.asarray(obj.scale, dtype=np.float64), (3,))
+    r = rotation_matrix(obj.rotate)
+    return r * s, np.asarray(obj.translate, dtype=np.float64), r / s
+
+
+def prepare(scene: Scene) -> Prepared:
+    """Validate ``scene`` and flatten it into world-space arrays (see Prepared)."""
+    scene = scene.validate()
+    src = scene.source
+    img, cam = scene.image, scene.camera
+    aspect = img.width / img.height
+    view = view_matrix(cam.eye, cam.target, cam.up, where=f"{src}: camera")
+    orthographic_camera = cam.type == "orthographic"
+    if orthographic_camera:
+        projection = orthographic(cam.height, aspect, cam.near, cam.far)
+    else:
+        projection = perspective(cam.fov_y, aspect, cam.near, cam.far)
+    eye = np.asarray(cam.eye, dtype=np.float64)
+    view_vector = unit_rows((eye - np.asarray(cam.target, dtype=np.float64))[None])[0]
+
+    positions, normals, faces, face_ids, face_object, vertex_object, names = [], [], [], [], [], [], []
+    n_vertices = n_faces = 0
+    for i, obj in enumerate(scene.objects):
+        where = f"{src}: object[{i}]"
+        key, v, f, file_normals = _object_mesh(obj, where)
+        if obj.normals == "facet":
+            # every face gets its own three vertices carrying its own normal:
+            # the faceted mesh on which flat, Gouraud and Phong can agree
+            v, f = v[f].reshape(-1, 3), np.arange(3 * len(f), dtype=np.int64).reshape(-1, 3)
+            n = np.repeat(unit_rows(facet_cross(v, f)), 3, axis=0)
+        elif obj.normals == "file":
+            if file_normals is None:
+                raise InputError(f"{where}.normals: 'file' asked for, but {obj.mesh} stores no vertex normals")
+            n = unit_rows(file_normals)
+        else:
+            nkey = (key, obj.normals)
+            if nkey not in _NORMAL_CACHE:
+                _NORMAL_CACHE[nkey] = _frozen(vertex_normals(v, f, obj.normals))[0]
+            n = _NORMAL_CACHE[nkey]
+
+        m, t, normal_matrix = object_transform(obj)
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below
+            world = v @ m.T + t
+            world_normals = unit_rows(n @ normal_matrix.T)
+        if not (np.isfinite(world).all() and np.isfinite(world_normals).all()):
+            bad = ~(np.isfinite(world).all(axis=1) & np.isfinite(world_normals).all(axis=1))
+            i = int(np.argmax(bad))
+            raise InputError(f"{where}: vertex {i} {tuple(float(x) for x in v[i])}: the transform "
+                             f"(scale, rotate, translate) makes it non-finite in world space")
+
+        keep = np.nonzero(np.any(facet_cross(v, f) != 0.0, axis=1))[0]
+        kept = f[keep]
+        if np.linalg.det(m) < 0:
+            # a mirror turns counter-clockwise into clockwise; swapping two
+            # corners (keeping v0 first) makes outward faces front faces again
+            kept = kept[:, [0, 2, 1]]
+        positions.append(world)
+        normals.append(world_normals)
+        faces.append(kept + n_vertices)
+        face_ids.append(keep + n_faces)
+        face_object.append(np.full(len(kept), i, dtype=np.int32))
+        vertex_object.append(np.full(len(v), i, dtype=np.int32))
+        names.append(obj.name or (os.path.basename(obj.mesh) if obj.mesh else obj.primitive))
+        n_vertices += len(v)
+        n_faces += len(f)
+
+    def cat(parts, shape, dtype):
+        return np.concatenate(parts).astype(dtype) if parts else np.zeros(shape, dtype=dtype)
+
+    mats = [o.material for o in scene.objects]
+    directional = [lt for lt in scene.lights if lt.type == "directional"]
+    point = [lt for lt in scene.lights if lt.type == "point"]
+
+    def rows(values, width=3):
+        return np.array(values, dtype=np.float64).reshape(-1, width) if width else np.array(values, dtype=np.float64)
+
+    return Prepared(
+        width=img.width,
+        height=img.height,
+        background=np.array(img.background, dtype=np.float64),
+        srgb=img.srgb,
+        mode=scene.render.mode,
+        interpolation=scene.render.interpolation,
+        precision=scene.render.precision,
+        raster=scene.render.raster,
+        backend=scene.render.backend,
+        orthographic=orthographic_camera,
+        eye=eye,
+        view=view,
+        projection=projection,
+        view_vector=view_vector,
+        positions=cat(positions, (0, 3), np.float64),
+        normals=cat(normals, (0, 3), np.float64),
+        faces=cat(faces, (0, 3), np.int64),
+        face_ids=cat(face_ids, (0,), np.int64),
+        face_object=cat(face_object, (0,), np.int32),
+        vertex_object=cat(vertex_object, (0,), np.int32),
+        total_faces=n_faces,
+        color=rows([m.color for m in mats]),
+        specular_color=rows([m.specular_color for m in mats]),
+        ka=rows([m.ka for m in mats], 0),
+        kd=rows([m.kd for m in mats], 0),
+        ks=rows([m.ks for m in mats], 0),
+        shininess=rows([m.shininess for m in mats], 0),
+        two_sided=np.array([o.cull == "none" for o in scene.objects], dtype=bool),
+        ambient=np.array(scene.ambient, dtype=np.float64),
+        # directions were checked non-zero by Scene validation
+        dir_to_light=unit_rows(-rows([lt.direction for lt in directional])),
+        dir_intensity=rows([lt.intensity for lt in directional]),
+        point_position=rows([lt.position for lt in point]),
+        point_intensity=rows([lt.intensity for lt in point]),
+        point_attenuation=rows([lt.attenuation for lt in point]),
+        object_names=names,
+    )
