@@ -76,9 +76,13 @@ def main(argv=None) -> int:
     table = json.loads(TABLE.read_text())
     want = table["hashes"]
     same = sum(hashes.get(k) == v for k, v in want.items())
-    differ = sorted(k for k, v in want.items() if hashes.get(k) != v)
+    # a configuration the table records as an error and that renders now was a bug, since fixed
+    fixed = sorted(k for k, v in want.items() if v.startswith("error") and not hashes.get(k, "error").startswith("error"))
+    differ = sorted(k for k, v in want.items() if hashes.get(k) != v and k not in fixed)
     missing = sorted(set(hashes) - set(want))
-    print(f"{same} of {len(want)} images bit-identical to the table (Mesa {table['mesa']}, now {_mesa()})")
+    print(f"{same} of {len(want)} images bit-identical to the table ({table['mesa']}; now {_mesa()})")
+    for k in fixed:
+        print(f"  failed then, renders now: {k} (was {want[k]})")
     for k in differ:
         print(f"  differs: {k}")
     for k in missing:

@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import report  # noqa: E402
 
 from polyshade import reference  # noqa: E402
-from polyshade import scanline as scanline_module  # noqa: E402
+from polyshade.render import scanline as scanline_module  # noqa: E402
 from polyshade.scene.prepare import prepare  # noqa: E402
 from polyshade.render.renderer import Renderer  # noqa: E402
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene  # noqa: E402
@@ -126,8 +126,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     rows = []
-    scanline_module.POISON = True  # a covered pixel no span wrote stays -1, and measure() fails
-    with Renderer() as r, tempfile.TemporaryDirectory() as tmp:
+    # POISON: a covered pixel no span wrote stays -1, and measure() fails
+    with Renderer(shader_defines={"POISON": 1}) as r, tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         info = r.ctx.info
         precisions = [p for p, ok in (("fp16", info.float16), ("fp32", True), ("fp64", info.float64)) if ok]

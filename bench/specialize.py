@@ -48,8 +48,7 @@ def main(argv=None):
                 for _ in range(args.frames):
                     for spec in (True, False):
                         times[spec].append(r.render(scene, mode=mode, specialize=spec).gpu_ms)
-                plans = {s: next(g.plan for g in r._scenes.values()
-                                 if g.prep.mode == mode and g.specialize == s) for s in (True, False)}
+                plans = {s: r.upload(scene, mode=mode, specialize=s).plan for s in (True, False)}
                 s_ms, g_ms = statistics.median(times[True]), statistics.median(times[False])
                 row = [label, mode, s_ms, g_ms, g_ms / s_ms, plans[True].upload_bytes, plans[False].upload_bytes]
                 rows.append(row)

@@ -29,6 +29,12 @@ class ShaderCompileError(DeviceError):
     """glslangValidator rejected a shader; the message has file:line: text."""
 
 
+class ModelCompileError(ShaderCompileError, InputError):
+    """A user's lighting model does not compile: bad input (exit 2); the message names their file and line."""
+
+    exit_status = 2
+
+
 class ValidationError(DeviceError):
     """The Khronos validation layer reported messages during a render."""
 

@@ -150,9 +150,7 @@ def test_plan_describes_its_chunks():
 
 
 def _drop_scenes(renderer):
-    for gs in renderer._scenes.values():
-        gs.destroy()
-    renderer._scenes.clear()
+    renderer.forget()
 
 
 def _with_limit(renderer, monkeypatch, limit):
@@ -209,10 +207,8 @@ def test_bytes_uploaded_counts_every_chunk(renderer):
     scene = Scene(image=Image(width=24, height=24), lights=[SUN],
                   objects=[Object(primitive="icosphere", params={"subdivisions": 2}, material=RED)])
     prep = prepare(scene.replace(mode="gouraud"))
-    renderer.render(scene, mode="gouraud")
-    whole = bytes_uploaded(next(reversed(renderer._scenes.values())))["uploaded"]
-    renderer.render(scene, mode="gouraud", max_chunk_faces=80)
-    split = bytes_uploaded(next(reversed(renderer._scenes.values())))["uploaded"]
+    whole = bytes_uploaded(renderer.upload(scene, mode="gouraud"))["uploaded"]
+    split = bytes_uploaded(renderer.upload(scene, mode="gouraud", max_chunk_faces=80))["uploaded"]
     vertices = sum(len(np.unique(prep.faces[a : a + 80])) for a in range(0, 320, 80))
     assert vertices > len(prep.positions) == 162  # shared vertices are uploaded by each chunk using them
     assert split - whole == (64 * vertices + 4 * 256) - (64 * 162 + 256)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image as PILImage
 
-from polyshade.cli.main import main as cli
+from polyshade.cli import main as cli
 from polyshade.cli.compare import compare_figure
 from polyshade.scene.format import Image, Light, Object, Scene
 

@@ -27,7 +27,7 @@ def test_stability_json_and_failure_exit(tmp_path):
     rows = json.loads(proc.stdout)
     assert len(rows) == 9 and all(r["ok"] and r["nonfinite"] == 0 for r in rows)
     # a guard switched off makes a case fail: the command must say so with its exit status
-    env["POLYSHADE_EXTRA_DEFINES"] = "POLYSHADE_DISABLE_GUARD_CENTROID_DIVIDE_FIRST=1"
     proc = subprocess.run([sys.executable, "-m", "polyshade", "stability", "--json", "--size", "12",
-                           "--case", "huge_3e38"], capture_output=True, text=True, env=env, timeout=600)
+                           "--case", "huge_3e38", "--define", "POLYSHADE_DISABLE_GUARD_CENTROID_DIVIDE_FIRST=1"],
+                          capture_output=True, text=True, env=env, timeout=600)
     assert proc.returncode == 1

@@ -3,7 +3,7 @@
 Each test renders the case a guard protects twice, with fresh Renderers:
 once as shipped (the result must be finite and match the float64
 reference, or the documented outcome) and once compiled with
-``-DPOLYSHADE_DISABLE_GUARD_<NAME>=1`` through ``POLYSHADE_EXTRA_DEFINES``
+``-DPOLYSHADE_DISABLE_GUARD_<NAME>=1`` (``Renderer(shader_defines=...)``)
 (the result must then be NaN/Inf or wrong). test_every_guard_has_a_test
 keeps the list here and the guards in the GLSL from drifting apart.
 """
@@ -23,11 +23,8 @@ from polyshade.gpu.shaders import INCLUDE_DIR
 
 
 def render(monkeypatch, prep, mode, precision, disable=None):
-    if disable:
-        monkeypatch.setenv("POLYSHADE_EXTRA_DEFINES", f"POLYSHADE_DISABLE_GUARD_{disable}=1")
-    else:
-        monkeypatch.delenv("POLYSHADE_EXTRA_DEFINES", raising=False)
-    with Renderer(validation=True) as r:
+    defines = {f"POLYSHADE_DISABLE_GUARD_{disable}": 1} if disable else {}
+    with Renderer(validation=True, shader_defines=defines) as r:
         return r.render(prep, mode=mode, precision=precision)
 
 

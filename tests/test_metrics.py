@@ -138,21 +138,14 @@ def test_work_by_mode():
     assert metrics.work("phong", 10, 20, 300)["pixels_lit"] == 300
 
 
-class _Buf:
-    def __init__(self, size):
-        self.size = size
+def test_bytes_uploaded_reads_the_backend(renderer):
+    """An icosphere of 80 faces and 42 vertices, fp32 Phong, one material, one light:
+    frame 256 + faces 16 x 80 + float64 positions 32 x 42 + float32 shading
+    positions 16 x 42 + normals 16 x 42 + materials 48 + lights 48 bytes uploaded."""
+    from polyshade.scene.format import Image, Light, Object, Scene
 
-    def write(self, _):
-        pass
-
-
-def test_bytes_uploaded_counts_host_written_buffers_once():
-    pos = _Buf(1000)
-    bufs = {"frame": _Buf(256), "positions": pos, "shade_positions": pos, "faces": _Buf(480), "clip": _Buf(4000)}
-
-    class G:
-        buffers = bufs
-        _owned = [bufs["frame"], pos, bufs["faces"], bufs["clip"], object()]
-
-    assert metrics.bytes_uploaded(G()) == {"uploaded": 256 + 1000 + 480, "allocated": 256 + 1000 + 480 + 4000}
-    assert metrics.bytes_uploaded(object()) == {"uploaded": None, "allocated": None}
+    scene = Scene(image=Image(width=16, height=16), lights=[Light(type="directional")],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 1})])
+    got = metrics.bytes_uploaded(renderer.upload(scene, mode="phong"))
+    assert got["uploaded"] == 256 + 16 * 80 + 32 * 42 + 16 * 42 + 16 * 42 + 48 + 48
+    assert got["allocated"] > got["uploaded"]  # work buffers too: clip, visibility, weights, readback

@@ -20,6 +20,8 @@ import pytest
 
 from polyshade import Camera, Image, Light, Material, Object, Scene
 from polyshade.render.plan import make_plan
+from polyshade.errors import InputError
+from polyshade.science import auto
 from polyshade.scene.prepare import prepare
 
 SCENES = sorted(glob.glob(str(Path(__file__).resolve().parent.parent / "scenes" / "*.toml")))
@@ -113,11 +115,9 @@ def test_not_exact_says_what_varies_and_it_does(renderer, change, word):
 def test_plan_buffers_are_the_buffers_made(renderer, mode, lit):
     scene = sphere(lights=[Light(type="point")] if lit else [], camera=Camera())
     renderer.render(scene, mode=mode)
-    gs = next(g for g in renderer._scenes.values() if g.prep.mode == mode and len(g.prep.point_position) == int(lit)
-              and g.prep.width == 64)
+    gs = renderer.upload(scene, mode=mode)  # the scene just rendered, as kept
     plan = gs.plan
-    made = {k: v.size for k, v in gs.buffers.items() if k != "shade_positions" or v is not gs.buffers["positions"]}
-    made["readback"] = gs.readback.size
+    made = dict(gs.buffer_sizes)  # a buffer bound under two names counts once, under the first
     if gs.image is not None:
         made["color_image"] = gs.image.byte_size
     assert set(made) == set(plan.buffers)
@@ -160,7 +160,7 @@ def test_outside_view_objects_listed():
 # --- auto --------------------------------------------------------------------------
 
 def test_auto_picks_flat_where_proven(renderer):
-    frame = renderer.render(sphere().replace(mode="auto", width=96, height=96))
+    frame = auto.render(renderer, sphere().replace(mode="auto", width=96, height=96))
     choice = frame.auto
     assert choice.proven and choice.mode == "flat" and choice.precision == "fp32"
     assert choice.error <= choice.tolerance
@@ -173,7 +173,7 @@ def test_auto_keeps_phong_for_a_highlight(renderer):
     scene = Scene(image=Image(width=96, height=96), lights=[Light(type="point", position=(1.0, 1.0, 3.0))],
                   objects=[Object(primitive="icosphere", params={"subdivisions": 2},
                                   material=Material(ks=0.8, shininess=60.0))])
-    choice = renderer.render(scene.replace(mode="auto")).auto
+    choice = auto.render(renderer, scene.replace(mode="auto")).auto
     assert not choice.proven
     assert (choice.mode, choice.precision, choice.tessellation) == ("phong", "fp32", {})
     worst = {c["mode"]: c["error"] for c in choice.candidates if c["precision"] == "fp32" and not c["tessellation"]}
@@ -185,7 +185,7 @@ def test_auto_with_loose_tolerance_takes_the_coarsest(renderer):
     # and the coarsest icosphere tried (subdivisions 3 -> 0)
     scene = Scene(image=Image(width=64, height=64), lights=[Light(type="directional")],
                   objects=[Object(primitive="icosphere", params={"subdivisions": 3})])
-    choice = renderer.render(scene.replace(mode="auto", tolerance=1.0)).auto
+    choice = auto.render(renderer, scene.replace(mode="auto", tolerance=1.0)).auto
     assert (choice.mode, choice.precision) == ("flat", "fp32")
     assert choice.tessellation == {0: {"subdivisions": 0}}
 
@@ -201,7 +201,7 @@ def test_plan_and_auto_on_every_scene(renderer, path):
     assert out.returncode == 0, out.stderr
     data = json.loads(out.stdout)
     assert data["upload_bytes"] > 0 and data["buffers"]["frame"] == 256
-    frame = renderer.render(scene.replace(mode="auto"))
+    frame = auto.render(renderer, scene.replace(mode="auto"))
     assert frame.auto.error <= frame.auto.tolerance
     assert frame.auto.mode in ("flat", "gouraud", "phong")
 
@@ -227,3 +227,8 @@ def test_general_plan_assumes_nothing():
     assert general.defines["SPECULAR"] == 1 and general.defines["ORTHOGRAPHIC"] == -1 and general.spec == {}
     assert special.defines["LIT"] == 0 and "normals" not in special.buffers and "normals" in general.buffers
     assert special.upload_bytes < general.upload_bytes
+
+
+def test_the_renderer_leaves_auto_to_its_chooser(renderer):
+    with pytest.raises(InputError, match=r"mode auto: choose the mode with polyshade.science.auto.render"):
+        renderer.render(sphere().replace(mode="auto"))

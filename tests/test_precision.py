@@ -63,14 +63,12 @@ def test_fp16_is_less_accurate_than_fp32_which_is_less_than_fp64(renderer):
     assert err["fp64"] < err["fp32"] < err["fp16"]
 
 
-def _gpu_scene(renderer, prep):
-    return next(gs for gs in renderer._scenes.values() if gs._keep_alive is prep)
 
 
 def test_fp64_reads_float64_positions_and_normals(renderer):
     prep = dataclasses.replace(X.sphere_scene(16, 1.0, (1e7 + 0.123456789, 0, 0)), mode="phong")
     renderer.render(prep, mode="phong", precision="fp64")
-    gs = _gpu_scene(renderer, prep)
+    gs = renderer.upload(prep, mode="phong", precision="fp64")
     nv = len(prep.positions)
     pos = gs.buffers["shade_positions"].array(np.float64, 4 * nv).reshape(nv, 4)[:, :3]
     assert np.array_equal(pos, prep.positions - prep.eye)  # not rounded to float32

@@ -97,7 +97,7 @@ def test_rgba8_refused_where_it_cannot_apply(renderer):
                   objects=[Object(primitive="icosphere", params={"subdivisions": 1}, material=RED)])
     with pytest.raises(InputError, match="output rgba8: the shade pass packs"):
         renderer.render(scene, output="rgba8", color_target="image")
-    with pytest.raises(InputError, match="output rgba8: the compute backend only"):
+    with pytest.raises(InputError, match="backend graphics: output rgba8: for the compute backend only"):
         renderer.render(scene, output="rgba8", backend="graphics")
     with pytest.raises(InputError, match="output 'rgb16'"):
         renderer.render(scene, output="rgb16")

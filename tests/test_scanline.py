@@ -34,14 +34,9 @@ BOUND = {
 
 @pytest.fixture(scope="module")
 def r():
-    with Renderer(validation=True) as renderer:
+    """A Renderer whose scanline path starts covered pixels at -1 (POISON): a pixel no span wrote shows."""
+    with Renderer(validation=True, shader_defines={"POISON": 1}) as renderer:
         yield renderer
-
-
-@pytest.fixture
-def poison(monkeypatch):
-    """Covered pixels start at -1 in scenes built while this is on: a pixel no span wrote shows."""
-    monkeypatch.setattr(scanline, "POISON", True)
 
 
 def sphere(width=96, height=96):
@@ -94,7 +89,7 @@ def drift(scan, bary, covered) -> float:
 
 
 @pytest.mark.parametrize("precision, mode", sorted(BOUND))
-def test_matches_barycentric_screen(r, poison, precision, mode):
+def test_matches_barycentric_screen(r, precision, mode):
     scan, bary, covered = both(r, sphere(), mode=mode, precision=precision, interpolation="screen")
     assert covered.sum() > 2000
     assert (scan.color[covered] >= 0).all(), "a covered pixel was not written"
@@ -103,7 +98,7 @@ def test_matches_barycentric_screen(r, poison, precision, mode):
 
 
 @pytest.mark.parametrize("mode", ["gouraud", "phong"])
-def test_matches_barycentric_perspective(r, poison, mode):
+def test_matches_barycentric_perspective(r, mode):
     # A/w and q = w_min/w interpolated along edges and spans, divided per pixel
     scan, bary, covered = both(r, sphere(), mode=mode, precision="fp32", interpolation="perspective")
     assert (scan.color[covered] >= 0).all()
@@ -113,7 +108,7 @@ def test_matches_barycentric_perspective(r, poison, mode):
 
 
 @pytest.mark.parametrize("interpolation", ["screen", "perspective"])
-def test_near_clipped_fans(r, poison, interpolation):
+def test_near_clipped_fans(r, interpolation):
     scene = near_clipped_plane()
     scan, bary, covered = both(r, scene, mode="gouraud", precision="fp32", interpolation=interpolation)
     assert covered.mean() > 0.3
@@ -166,7 +161,7 @@ def test_gouraud_pixel_by_hand(r, tmp_path):
     # away or doubled at every step; measured 0.12 at 4096 px (docs/scanline.md)
     ("gouraud", "fp16", 0.5),
 ])
-def test_span_4096_pixels_long(r, poison, tmp_path, mode, precision, bound):
+def test_span_4096_pixels_long(r, tmp_path, mode, precision, bound):
     scene = wide_quad(4096, 24, tmp_path)
     scan, bary, covered = both(r, scene, mode=mode, precision=precision, interpolation="screen")
     assert covered.sum() > 0.95 * 4096 * 24
@@ -178,7 +173,7 @@ def test_span_4096_pixels_long(r, poison, tmp_path, mode, precision, bound):
         assert d > 0  # the incremental form is not direct evaluation
 
 
-def test_image_width_span_16384(r, poison, tmp_path):
+def test_image_width_span_16384(r, tmp_path):
     # the widest image: one Gouraud span per row through the whole width in one lane
     scene = wide_quad(16384, 4, tmp_path)
     scan, bary, covered = both(r, scene, mode="gouraud", precision="fp32", interpolation="screen")
@@ -186,7 +181,7 @@ def test_image_width_span_16384(r, poison, tmp_path):
     assert drift(scan, bary, covered) <= 2e-3  # measured 4.1e-4 (docs/scanline.md)
 
 
-def test_bands(r, poison):
+def test_bands(r):
     # several bands: each records its own spans over its own rows
     from polyshade.scene.prepare import prepare
 

@@ -9,7 +9,8 @@
 //   positions[]      eye-relative world position (xyz), float32
 //   normals[]        unit world vertex normal (xyz; zero: none), float32
 //   VARYING          smooth (perspective) or noperspective (screen) interpolation
-// Defines: FLAT, GOURAUD (else Phong), TWO_SIDED, SCREEN_INTERPOLATION.
+// Defines: LIGHT_AT_FACET, LIGHT_AT_VERTEX, LIGHT_AT_PIXEL (exactly one is 1: where the
+// lighting model runs), TWO_SIDED, SCREEN_INTERPOLATION.
 // host/graphics.py mirrors the push block (GRAPHICS_PUSH) byte for byte.
 #ifndef GRAPHICS_INTERFACE_GLSL
 #define GRAPHICS_INTERFACE_GLSL
@@ -23,7 +24,10 @@ layout(push_constant) uniform Push {
 
 layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
 layout(std430, binding = 2) readonly buffer Positions { vec4 positions[]; };
-#if !FLAT
+#if LIGHT_AT_FACET + LIGHT_AT_VERTEX + LIGHT_AT_PIXEL != 1
+#error "exactly one of LIGHT_AT_FACET, LIGHT_AT_VERTEX, LIGHT_AT_PIXEL must be 1"
+#endif
+#if !LIGHT_AT_FACET
 layout(std430, binding = 5) readonly buffer Normals { vec4 normals[]; };
 #endif
 

@@ -12,12 +12,12 @@
 #include "lights.glsl"
 
 layout(location = LOC_TRI) flat in uint v_tri;
-#if FLAT
+#if LIGHT_AT_FACET
 layout(location = LOC_A) flat in vec3 v_front;
 #if TWO_SIDED
 layout(location = LOC_B) flat in vec3 v_back;
 #endif
-#elif GOURAUD
+#elif LIGHT_AT_VERTEX
 layout(location = LOC_A) VARYING in vec3 v_front;
 #if TWO_SIDED
 layout(location = LOC_B) VARYING in vec3 v_back;
@@ -38,7 +38,7 @@ layout(location = 1) out uvec2 out_key;
 
 void main() {
     out_key = uvec2(v_tri << 2, floatBitsToUint(gl_FragCoord.z));
-#if FLAT || GOURAUD
+#if LIGHT_AT_FACET || LIGHT_AT_VERTEX
 #if TWO_SIDED
     vec3 c = gl_FrontFacing ? v_front : v_back;
 #else

@@ -17,12 +17,12 @@
 #include "lights.glsl"
 
 layout(location = LOC_TRI) flat out uint v_tri;
-#if FLAT
+#if LIGHT_AT_FACET
 layout(location = LOC_A) flat out vec3 v_front;
 #if TWO_SIDED
 layout(location = LOC_B) flat out vec3 v_back;
 #endif
-#elif GOURAUD
+#elif LIGHT_AT_VERTEX
 layout(location = LOC_A) VARYING out vec3 v_front;
 #if TWO_SIDED
 layout(location = LOC_B) VARYING out vec3 v_back;
@@ -47,7 +47,7 @@ void main() {
     v_tri = tri;
     uint object = f.w & 0x7FFFFFFFu;
     real3 ambient = TO_REAL3(frame.ambient.xyz);
-#if FLAT
+#if LIGHT_AT_FACET
     v_front = vec3(0.0);
 #if TWO_SIDED
     v_back = vec3(0.0);
@@ -62,7 +62,7 @@ void main() {
         if ((f.w >> 31) != 0u) v_back = vec3(clamp(shade_point(center, -N, V, object, ambient), R(0), R(1)));
 #endif
     }
-#elif GOURAUD
+#elif LIGHT_AT_VERTEX
     real3 P = real3(p), N = real3(normals[v].xyz);
     real3 V = view_vector(-P);
     v_front = vec3(clamp(shade_point(P, N, V, object, ambient), R(0), R(1)));

@@ -1,9 +1,13 @@
-// Provides: the Phong lighting model of SCENE.md for one light, in `real`.
-//   real3 light_term(real3 N, real3 L, real3 V, real3 I, real kd, real ks,
-//                    real shininess, real3 Cd, real3 Cs)
+// Provides: what every lighting model may use, and the scene's model itself, in `real`.
+//   struct Material { real3 Cd; real ka; real3 Cs; real kd; real ks; real shininess; }
 //   real specular_power(real x, real n)          max(0, x)^n with 0^0 = 1
 //   real3 attenuated(real3 I, real3 abc, real d) I / (c + l d + q d^2)
-// Requires real.glsl.
+//   real3 model_ambient(real3 Ia, Material m)    from the model's file, "lighting_model.glsl",
+//   real3 model_light(real3 N, real3 L, real3 V, real3 I, Material m)
+//                                                which the compiler finds in the model's
+//                                                include directory (polyshade.gpu.shaders)
+// Terms a scene lacks are compiled out: DIFFUSE, SPECULAR (or the model's own
+// term names) are 0 then. Requires real.glsl.
 #ifndef LIGHTING_GLSL
 #define LIGHTING_GLSL
 
@@ -50,6 +54,10 @@ real specular_power(real x, real n) {
     return POW_REAL(x, n);
 }
 
+// A surface's material, in the precision type: Cd (diffuse and ambient
+// colour), Cs (specular colour), the coefficients and the exponent.
+struct Material { real3 Cd; real ka; real3 Cs; real kd; real ks; real shininess; };
+
 // DIFFUSE = 0 / SPECULAR = 0 drop a term the scene does not have (every
 // kd * Cd, or every ks * Cs, is zero): the sum is unchanged bit for bit,
 // since x + 0 == x for the non-negative terms here.
@@ -59,20 +67,6 @@ real specular_power(real x, real n) {
 #ifndef SPECULAR
 #define SPECULAR 1
 #endif
-
-real3 light_term(real3 N, real3 L, real3 V, real3 I, real kd, real ks, real shininess, real3 Cd, real3 Cs) {
-    real ndl = dot(N, L);
-    if (ndl <= R(0)) return R3(0);
-    real3 c = R3(0);
-#if DIFFUSE
-    c += kd * ndl * Cd;
-#endif
-#if SPECULAR
-    real3 Rv = R(2) * ndl * N - L;
-    c += ks * specular_power(dot(Rv, V), shininess) * Cs;
-#endif
-    return I * c;
-}
 
 // d may be Inf (a distance beyond REAL_MAX): the light then contributes 0,
 // or I / c when l = q = 0.
@@ -88,5 +82,7 @@ real3 attenuated(real3 I, real3 abc, real d) {
     return I / att;
 #endif
 }
+
+#include "lighting_model.glsl"
 
 #endif

@@ -3,7 +3,7 @@
 // the interpolation weights the shade pass needs, the guard band, snapping
 // to 1/256 px, bounding boxes; small triangles are rasterized right here,
 // large ones are appended to the piece list for raster_large.comp. With
-// FLAT, the lighting model runs here, once per facet.
+// LIGHT_AT_FACET, the lighting model runs here, once per facet.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
@@ -17,7 +17,7 @@
 layout(local_size_x = 64) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
-#if FLAT
+#if LIGHT_AT_FACET
 #include "lights.glsl"
 #endif
 // vertex indices and (object | two_sided << 31)
@@ -35,7 +35,7 @@ layout(std430, binding = 11) writeonly buffer FanShade { sreal4 fan_shade[]; };
 layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
 layout(std430, binding = 14) writeonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
-#if FLAT
+#if LIGHT_AT_FACET
 #if LIT
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
 #endif
@@ -233,10 +233,10 @@ dvec2 weights_origin(dvec2 lo, dvec2 hi, dvec2 size) {
     return floor(0.5lf * (clamp(lo, dvec2(0), size) + clamp(hi, dvec2(0), size)));
 }
 
-// Flags for the shade pass and, with FLAT, the facet's colour.
+// Flags for the shade pass and, with LIGHT_AT_FACET, the facet's colour.
 void finish_triangle(uint t, uvec4 f, bool back, uint fan_base) {
     tri_flags[t] = 1u | (back ? 2u : 0u) | (fan_base << 2);
-#if FLAT
+#if LIGHT_AT_FACET
     uint object = f.w & 0x7FFFFFFFu;
 #if LIT
     real3 p0 = TO_REAL3(shade_positions[f.x].xyz), p1 = TO_REAL3(shade_positions[f.y].xyz), p2 = TO_REAL3(shade_positions[f.z].xyz);

@@ -1,6 +1,6 @@
 #version 460
 // Vertex pass: one lane per vertex. Clip-space position (float64) for the
-// facet pass; with GOURAUD, the lighting model at the vertex, clamped, for
+// facet pass; with LIGHT_AT_VERTEX, the lighting model at the vertex, clamped, for
 // the front side and (TWO_SIDED) the back side.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -12,13 +12,13 @@
 layout(local_size_x = 64) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
-#if GOURAUD
+#if LIGHT_AT_VERTEX
 #include "lights.glsl"
 #endif
 // eye-relative world position (xyz) and object index (w)
 layout(std430, binding = 2) readonly buffer Positions { dvec4 positions[]; };
 layout(std430, binding = 3) writeonly buffer Clip { dvec4 clip[]; };
-#if GOURAUD
+#if LIGHT_AT_VERTEX
 #if LIT
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
 layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
@@ -31,7 +31,7 @@ void main() {
     if (v >= uint(frame.size.w)) return;
     dvec4 p = positions[v];
     clip[v] = frame.clip_from_eye * dvec4(p.xyz, 1.0lf);
-#if GOURAUD
+#if LIGHT_AT_VERTEX
     uint object = uint(p.w);
     real3 ambient = TO_REAL3(frame.ambient.xyz);
 #if LIT

@@ -8,7 +8,7 @@
 // both evaluated directly where a walk starts (the block's first row, the
 // row where the short edge changes, the span's first pixel) and then
 // carried by I' = I + dI from row to row and from pixel to pixel. Attributes:
-// flat none (the facet colour), GOURAUD the vertex colours, otherwise
+// flat none (the facet colour), LIGHT_AT_VERTEX the vertex colours, otherwise
 // (Phong) positions and normals; with PERSPECTIVE they are A/w and the
 // scaled 1/w, divided per pixel. Each pixel is written only where the
 // visibility buffer holds this triangle and fan piece.
@@ -21,10 +21,12 @@
 #include "scanline.glsl"
 // NORMALS: Phong with light to shade (positions and normals interpolated);
 // CONSTANT: one colour per triangle (flat; Phong lit by ambient light only)
-#define PHONG (FLAT == 0 && GOURAUD == 0)
-#define NORMALS (PHONG && LIT != 0)
-#define CONSTANT (FLAT != 0 || (PHONG && LIT == 0))
-#if PHONG
+#if LIGHT_AT_FACET + LIGHT_AT_VERTEX + LIGHT_AT_PIXEL != 1
+#error "exactly one of LIGHT_AT_FACET, LIGHT_AT_VERTEX, LIGHT_AT_PIXEL must be 1"
+#endif
+#define NORMALS (LIGHT_AT_PIXEL && LIT != 0)
+#define CONSTANT (LIGHT_AT_FACET != 0 || (LIGHT_AT_PIXEL && LIT == 0))
+#if LIGHT_AT_PIXEL
 #include "lighting.glsl"
 #include "vectors.glsl"
 #endif
@@ -32,7 +34,7 @@
 layout(local_size_x = SPAN_GROUP) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
-#if PHONG
+#if LIGHT_AT_PIXEL
 #include "lights.glsl"  // after `frame`, which it reads
 #endif
 layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
@@ -42,9 +44,9 @@ layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
 layout(binding = 16, rgba32f) uniform writeonly image2D color_out;
 layout(std430, binding = 20) readonly buffer Jobs { SpanJob jobs[]; };
 layout(std430, binding = 21) readonly buffer ScanCountersBlock { ScanCounters scan; };
-#if FLAT
+#if LIGHT_AT_FACET
 layout(std430, binding = 12) readonly buffer FacetColors { sreal4 facet_colors[]; };
-#elif GOURAUD
+#elif LIGHT_AT_VERTEX
 layout(std430, binding = 6) readonly buffer Colors { sreal4 colors[]; };
 #elif NORMALS
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
@@ -53,7 +55,7 @@ layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
 
 layout(push_constant) uniform Push { ScanPush pc; };
 
-// The interpolated quantities at one point: GOURAUD a = (rgb, q); NORMALS
+// The interpolated quantities at one point: LIGHT_AT_VERTEX a = (rgb, q); NORMALS
 // a = (P, q), n = (N, 0); q = w_min / w with PERSPECTIVE, else 1 (with
 // PERSPECTIVE, a.xyz and n.xyz hold A * q). CONSTANT interpolates nothing.
 struct Attr {
@@ -119,9 +121,9 @@ void edge_step(inout Edge e) {
 
 // The lit colour of one pixel from its interpolated attributes.
 real3 pixel_color(Attr A, uint tri, uvec4 f, bool back, real3 p0, real3 p1, real3 p2) {
-#if FLAT
+#if LIGHT_AT_FACET
     return real3(facet_colors[tri].xyz);
-#elif GOURAUD
+#elif LIGHT_AT_VERTEX
 #if PERSPECTIVE
     return A.a.xyz / A.a.w;
 #else
@@ -176,7 +178,7 @@ void main() {
 #if CONSTANT
     for (int j = 0; j < 3; ++j) V[j].a = real4(0);
 #else
-#if GOURAUD
+#if LIGHT_AT_VERTEX
     uint side = back ? 1u : 0u;
     real4 a0 = real4(colors[TWO_SIDED != 0 ? 2u * f.x + side : f.x]);
     real4 a1 = real4(colors[TWO_SIDED != 0 ? 2u * f.y + side : f.y]);

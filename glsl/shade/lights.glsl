@@ -1,5 +1,6 @@
 // Declares the scene's materials (binding 7) and, with LIT, lights
-// (binding 8), and provides the lighting model summed over them:
+// (binding 8), and provides the scene's lighting model summed over them:
+//   Material material(uint object)
 //   real3 ambient_term(uint object, real3 ambient)
 //   real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient)   (LIT)
 // P is the eye-relative world position (world position minus the eye),
@@ -59,19 +60,22 @@ real3 view_vector(real3 minus_P) {
 #define MATERIAL_ROW(object) (3u * (object))
 #endif
 
+Material material(uint object) {
+    sreal4 m0 = materials[MATERIAL_ROW(object)], m1 = materials[MATERIAL_ROW(object) + 1u];
+    sreal4 m2 = materials[MATERIAL_ROW(object) + 2u];
+    return Material(TO_REAL3(m0.xyz), TO_REAL(m0.w), TO_REAL3(m1.xyz), TO_REAL(m1.w), TO_REAL(m2.x), TO_REAL(m2.y));
+}
+
 real3 ambient_term(uint object, real3 ambient) {
-    sreal4 m0 = materials[MATERIAL_ROW(object)];
-    return TO_REAL(m0.w) * ambient * TO_REAL3(m0.xyz);
+    return model_ambient(ambient, material(object));
 }
 
 #if LIT
 real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient) {
-    sreal4 m1 = materials[MATERIAL_ROW(object) + 1u], m2 = materials[MATERIAL_ROW(object) + 2u];
-    real3 Cd = TO_REAL3(materials[MATERIAL_ROW(object)].xyz), Cs = TO_REAL3(m1.xyz);
-    real kd = TO_REAL(m1.w), ks = TO_REAL(m2.x), n = TO_REAL(m2.y);
-    real3 c = ambient_term(object, ambient);
+    Material m = material(object);
+    real3 c = model_ambient(ambient, m);
     for (int i = 0; i < N_DIR; ++i) {
-        c += light_term(N, real3(lights[3 * i].xyz), V, TO_REAL3(lights[3 * i + 1].xyz), kd, ks, n, Cd, Cs);
+        c += model_light(N, real3(lights[3 * i].xyz), V, TO_REAL3(lights[3 * i + 1].xyz), m);
     }
     for (int i = 0; i < N_POINT; ++i) {
         int j = 3 * (N_DIR + i);
@@ -83,7 +87,7 @@ real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient) {
         real3 L = half_to_light / (R(0.5) * d);
 #endif
         real3 I = attenuated(TO_REAL3(lights[j + 1].xyz), TO_REAL3(lights[j + 2].xyz), d);
-        c += light_term(N, L, V, I, kd, ks, n, Cd, Cs);
+        c += model_light(N, L, V, I, m);
     }
     return c;
 }

@@ -39,10 +39,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from polyshade.shading.modes import LABELS, MODE_NAMES
 
 ROOT = Path(__file__).resolve().parent.parent
 BACKENDS = ("compute", "graphics")
-MODES = ("flat", "gouraud", "phong")
+MODES = MODE_NAMES
 FULL_SCENES = ("ico4", "ico6", "ico8", "soup2k", "fullscreen", "fullscreen4", "rock", "mesh10m")
 QUICK_SCENES = ("ico4", "soup2k", "fullscreen", "rock")
 # the 10-million-triangle mesh: compute only (the graphics backend keeps its
@@ -163,14 +164,9 @@ def bench_scene(name: str, data: Path, quick: bool):
 # -- measuring --------------------------------------------------------------------
 
 
-def _scene_bytes(renderer, prep) -> int:
-    """Bytes of buffers and images held by the cached scenes made for ``prep`` (largest of them)."""
-    try:
-        sizes = [sum(getattr(o, "size", 0) or getattr(o, "byte_size", 0) for o in g._owned)
-                 for g in renderer._scenes.values() if g.prep is prep]
-        return int(max(sizes))
-    except (AttributeError, StopIteration, TypeError):
-        return 0
+def _scene_bytes(renderer, prep, **settings) -> int:
+    """Bytes of buffers and images held by the scene made ready for ``prep`` with ``settings`` (kept, so not made again)."""
+    return int(renderer.upload(prep, **settings).allocated_bytes)
 
 
 def _maxrss_mb() -> float:
@@ -215,7 +211,7 @@ def measure(renderers, preps: dict, frames: int, warmup: int, outputs: dict | No
         out[label] = {
             "gpu": med(s["gpu"]), "wall": med(s["wall"]), "host": med(w - g for w, g in zip(s["wall"], s["gpu"])),
             "readback": med(s["readback"]), "passes": {k: med(v) for k, v in s["passes"].items()},
-            "buffers_mb": _scene_bytes(renderers[backend], preps[backend]) / 2**20, "maxrss_mb": _maxrss_mb(),
+            "buffers_mb": _scene_bytes(renderers[backend], preps[backend], **runs[label][1]) / 2**20, "maxrss_mb": _maxrss_mb(),
             "chunks": s["chunks"],
             **{k: med(s[k]) for k in ("driver", "python", "copy")},
         }
@@ -342,7 +338,7 @@ def plot(results, out_dir: Path, size_for_triangles: int) -> list[Path]:
     import matplotlib.pyplot as plt
 
     out_dir.mkdir(parents=True, exist_ok=True)
-    colors = {"flat": "tab:blue", "gouraud": "tab:green", "phong": "tab:red"}
+    colors = dict(zip(MODES, ("tab:blue", "tab:green", "tab:red", "tab:orange", "tab:purple")))
     style = {"compute": "-", "graphics": "--"}
     written = []
 

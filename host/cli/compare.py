@@ -19,8 +19,9 @@ import numpy as np
 from polyshade.science import metrics
 from polyshade.science import truth
 from polyshade.scene.format import Scene
+from polyshade.shading.modes import LABELS, MODE_NAMES
 
-MODES = ("flat", "gouraud", "phong")
+MODES = MODE_NAMES
 
 INSET = 24  # magnified inset: pixels each side of the highlight centre, at most
 
@@ -111,7 +112,7 @@ def compare_figure(renderer, scene: Scene, path, title: str | None = None, dpi: 
     n = len(names)
     fig = plt.figure(figsize=(2.6 * n, 10.4), dpi=dpi)
     gs = fig.add_gridspec(5, n, height_ratios=[1, 1, 1, 0.75, 0.75], hspace=0.35, wspace=0.08)
-    label = {"flat": "flat", "gouraud": "Gouraud", "phong": "Phong", "truth": "truth (ray cast)"}
+    label = {**LABELS, "truth": "truth (ray cast)"}
     for c, k in enumerate(names):
         ax = fig.add_subplot(gs[0, c])
         ax.imshow(_srgb8(columns[k]), interpolation="nearest")
@@ -137,7 +138,7 @@ def compare_figure(renderer, scene: Scene, path, title: str | None = None, dpi: 
     xs = np.arange(W)
     ax_i = fig.add_subplot(gs[3, :])
     ax_s = fig.add_subplot(gs[4, :], sharex=ax_i)
-    styles = {"flat": ("tab:blue", "-"), "gouraud": ("tab:orange", "-"), "phong": ("tab:green", "-"),
+    styles = {**{m: (c, "-") for m, c in zip(MODES, ("tab:blue", "tab:orange", "tab:green", "tab:red"))},
               "truth": ("black", "--")}
     for k in names:
         row = np.where(covered[k][jy], lum[k][jy], np.nan)

@@ -33,3 +33,20 @@ def number_or_text(value):
         return float(value)
     except ValueError:
         return value
+
+
+def add_define_option(parser):
+    parser.add_argument("--define", action="append", default=[], metavar="NAME=VALUE",
+                        help="compile every shader with -DNAME=VALUE, after the plan's defines (repeatable; "
+                             "e.g. POLYSHADE_DISABLE_GUARD_<NAME>=1 switches a guard off to show what it prevents)")
+
+
+def shader_defines(values: list) -> dict:
+    """``--define NAME=VALUE`` options as a dict (exit 2 on a malformed one)."""
+    out = {}
+    for item in values or ():
+        name, eq, value = item.partition("=")
+        if not name.isidentifier() or not eq or not value:
+            raise InputError(f"--define {item}: expected NAME=VALUE, NAME a C identifier")
+        out[name] = value
+    return out

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from polyshade.cli.output import check_output, number_or_text
+from polyshade.cli.output import add_define_option, check_output, number_or_text, shader_defines
 from polyshade.errors import InputError
+from polyshade.science import auto
+from polyshade.shading.modes import AUTO
 
 
 def add_parser(sub):
@@ -21,7 +23,11 @@ def add_parser(sub):
     r.add_argument("--interpolation", help="perspective | screen")
     r.add_argument("--raster", help="barycentric | scanline")
     r.add_argument("--backend", help="compute | graphics")
+    r.add_argument("--lighting", help="lighting model: phong (default), another registered name, "
+                                      "a .glsl file (its numpy twin the .py beside it) or module:name")
+    r.add_argument("--lighting-twin", help="the numpy twin of a --lighting .glsl file, where it is not beside it")
     r.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
+    add_define_option(r)
     r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
 
 
@@ -49,11 +55,11 @@ def run(args) -> int:
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
                           interpolation=args.interpolation, mode=args.mode, raster=args.raster,
                           tolerance=number_or_text(args.tolerance),
-                          backend=args.backend)
+                          backend=args.backend, lighting=args.lighting, lighting_twin=args.lighting_twin)
     modes = [scene.render.mode] if (args.scene or args.mode) else list(DEMO_MODES)
 
-    with Renderer(device=args.device) as r:
-        frames = [r.render(scene, mode=m) for m in modes]
+    with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r:
+        frames = [auto.render(r, scene) if m == AUTO else r.render(scene, mode=m) for m in modes]
         device = r.device_name
     color = np.concatenate([f.color for f in frames], axis=1)
     from PIL import Image

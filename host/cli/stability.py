@@ -17,6 +17,8 @@ import json
 import sys
 from pathlib import Path
 
+from polyshade.cli.output import add_define_option, shader_defines
+
 DOC = Path(__file__).resolve().parent.parent / "docs" / "stability.md"
 # --quick: one or two cases of each group, every mode and precision
 QUICK = ("zero_area", "subpixel", "huge_3e38", "tiny_1e-20", "near_plane_crossing", "inside_mesh_two_sided",
@@ -32,6 +34,7 @@ def add_parser(subparsers):
     p.add_argument("--output", help="Markdown file to write (default docs/stability.md on full runs)")
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable)")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
+    add_define_option(p)
     return p
 
 
@@ -75,7 +78,7 @@ def run(args) -> int:
     cases = [c for c in X.CASES if (not args.quick or c.name in QUICK)
              and (not args.case or any(s in c.name for s in args.case))]
     results, refs = [], {}
-    with Renderer(device=args.device) as r:
+    with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r:
         info = r.ctx.info
         depth = [] if args.quick or args.case else [
             (n, f, *X.depth_separation(r, n, f)) for n, f in ((1e-3, 1e3), (1e-2, 1e4), (0.1, 100.0))]

@@ -51,8 +51,9 @@ from polyshade.science import metrics
 from polyshade.science import truth
 from polyshade.errors import DeviceError, InputError, PolyshadeError
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from polyshade.shading.modes import LABELS, MODE_NAMES
 
-MODES = ("flat", "gouraud", "phong")
+MODES = MODE_NAMES
 TARGET = 1.0 / 255.0  # an RMSE below one 8-bit step
 CENTRAL = {"precision": "fp32", "interpolation": "perspective", "raster": "barycentric", "samples": 1, "size": 256}
 MATERIAL = Material(color=(0.8, 0.3, 0.2), specular_color=(1.0, 1.0, 1.0), ka=0.1, kd=0.7, ks=0.5, shininess=32.0)
@@ -173,18 +174,22 @@ class Sweep:
             self._truth[key] = truth.render(build_scene(surface, 0, setup, size, self.surfaces), samples=samples)
         return self._truth[key]
 
-    def _render(self, scene, cfg):
+    @staticmethod
+    def _settings(cfg):
         kw = dict(mode=cfg["mode"], precision=cfg["precision"], interpolation=cfg["interpolation"])
         if cfg["raster"] != "barycentric":
             kw["raster"] = cfg["raster"]
-        return self.r.render(scene, **kw)
+        return kw
+
+    def _render(self, scene, cfg):
+        return self.r.render(scene, **self._settings(cfg))
 
     def measure(self, block: str, **cfg) -> dict:
         cfg = {**CENTRAL, **cfg}
         k, size = cfg["samples"], cfg["size"]
         scene = build_scene(cfg["surface"], cfg["level"], cfg["setup"], size * k, self.surfaces)
         self._render(scene, cfg)  # warm-up: builds the buffers and pipelines
-        gs = next(reversed(self.r._scenes.values()))  # the GpuScene just built (read only)
+        gs = self.r.upload(scene, **self._settings(cfg))  # the scene just made ready (kept, read only)
         runs = [self._render(scene, cfg) for _ in range(self.frames)]
         f = runs[-1]
         passes = {p: float(np.median([r.timings.get(p, 0.0) for r in runs])) for p in f.timings}
@@ -369,7 +374,7 @@ def _finite(o):
 # the report: every sentence below is computed from the results
 # ---------------------------------------------------------------------------
 
-LABEL = {"flat": "flat", "gouraud": "Gouraud", "phong": "Phong"}
+LABEL = LABELS
 
 
 def _sel(results, **kw) -> list[dict]:
@@ -638,7 +643,7 @@ def pareto_plot(data, path, dpi: int = 72):
     cols = min(2, n)
     rows_ = -(-n // cols)
     fig, axes = plt.subplots(rows_, cols, figsize=(5.2 * cols, 4.0 * rows_), dpi=dpi, squeeze=False)
-    colors = {"flat": "tab:blue", "gouraud": "tab:orange", "phong": "tab:green"}
+    colors = dict(zip(MODES, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")))
     for ax, surface in zip(axes.ravel(), surfaces):
         pts, all_pts = _sel(tess, surface=surface), []
         for m in MODES:

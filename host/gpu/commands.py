@@ -14,6 +14,13 @@ import numpy as np
 from polyshade.gpu.memory import Buffer
 
 
+def groups_1d(n: int, group: int = 64) -> tuple[int, int]:
+    """A 2D grid of ``group``-lane workgroups covering n lanes within 65,535 per dimension."""
+    groups = max(1, -(-n // group))
+    gx = min(groups, 65535)
+    return gx, -(-groups // gx)
+
+
 def _check(vk, result: int, what: str):
     if result != vk.VK_SUCCESS:
         raise vk.exception_codes[result](what)

@@ -101,3 +101,37 @@ def light_rows(p, dtype) -> np.ndarray:
     lights[n_dir : n_dir + n_point, 2, :3] = p.point_attenuation
     return lights
 
+
+# --- the scanline path (polyshade.render.scanline)
+# glsl/scanline/scanline.glsl, std430
+SCAN_COUNTERS = np.dtype(
+    {
+        "names": ["jobs_pairs", "overflow", "dispatch"],
+        "formats": ["<u8", "<u4", ("<u4", 4)],
+        "offsets": [0, 8, 16],
+        "itemsize": 32,
+    }
+)
+SCAN_DISPATCH_OFFSET = 16
+JOB_PAIR_BITS = 40
+SCAN_PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("job_capacity", "<u4"), ("lane_budget", "<u4"),
+                 ("pixel_cost", "<u4"), ("small_work", "<u4"), ("group", "<u4"), ("pad", "<u4")])
+SPAN_JOB = np.dtype([("key", "<u4"), ("first_pair", "<u4"), ("line0", "<i4"), ("shape", "<u4"),
+                     ("x0", "<i4"), ("seg_len", "<u4"), ("segs", "<u4"), ("blocks", "<u4")])
+
+SCAN_BINDINGS = dict(BINDINGS, jobs=20, scan_counters=21)  # glsl/scanline/spans.comp and jobs.comp
+
+
+# --- the graphics backend (polyshade.render.graphics)
+# std430 push block Push of glsl/graphics/interface.glsl
+GRAPHICS_PUSH = np.dtype(
+    {
+        "names": ["clip_from_eye_columns", "view_vector", "ambient", "lights"],
+        "formats": [("<f4", (4, 4)), ("<f4", 4), ("<f4", 4), ("<i4", 4)],
+        "offsets": [0, 64, 80, 96],
+        "itemsize": 112,
+    }
+)
+
+# descriptor bindings of glsl/graphics/interface.glsl and shade/lights.glsl
+GRAPHICS_BINDINGS = {"faces": 1, "positions": 2, "normals": 5, "materials": 7, "lights": 8}

@@ -15,12 +15,12 @@ from polyshade.gpu.shaders import compile_glsl
 
 class ComputePass:
     def __init__(self, ctx, shader: str, *, bindings: dict, defines: dict | None = None,
-                 push_size: int = 0, spec: dict | None = None, name: str = "", sets: int = 1):
+                 push_size: int = 0, spec: dict | None = None, name: str = "", sets: int = 1, model=None):
         vk = ctx.vk
         self.ctx, self.name, self.shader = ctx, name or shader, shader
         self.bindings = dict(bindings)
         self.push_size = push_size
-        spirv = compile_glsl(shader, defines)
+        spirv = compile_glsl(shader, defines, model=model)
         dev = ctx.device
         kinds = {
             "storage": vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,

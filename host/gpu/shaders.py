@@ -19,7 +19,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from polyshade.errors import DeviceError, ShaderCompileError
+from polyshade.errors import DeviceError, ModelCompileError, ShaderCompileError
 
 # installed: glsl/ is the package polyshade.glsl; in the repository it sits beside host/
 GLSL_DIR = Path(__file__).resolve().parents[1] / "glsl"
@@ -66,23 +66,49 @@ def _format_errors(output: str, source: Path) -> str:
     return tail[-1] if tail else f"{source}: glslangValidator failed with no message"
 
 
-def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "comp") -> bytes:
+DEFAULT_MODEL = GLSL_DIR / "lighting" / "phong.glsl"
+MODEL_INCLUDE = "lighting_model.glsl"  # the name glsl/include/lighting.glsl includes
+
+
+def _model_include_dir(model: Path) -> Path:
+    """A directory holding a copy of ``model`` as lighting_model.glsl, named by its content's hash.
+
+    The include directive cannot take a path from a define, so each model is
+    reached through an include directory of its own; naming it by content
+    makes an edited model a new directory, hence a new cache key.
+    """
+    data = model.read_bytes()
+    folder = cache_dir() / "models" / hashlib.sha256(data).hexdigest()[:24]
+    target = folder / MODEL_INCLUDE
+    if not target.is_file() or target.read_bytes() != data:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp_path = target.with_suffix(f".{os.getpid()}")
+        tmp_path.write_bytes(data)
+        os.replace(tmp_path, target)
+    return folder
+
+
+def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "comp",
+                 model: str | Path | None = None) -> bytes:
     """SPIR-V words (bytes) of a shader; ``source`` is relative to glsl/.
 
     ``defines`` become ``-DNAME=VALUE`` (``None`` values give ``-DNAME``);
-    ``stage`` is glslangValidator's ``-S`` stage: comp, vert or frag.
+    ``stage`` is glslangValidator's ``-S`` stage: comp, vert or frag;
+    ``model`` the lighting model's GLSL file (default: Phong), which the
+    shader reaches as ``lighting_model.glsl``. An error in the model's file
+    is reported with the model's own path and line.
     """
     exe, version = _compiler()
     path = (GLSL_DIR / source).resolve()
     if not path.is_file():
         raise DeviceError(f"shader source {path} is missing from the installation")
-    args = ["-V", "--target-env", "vulkan1.2", "-S", stage, f"-I{INCLUDE_DIR}", f"-I{GLSL_DIR / 'shade'}"]
+    model_path = Path(model).resolve() if model is not None else DEFAULT_MODEL
+    model_dir = _model_include_dir(model_path)
+    args = ["-V", "--target-env", "vulkan1.2", "-S", stage, f"-I{INCLUDE_DIR}", f"-I{GLSL_DIR / 'shade'}",
+            f"-I{model_dir}", f"-I{model_path.parent}"]
     for name in sorted(defines or {}):
         value = defines[name]
         args.append(f"-D{name}" if value is None else f"-D{name}={value}")
-    # POLYSHADE_EXTRA_DEFINES="A=1 B": more -D flags, for tests that switch
-    # a guard of glsl/include/guards.glsl off (they are part of the cache key)
-    args += [f"-D{d}" for d in os.environ.get("POLYSHADE_EXTRA_DEFINES", "").replace(",", " ").split()]
     key = hashlib.sha256(json.dumps([version, args, str(path), _sha(path)]).encode()).hexdigest()[:32]
     store = cache_dir() / "spirv"
     store.mkdir(exist_ok=True)
@@ -103,10 +129,15 @@ def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "
             check=False,
         )
         if proc.returncode != 0 or not out.exists():
-            raise ShaderCompileError(f"shader compile failed: {_format_errors(proc.stdout + proc.stderr, path)}")
+            message = _format_errors(proc.stdout + proc.stderr, path).replace(str(model_dir / MODEL_INCLUDE),
+                                                                              str(model_path))
+            if GLSL_DIR not in model_path.parents and str(model_path) in message:
+                raise ModelCompileError(f"lighting model does not compile: {message}")
+            raise ShaderCompileError(f"shader compile failed: {message}")
         spirv = out.read_bytes()
         files = _parse_depfile(dep.read_text()) if dep.exists() else []
     deps = {str(Path(p).resolve()): _sha(Path(p)) for p in files + [str(path)] if Path(p).is_file()}
+    deps[str(model_path)] = _sha(model_path)  # its copy is keyed by content, but the cache is checked against it
     # write-then-rename so a concurrent reader never sees half a file
     for target, data in ((spv_path, spirv), (deps_path, json.dumps(deps).encode())):
         tmp_path = target.with_suffix(target.suffix + f".{os.getpid()}")

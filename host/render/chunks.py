@@ -17,19 +17,20 @@ import dataclasses
 import numpy as np
 
 from polyshade.scene.prepared import Prepared
+from polyshade.shading.modes import MODES
 
 
 def bytes_per_face(p: Prepared) -> int:
     """The largest per-face buffer's bytes per face (faces, tri_shade, facet_colors, tri_flags)."""
     real = 8 if p.precision == "fp64" else 4
-    return max(16, 12 * real if p.mode != "flat" else 4 * real)
+    return max(16, 12 * real if MODES[p.mode].weights else 4 * real)
 
 
 def bytes_per_vertex(p: Prepared) -> int:
     """The largest per-vertex buffer's bytes per vertex (positions and clip: 32; Gouraud colours)."""
     real = 8 if p.precision == "fp64" else 4
     sides = 2 if p.n_objects and bool(np.any(p.two_sided)) else 1
-    return max(32, 4 * real * sides if p.mode == "gouraud" else 0)
+    return max(32, 4 * real * sides if MODES[p.mode].light_at == "vertex" else 0)
 
 
 def _used_vertices(faces: np.ndarray, n_vertices: int) -> np.ndarray:

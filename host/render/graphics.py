@@ -52,25 +52,13 @@ import numpy as np
 
 from polyshade.gpu.commands import Recording
 from polyshade.errors import DeviceError, InputError
-from polyshade.gpu.layouts import light_rows, material_rows
+from polyshade.gpu.layouts import GRAPHICS_BINDINGS as BINDINGS
+from polyshade.gpu.layouts import GRAPHICS_PUSH, light_rows, material_rows
+from polyshade.shading.modes import MODES, PRECISION_BITS
 from polyshade.gpu.memory import STORAGE, Buffer, Image
+from polyshade.render.backend import UPLOADED
 from polyshade.scene.prepared import Prepared
 from polyshade.gpu.shaders import compile_glsl
-
-PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
-
-# std430 push block Push of glsl/graphics/interface.glsl
-GRAPHICS_PUSH = np.dtype(
-    {
-        "names": ["clip_from_eye_columns", "view_vector", "ambient", "lights"],
-        "formats": [("<f4", (4, 4)), ("<f4", 4), ("<f4", 4), ("<i4", 4)],
-        "offsets": [0, 64, 80, 96],
-        "itemsize": 112,
-    }
-)
-
-# descriptor bindings of glsl/graphics/interface.glsl and shade/lights.glsl
-BINDINGS = {"faces": 1, "positions": 2, "normals": 5, "materials": 7, "lights": 8}
 
 BAND_BYTES = 256 << 20  # RGBA32F colour attachment per band: 4096 x 4096 is one band
 EMPTY_KEY = np.uint64(0xFFFFFFFFFFFFFFFF)
@@ -110,14 +98,27 @@ def _spec_info(vk, spec: dict, keep: list):
 
 
 class GraphicsScene:
-    """Buffers, pipelines and recordings for one prepared scene on the graphics pipeline.
+    """Buffers, pipelines and recordings for one prepared scene on the graphics pipeline: a Backend.
 
-    The same interface as ``renderer.GpuScene``: ``bands`` (list of (y0, rows)),
-    ``run_band(band)``, ``triangle_ids(keys)``, ``destroy()``.
+    Options the compute passes have and a graphics pipeline does not
+    (``output="rgba8"``, chunks, shade runs, the general variant) are refused.
     """
 
-    def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None):
+    output = "float"
+    chunks = 1
+
+    def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, *, output: str = "float",
+                 shader_defines: dict | None = None, specialize: bool = True, max_chunk_faces: int | None = None,
+                 color_target: str = "buffer", shade_run: int | None = None):
+        unsupported = {f"output {output}": output != "float", "specialize=False": not specialize,
+                       f"max_chunk_faces {max_chunk_faces}": max_chunk_faces is not None,
+                       f"color_target {color_target}": color_target != "buffer",
+                       f"shade_run {shade_run}": shade_run is not None}
+        bad = [k for k, on in unsupported.items() if on]
+        if bad:
+            raise InputError(f"backend graphics: {', '.join(bad)}: for the compute backend only")
         self.ctx, self.pool, self.prep = ctx, pool, prep
+        self.shader_defines = dict(shader_defines or {})
         self._owned: list = []
         self._handles = _Handles(ctx)
         try:
@@ -178,7 +179,7 @@ class GraphicsScene:
                                  f"storage buffer, more than the device's {limit:,d} (backend compute draws such "
                                  f"a scene in chunks)")
         b = {"faces": self._upload(faces, "faces"), "positions": self._upload(pos, "positions")}
-        if p.mode != "flat":
+        if MODES[p.mode].light_at != "facet":
             nrm = np.zeros((max(nv, 1), 4), np.float32)
             nrm[:nv, :3] = p.normals
             b["normals"] = self._upload(nrm, "normals")
@@ -220,10 +221,10 @@ class GraphicsScene:
 
         self.defines = {
             "PRECISION": PRECISION_BITS[p.precision],
-            "FLAT": int(p.mode == "flat"),
-            "GOURAUD": int(p.mode == "gouraud"),
+            **MODES[p.mode].defines,
             "TWO_SIDED": int(bool(two_sided.any())),
-            "SCREEN_INTERPOLATION": int(p.interpolation == "screen" and p.mode != "flat"),
+            "SCREEN_INTERPOLATION": int(p.interpolation == "screen" and MODES[p.mode].weights),
+            **{t.define: 1 for t in p.lighting.light_terms},
             # shade/lights.glsl: lighting terms present, light counts as specialization constants
             "LIT": 1,
             "SPECIALIZED": 1,
@@ -304,7 +305,8 @@ class GraphicsScene:
 
         modules = {}
         for stage in ("vert", "frag"):
-            spirv = compile_glsl(f"graphics/scene.{stage}", self.defines, stage=stage)
+            spirv = compile_glsl(f"graphics/scene.{stage}", dict(self.defines, **self.shader_defines), stage=stage,
+                                 model=self.prep.lighting.glsl)
             modules[stage] = h.add(vk.vkDestroyShaderModule, vk.vkCreateShaderModule(
                 dev, vk.VkShaderModuleCreateInfo(codeSize=len(spirv), pCode=spirv), None))
         keep: list = []
@@ -392,11 +394,13 @@ class GraphicsScene:
 
     # -- running -------------------------------------------------------------
 
-    def run_band(self, band: int):
-        """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms).
+    def run_band(self, band: int, rgba_out=None, keys_out=None):
+        """Render one band; returns (y0, color (rows, W, 3) float32, keys (rows, W) uint64, ms).
 
-        ``submit_ms`` and ``copy_ms`` then hold the band's host time from
-        submit to fence and copying out of the mapped buffers.
+        Copies unless ``rgba_out`` (rows, W, 4) and ``keys_out`` are given,
+        which then receive the band. ``submit_ms`` and ``copy_ms`` then hold
+        the band's host time from submit to fence and copying out of the
+        mapped buffers.
         """
         y0, rows = self.bands[band]
         W = self.prep.width
@@ -405,10 +409,15 @@ class GraphicsScene:
         self.submit_ms = rec.submit_ms
         ms = rec.timings()
         t0 = time.perf_counter()
-        color = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)[:, :, :3].copy()
-        keys = self.key_readback.array(np.uint64, rows * W).reshape(rows, W).copy()
+        rgba = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)
+        keys = self.key_readback.array(np.uint64, rows * W).reshape(rows, W)
+        if rgba_out is None:
+            rgba_out, keys_out = rgba.copy(), keys.copy()
+        else:
+            np.copyto(rgba_out, rgba)
+            np.copyto(keys_out, keys)
         self.copy_ms = 1e3 * (time.perf_counter() - t0)
-        return y0, color, keys, ms
+        return y0, rgba_out[:, :, :3], keys_out, ms
 
     def triangle_ids(self, keys: np.ndarray) -> np.ndarray:
         """Global face id per pixel from visibility keys; -1 for background."""
@@ -417,6 +426,16 @@ class GraphicsScene:
         local = ((keys[hit] & np.uint64(0xFFFFFFFF)) >> np.uint64(2)).astype(np.int64)
         out[hit] = self.face_ids[local]
         return out
+
+    @property
+    def buffer_sizes(self) -> dict:
+        sizes = {name: int(b.size) for name, b in self.buffers.items()}
+        sizes.update(readback=int(self.readback.size), key_readback=int(self.key_readback.size))
+        return sizes
+
+    @property
+    def uploaded_bytes(self) -> int:
+        return sum(int(b.size) for name, b in self.buffers.items() if name in UPLOADED)
 
     @property
     def allocated_bytes(self) -> int:

@@ -25,11 +25,7 @@ import numpy as np
 
 from polyshade.render.chunks import split
 from polyshade.scene.prepared import Prepared
-
-MODES = ("flat", "gouraud", "phong")
-PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
-# relative cost order used when the plan proves several modes equal
-COST_ORDER = {"flat": 0, "gouraud": 1, "phong": 2}
+from polyshade.shading.modes import MODES, PRECISION_BITS
 FAN_CAPACITY = 64  # fan-table entries to start with; the renderer grows it on overflow
 
 
@@ -61,6 +57,7 @@ FACETED_TOLERANCE = 1e-12
 @dataclass
 class Plan:
     mode: str
+    lighting: str  # the lighting model's name
     precision: str
     interpolation: str
     terms: dict  # {"ambient": bool, "diffuse": bool, "specular": bool}
@@ -102,13 +99,23 @@ UPLOADED = ("frame", "faces", "positions", "shade_positions", "normals", "materi
 
 
 def _lighting_terms(p: Prepared) -> dict:
+    """Each term of the scene's lighting model: present (True) where some object's gates are all non-zero.
+
+    A term lit by the lights also needs a light of non-zero intensity; one
+    that is not (the ambient term) needs a non-zero ambient light.
+    """
     has_dir = len(p.dir_to_light) and np.any(p.dir_intensity > 0)
     has_point = len(p.point_position) and np.any(p.point_intensity > 0)
     lit = bool(has_dir or has_point)
-    ambient = bool(np.any(p.ambient > 0) and np.any((p.ka[:, None] * p.color) > 0)) if p.n_objects else False
-    diffuse = lit and bool(np.any((p.kd[:, None] * p.color) > 0)) if p.n_objects else False
-    specular = lit and bool(np.any((p.ks[:, None] * p.specular_color) > 0)) if p.n_objects else False
-    return {"ambient": ambient, "diffuse": diffuse, "specular": specular}
+    terms = {}
+    for t in p.lighting.terms:
+        source = lit if t.per_light else bool(np.any(p.ambient > 0))
+        gate = np.ones((p.n_objects, 3))
+        for g in t.gates:
+            v = np.asarray(getattr(p, g), np.float64)
+            gate = gate * (v[:, None] if v.ndim == 1 else v)
+        terms[t.name] = bool(source and p.n_objects and np.any(gate > 0))
+    return terms
 
 
 def _faceted(p: Prepared) -> bool:
@@ -156,7 +163,7 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool) -> dict:
     """Bytes of the buffers one chunk of faces owns (``p``: the chunk; the whole scene when unsplit)."""
     nv, nf = len(p.positions), len(p.faces)
     real = 8 if p.precision == "fp64" else 4
-    mode = p.mode
+    mode = MODES[p.mode]
     two_sided = bool(p.two_sided.any()) if p.n_objects else False
     buffers = {
         "frame": 256,
@@ -166,14 +173,14 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool) -> dict:
     }
     if lit and real == 4:
         buffers["shade_positions"] = 16 * max(nv, 1)  # the face normal (flat, phong fallback), V and L
-    if mode in ("gouraud", "phong") and lit:
+    if mode.light_at != "facet" and lit:  # vertex normals: lit at the vertices or the pixels
         buffers["normals"] = 4 * real * max(nv, 1)
-    if mode == "gouraud":
+    if mode.light_at == "vertex":
         buffers["colors"] = 4 * real * max(nv, 1) * (2 if two_sided else 1)
-    if mode != "flat":
+    if mode.weights:
         buffers["tri_shade"] = 12 * real * max(nf, 1)
     buffers["tri_flags"] = 4 * max(nf, 1)
-    if mode == "flat":
+    if mode.light_at == "facet":
         buffers["facet_colors"] = 4 * real * max(nf, 1)
     buffers["counters"] = 64
     buffers["clip_list"] = 4 * (clip_candidates(p) + 16)
@@ -201,11 +208,12 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     the scene (every term, every buffer, light counts and camera type read
     per frame): the baseline that specialization is measured against.
     """
-    mode = p.mode
+    mode = MODES[p.mode]
     real_bytes = 8 if p.precision == "fp64" else 4
     terms = _lighting_terms(p)
     n_dir, n_point = len(p.dir_to_light), len(p.point_position)
-    lit = terms["diffuse"] or terms["specular"]
+    lit = any(terms[t.name] for t in p.lighting.light_terms)
+    view_terms = [t.name for t in p.lighting.terms if t.view]
     constant_view = bool(p.orthographic)
     constant_light = n_point == 0
     faceted = _faceted(p)
@@ -220,37 +228,39 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     if lit and n_point:
         varies.append("L: point lights are seen from a different direction at every point")
         varies.append("attenuation: point-light distance changes across a facet")
-    if terms["specular"] and not constant_view:
+    if any(terms[t] for t in view_terms) and not constant_view:
         varies.append("V: a perspective camera sees every point from a different direction")
 
     exact = []
     if not varies:
         if not lit:
-            why = "no diffuse or specular term reaches the image: every pixel is ka * I_ambient * Cd of its object"
+            why = "no term lit by a light reaches the image: every pixel is the ambient term of its object"
         else:
             reasons = ["faceted normals (N constant per facet)"]
             reasons.append("directional lights only (L constant)")
-            reasons.append("orthographic camera (V constant)" if constant_view else "no specular term (V unused)")
+            reasons.append("orthographic camera (V constant)" if constant_view
+                           else f"no {' or '.join(view_terms) or 'view-dependent'} term (V unused)")
             why = "lighting is constant across every facet: " + ", ".join(reasons)
-        exact.append({"modes": list(MODES), "why": why})
+        exact.append({"modes": sorted(MODES, key=lambda m: MODES[m].cost), "why": why})
 
     # --- per-stage work -------------------------------------------------------
     per = {"vertex": [], "facet": [], "raster": [], "shade": []}
     per["vertex"].append(("per_vertex", "clip-space position (float64)"))
     per["facet"].append(("per_facet", "facing, near/far clip, snap, bounding box"))
     per["raster"].append(("per_pixel", "coverage and depth (facet pass for small triangles, tiles for large)"))
-    lighting = "lighting (" + ", ".join(t for t, on in terms.items() if on) + ")" if any(terms.values()) else "no light"
-    if mode == "flat":
+    lighting = (f"{p.lighting.name} lighting (" + ", ".join(t for t, on in terms.items() if on) + ")"
+                if any(terms.values()) else "no light")
+    if mode.light_at == "facet":
         per["facet"].append(("per_facet", f"{lighting} at the centroid with the face normal"))
         per["shade"].append(("per_pixel", "copy the facet colour"))
-    elif mode == "gouraud":
+    elif mode.light_at == "vertex":
         sides = " (front and back)" if p.two_sided.any() else ""
         per["vertex"].append(("per_vertex", f"{lighting}{sides}, clamped"))
         per["facet"].append(("per_facet", "interpolation weights"))
-        per["shade"].append(("per_pixel", "interpolate the vertex colours"))
+        per["shade"].append(("per_pixel", f"interpolate {mode.interpolates}"))
     else:
         per["facet"].append(("per_facet", "interpolation weights"))
-        what = "interpolate normal and position, renormalize, " if lit else ""
+        what = f"interpolate {mode.interpolates}, " if lit else ""
         per["shade"].append(("per_pixel", f"{what}{lighting}"))
     stages = {s: {k: [w for kk, w in items if kk == k] for k in ("per_vertex", "per_facet", "per_pixel")}
               for s, items in per.items()}
@@ -261,7 +271,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     if band_rows is None:
         band_rows = max(1, min(H, limit // (16 * W)))
     two_sided = bool(p.two_sided.any()) if p.n_objects else False
-    screen = p.interpolation == "screen" and mode != "flat"
+    screen = p.interpolation == "screen" and mode.weights
     if not specialize:
         lit = True
     if parts is None:
@@ -285,21 +295,19 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
 
     defines = {
         "PRECISION": PRECISION_BITS[p.precision],
-        "FLAT": int(mode == "flat"),
-        "GOURAUD": int(mode == "gouraud"),
+        **mode.defines,
         "TWO_SIDED": int(two_sided),
         "SCREEN_INTERPOLATION": int(screen),
-        "NEED_WEIGHTS": int(mode != "flat"),
+        "NEED_WEIGHTS": int(mode.weights),
         "LIT": int(lit),
         "SPECIALIZED": int(specialize),
-        "DIFFUSE": int(terms["diffuse"] or not specialize),
-        "SPECULAR": int(terms["specular"] or not specialize),
+        **{t.define: int(terms[t.name] or not specialize) for t in p.lighting.light_terms},
         "ORTHOGRAPHIC": (1 if constant_view else 0) if specialize else -1,
         "UNIFORM_MATERIAL": int(bool(uniform) and specialize),
     }
     spec = {"N_DIR": n_dir, "N_POINT": n_point} if specialize else {}
     return Plan(
-        mode=mode, precision=p.precision, interpolation=p.interpolation, terms=terms,
+        mode=mode.name, lighting=p.lighting.name, precision=p.precision, interpolation=p.interpolation, terms=terms,
         lights={"directional": n_dir, "point": n_point}, constant_view=constant_view,
         constant_light=constant_light, faceted=faceted, uniform_material=bool(uniform),
         objects_outside_view=_outside_view(p), varies=varies, exact=exact, stages=stages,
@@ -311,7 +319,8 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
 
 def describe(plan: Plan, names: list | None = None) -> str:
     """The plan for people, as plain text."""
-    out = [f"mode {plan.mode}, precision {plan.precision}, interpolation {plan.interpolation}"]
+    out = [f"mode {plan.mode}, lighting {plan.lighting}, precision {plan.precision}, "
+           f"interpolation {plan.interpolation}"]
     c = plan.counts
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
     out.append(f"shade pass: {plan.shade_run} pixel(s) a lane")

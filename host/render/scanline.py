@@ -26,7 +26,11 @@ import numpy as np
 from polyshade.gpu import layouts as L
 from polyshade.gpu.memory import INDIRECT, STORAGE, Buffer
 from polyshade.gpu.pipeline import ComputePass
-from polyshade.render.renderer import PRECISION_BITS, _groups_1d
+from polyshade.gpu.commands import groups_1d
+from polyshade.gpu.layouts import JOB_PAIR_BITS, SCAN_COUNTERS, SCAN_DISPATCH_OFFSET, SPAN_JOB
+from polyshade.gpu.layouts import SCAN_BINDINGS as BINDINGS
+from polyshade.gpu.layouts import SCAN_PUSH as PUSH
+from polyshade.shading.modes import MODES, PRECISION_BITS
 
 # Loop iterations one span lane may spend: rows x (span columns x
 # pixel_cost + 1). Half of lavapipe's 65,535-iteration limit, so an
@@ -38,33 +42,14 @@ LANE_BUDGET = 32768
 # 16 of them are still within LANE_BUDGET.
 SMALL_WORK = 2048
 SPAN_GROUP = 16  # lanes per spans.comp workgroup: few heavy lanes still spread over threads
-POISON = False  # tests: covered pixels start at -1, so a pixel no span wrote shows
-
-# glsl/scanline/scanline.glsl, std430
-SCAN_COUNTERS = np.dtype(
-    {
-        "names": ["jobs_pairs", "overflow", "dispatch"],
-        "formats": ["<u8", "<u4", ("<u4", 4)],
-        "offsets": [0, 8, 16],
-        "itemsize": 32,
-    }
-)
-SCAN_DISPATCH_OFFSET = 16
-JOB_PAIR_BITS = 40
-PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("job_capacity", "<u4"), ("lane_budget", "<u4"),
-                 ("pixel_cost", "<u4"), ("small_work", "<u4"), ("group", "<u4"), ("pad", "<u4")])
-SPAN_JOB = np.dtype([("key", "<u4"), ("first_pair", "<u4"), ("line0", "<i4"), ("shape", "<u4"),
-                     ("x0", "<i4"), ("seg_len", "<u4"), ("segs", "<u4"), ("blocks", "<u4")])
-
 
 def pixel_cost(mode: str, lit: bool, n_dir: int, n_point: int) -> int:
     """Loop iterations lavapipe counts per pixel of a span: the pixel loop, and
     with Phong the two light loops (each n + 1, measured on Mesa 22.3: a
     16,384-px span with 2 + 2 lights stopped at 65,535 / 7)."""
-    if mode == "phong" and lit:
+    if MODES[mode].light_at == "pixel" and lit:
         return 1 + (n_dir + 1) + (n_point + 1)
     return 1
-BINDINGS = dict(L.BINDINGS, jobs=20, scan_counters=21)
 
 
 class ScanlinePath:
@@ -90,18 +75,20 @@ class ScanlinePath:
         d = gs.defines
         defines = {
             "PRECISION": PRECISION_BITS[p.precision],
-            "FLAT": d["FLAT"],
-            "GOURAUD": d["GOURAUD"],
+            **MODES[p.mode].defines,
             "TWO_SIDED": d["TWO_SIDED"],
             "LIT": d.get("LIT", 1),
-            "PERSPECTIVE": int(p.interpolation == "perspective" and p.mode != "flat"),
+            "PERSPECTIVE": int(p.interpolation == "perspective" and MODES[p.mode].weights),
             "SPAN_GROUP": SPAN_GROUP,
-            "POISON": int(bool(POISON)),
+            "POISON": 0,  # 1: covered pixels start at -1, so a pixel no span wrote shows (shader_defines)
+            **gs.shader_defines,
         }
         self.defines = defines
         spans = ["frame", "faces", "clip", "tri_flags", "visibility", "color_out", "jobs", "scan_counters"]
-        spans += {"flat": ["facet_colors"], "gouraud": ["colors"],
-                  "phong": ["shade_positions", "normals", "materials", "lights"]}[p.mode]
+        # what the mode's shade pass reads, less the weights the spans do without
+        spans += [k for k in MODES[p.mode].binds.get("shade", ()) if k not in spans and k != "tri_shade"]
+        available = set(gs.buffers) | {"color_out", "jobs", "scan_counters"}  # a variant binds what it reads
+        spans = [k for k in spans if k in available]
         self._binds = {
             "jobs": ["frame", "faces", "clip", "tri_flags", "counters", "jobs", "scan_counters"],
             "dispatch": ["scan_counters"],
@@ -113,7 +100,7 @@ class ScanlinePath:
         for name, binds in self._binds.items():
             kinds = {BINDINGS[k]: ("uniform" if k == "frame" else "image" if k == "color_out" else "storage")
                      for k in binds}
-            cp = ComputePass(self.ctx, f"scanline/{name}.comp", bindings=kinds, defines=defines,
+            cp = ComputePass(self.ctx, f"scanline/{name}.comp", bindings=kinds, defines=defines, model=p.lighting.glsl,
                              push_size=0 if name == "dispatch" else PUSH.itemsize,
                              spec={0: n_dir, 1: n_point} if name == "spans" else None, name=f"scanline_{name}")
             self.passes[name] = cp
@@ -166,7 +153,7 @@ class ScanlinePath:
         rec.fill(self.counters, 0)
         rec.barrier()
         rec.dispatch(P["background"], (-(-W // 8), -(-rows // 8), 1), mine)
-        rec.dispatch(P["jobs"], _groups_1d(self.gs.n_faces), mine)
+        rec.dispatch(P["jobs"], groups_1d(self.gs.n_faces), mine)
         rec.barrier()
         rec.dispatch(P["dispatch"], (1, 1, 1))
         rec.barrier()

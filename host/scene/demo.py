@@ -8,9 +8,16 @@ phong, and concatenates the three images horizontally (flat | gouraud | phong).
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from polyshade.shading.modes import MODES
 from polyshade.scene.format import Camera, Image, Light, Material, Object, RenderSettings, Scene
 
-DEMO_MODES = ("flat", "gouraud", "phong")  # left to right in the demo image
+# the example scenes: shipped in the package as polyshade/scenes, beside host/ in the repository
+SCENES_DIR = Path(__file__).resolve().parents[1] / "scenes"
+if not SCENES_DIR.is_dir():
+    SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
+DEMO_MODES = tuple(sorted(MODES, key=lambda m: MODES[m].cost))  # left to right in the demo image, cheapest first
 
 
 def demo_scene() -> Scene:

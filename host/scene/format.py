@@ -24,14 +24,12 @@ from typing import Any
 
 from polyshade.errors import InputError
 from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
+from polyshade.shading import models
+from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERS
 
 Vec3 = tuple[float, float, float]
 
-MODES = ("flat", "gouraud", "phong", "auto")  # auto: the cheapest that meets render.tolerance
-INTERPOLATIONS = ("perspective", "screen")
-PRECISIONS = ("fp16", "fp32", "fp64")
-RASTERS = ("barycentric", "scanline")
-BACKENDS = ("compute", "graphics")
+MODES = (*MODE_NAMES, AUTO)  # auto: the cheapest that meets render.tolerance
 NORMAL_METHODS = ("average", "area", "angle", "file", "facet")  # facet: an extension, one normal per face
 CULLS = ("back", "none")
 CAMERA_TYPES = ("perspective", "orthographic")
@@ -113,6 +111,9 @@ class RenderSettings:
     raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
     tolerance: float = 1.0 / 255.0  # mode = "auto": largest error allowed, linear intensity
     backend: str = "compute"  # compute | graphics (lavapipe's own vertex + fragment pipeline)
+    # the lighting model: a registered name, a user's GLSL file (absolute once loaded) or module:name
+    lighting: str = "phong"
+    lighting_twin: str | None = None  # the model's numpy twin, where it is not the .py beside the .glsl
 
 
 @dataclass
@@ -125,6 +126,9 @@ class Scene:
     render: RenderSettings = field(default_factory=RenderSettings)
     source: str = "scene"  # what error messages start with (the file name)
     base_dir: str = "."  # relative mesh paths are relative to this
+    # repr of the scene as last validated: a scene read by Scene.load (or made by replace from
+    # one) is not checked again by prepare unless it was changed since
+    _checked: str | None = field(default=None, init=False, repr=False, compare=False)
 
     # -- reading -------------------------------------------------------------
 
@@ -174,7 +178,9 @@ class Scene:
         }
 
     def validate(self) -> Scene:
-        """A checked copy of this scene (raises InputError naming the key)."""
+        """This scene checked (raises InputError naming the key): itself if it was checked as it is."""
+        if self._checked is not None and self._checked == repr(self):
+            return self
         return Scene.from_dict(self.to_dict(), self.base_dir, source=self.source)
 
     # -- overriding ----------------------------------------------------------
@@ -204,6 +210,10 @@ class Scene:
                 render[key] = p.tolerance(value, opt)
             elif key == "backend":
                 render[key] = p.choice(value, opt, BACKENDS)
+            elif key in ("lighting", "lighting_twin"):
+                # paths given on the command line are the user's, relative to where they are
+                here = _Parser("command line", ".")
+                render[key] = here.lighting(value, opt) if key == "lighting" else here.path(value, opt)
             elif key in ("width", "height"):
                 image[key] = p.integer(value, opt, 1, MAX_IMAGE_SIZE)
             elif key == "srgb":
@@ -219,6 +229,8 @@ class Scene:
             new.render = dataclasses.replace(new.render, **render)
         if image:
             new.image = dataclasses.replace(new.image, **image)
+        if not top and self._checked is not None and self._checked == repr(self):
+            new._checked = repr(new)  # only checked settings changed
         return new
 
     with_overrides = replace
@@ -329,7 +341,7 @@ class _Parser:
         ambient = self.table(d.get("ambient", {}), "ambient", ("intensity",))
         lights = self.array_of_tables(d.get("light", []), "light")
         objects = self.array_of_tables(d.get("object", []), "object")
-        return Scene(
+        scene = Scene(
             image=self.image(d.get("image", {})),
             camera=self.camera(d.get("camera", {})),
             ambient=self.vec3(ambient.get("intensity", Scene.ambient), "ambient.intensity", minimum=0.0),
@@ -339,6 +351,8 @@ class _Parser:
             source=self.source,
             base_dir=self.base_dir,
         )
+        scene._checked = repr(scene)
+        return scene
 
     def image(self, d) -> Image:
         keys = [f.name for f in dataclasses.fields(Image)]
@@ -496,7 +510,31 @@ class _Parser:
             raster=self.choice(d["raster"], "render.raster", RASTERS),
             tolerance=self.tolerance(d["tolerance"], "render.tolerance"),
             backend=self.choice(d["backend"], "render.backend", BACKENDS),
+            lighting=self.lighting(d["lighting"], "render.lighting"),
+            lighting_twin=None if d["lighting_twin"] is None else self.path(d["lighting_twin"], "render.lighting_twin"),
         )
+
+    def lighting(self, value, key) -> str:
+        """A lighting model's name, GLSL path (made absolute, relative to the scene) or module:name."""
+        if not isinstance(value, str) or not value:
+            self.fail(key, f"expected a model name, a .glsl file or module:name, got {value!r}")
+        if value in models.registered() or (":" in value and "/" not in value):
+            return value
+        if value.endswith(".glsl"):
+            return self.path(value, key)
+        self.fail(key, f"{value!r} is not a registered lighting model ({', '.join(models.registered())}), "
+                       f"a .glsl file or module:name")
+
+    def path(self, value, key) -> str:
+        """An existing file, absolute; a relative path is taken from the scene file's folder."""
+        if not isinstance(value, str) or not value:
+            self.fail(key, f"expected a file path, got {value!r}")
+        path = Path(value)
+        if not path.is_absolute() and self.base_dir is not None:
+            path = Path(self.base_dir) / path
+        if not path.is_file():
+            self.fail(key, f"file not found: {path}")
+        return str(path.resolve())
 
 
 def _mesh_extension(path: str) -> str:

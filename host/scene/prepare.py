@@ -17,6 +17,7 @@ from polyshade.scene.meshes import load_mesh, primitive_mesh
 from polyshade.scene.normals import facet_cross, unit_rows, vertex_normals
 from polyshade.scene.prepared import Prepared
 from polyshade.scene.format import Object, Scene
+from polyshade.shading import models
 
 # (path, mtime_ns, size) or (primitive, params) -> (vertices, faces, file_normals),
 # and the same key plus a normal method -> normals; all arrays read-only.
@@ -161,6 +162,7 @@ def prepare(scene: Scene) -> Prepared:
         precision=scene.render.precision,
         raster=scene.render.raster,
         backend=scene.render.backend,
+        lighting=models.resolve(scene.render.lighting, twin=scene.render.lighting_twin),
         orthographic=orthographic_camera,
         eye=eye,
         view=view,

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from polyshade.shading import models
+
 
 @dataclass
 class Prepared:
@@ -24,7 +26,7 @@ class Prepared:
     srgb: bool
 
     # --- render settings ---------------------------------------------------
-    mode: str  # "flat" | "gouraud" | "phong"
+    mode: str  # a name of polyshade.shading.modes.MODES: where the lighting model runs
     interpolation: str  # "perspective" | "screen"
     precision: str  # "fp16" | "fp32" | "fp64"
 
@@ -66,6 +68,7 @@ class Prepared:
     object_names: list = field(default_factory=list)  # for error messages
     raster: str = "barycentric"  # "barycentric" | "scanline"
     backend: str = "compute"  # "compute" | "graphics"
+    lighting: models.LightingModel = models.PHONG  # what is computed at a surface point
 
     @property
     def n_objects(self) -> int:

@@ -33,10 +33,12 @@ import numpy as np
 
 from polyshade.render.plan import make_plan
 from polyshade.scene.prepare import prepare
+from polyshade.shading.modes import MODES, PRECISIONS
 
 PROBE_MAX = 128  # the probe's longer side, in pixels
-CANDIDATE_MODES = ("flat", "gouraud", "phong")
-CANDIDATE_PRECISIONS = ("fp16", "fp32", "fp64")
+CANDIDATE_MODES = tuple(sorted(MODES, key=lambda m: MODES[m].cost))  # cheapest first
+TARGET_MODE = CANDIDATE_MODES[-1]  # the dearest (per-pixel lighting) in fp64 is what the others are held to
+CANDIDATE_PRECISIONS = PRECISIONS
 CPU_PRECISION_ORDER = ("fp32", "fp64", "fp16")  # lavapipe emulates fp16: slower than fp64
 GPU_PRECISION_ORDER = ("fp16", "fp32", "fp64")
 # tessellation parameters tried below the scene's own, per primitive
@@ -111,11 +113,11 @@ def choose(renderer, scene) -> AutoChoice:
     """The cheapest (mode, precision, tessellation) within ``scene.render.tolerance``."""
     tol = scene.render.tolerance
     pw, ph = _probe_size(scene)
-    probe = scene.replace(width=pw, height=ph, mode="phong", precision="fp64")
+    probe = scene.replace(width=pw, height=ph, mode=TARGET_MODE, precision="fp64")
     target, target_ms = _gpu_ms(renderer, probe)
     plan = make_plan(prepare(probe))
-    proven = len(plan.equal_modes("phong")) == 3
-    modes = ("flat",) if proven else CANDIDATE_MODES
+    proven = len(plan.equal_modes(TARGET_MODE)) == len(CANDIDATE_MODES)
+    modes = CANDIDATE_MODES[:1] if proven else CANDIDATE_MODES
     variants = [({}, probe)]
     if not proven:
         variants += [({i: {k: v}}, s) for i, k, v, s in _coarser(probe)]
@@ -123,7 +125,7 @@ def choose(renderer, scene) -> AutoChoice:
     for tess, base in variants:
         for mode in modes:
             for precision in CANDIDATE_PRECISIONS:
-                if not tess and mode == "phong" and precision == "fp64":
+                if not tess and mode == TARGET_MODE and precision == "fp64":
                     err, ms = 0.0, target_ms
                 else:
                     frame, ms = _gpu_ms(renderer, base.replace(mode=mode, precision=precision))
@@ -138,9 +140,9 @@ def choose(renderer, scene) -> AutoChoice:
         tess = sum(v for d in c["tessellation"].values() for v in d.values()) if c["tessellation"] else float("inf")
         return (CANDIDATE_MODES.index(c["mode"]), precision_order.index(c["precision"]), tess)
 
-    best = min(ok, key=cost)  # phong fp64 itself always qualifies
+    best = min(ok, key=cost)  # the target itself always qualifies
     if proven:
-        reason = "the plan proves flat = Gouraud = Phong here: " + plan.exact[0]["why"]
+        reason = f"the plan proves {' = '.join(plan.exact[0]['modes'])} here: " + plan.exact[0]["why"]
     else:
         reason = "varies across a facet: " + "; ".join(plan.varies)
     return AutoChoice(mode=best["mode"], precision=best["precision"], tessellation=best["tessellation"],
@@ -154,3 +156,16 @@ def apply(scene, choice: AutoChoice):
     for i, params in choice.tessellation.items():
         objects[i] = replace(objects[i], params={**objects[i].params, **params})
     return replace(scene, objects=objects).replace(mode=choice.mode, precision=choice.precision)
+
+
+def render(renderer, scene, **overrides):
+    """Render ``scene`` with ``mode = "auto"``: choose, then render the choice; ``frame.auto`` says what and why.
+
+    Overrides as for ``Renderer.render`` (``mode`` is taken as ``"auto"``).
+    """
+    overrides.pop("mode", None)
+    scene = scene.replace(**overrides)
+    choice = choose(renderer, scene)
+    frame = renderer.render(apply(scene, choice))
+    frame.auto = choice
+    return frame

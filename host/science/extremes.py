@@ -26,12 +26,12 @@ from typing import Callable
 import numpy as np
 
 from polyshade.science import reference
+from polyshade.shading.modes import MODE_NAMES, PRECISIONS
 from polyshade.scene.camera import orthographic, perspective, view_matrix
 from polyshade.scene.normals import unit_rows, vertex_normals
 from polyshade.scene.prepared import Prepared
 
-MODES = ("flat", "gouraud", "phong")
-PRECISIONS = ("fp16", "fp32", "fp64")
+MODES = MODE_NAMES
 EPS = 2.0**-12  # the "epsilon" of grazing angles: a normal number in fp16 too
 
 # Colour error bounds (linear RGB, absolute) on ordinary scenes, per precision.
@@ -69,6 +69,7 @@ class Result:
     ms: float
     bound: float
     error: str = ""  # an exception's one-line message; empty when it rendered
+    rms_error: float = float("nan")  # over the pixels whose visible triangle is the reference's
 
     @property
     def ok(self) -> bool:
@@ -464,20 +465,32 @@ def compare(gpu_color, gpu_ids, ref) -> tuple[float, float, int, int]:
     return float(err.max()), float(np.percentile(err, 99.9)), nonfinite, int((~same).sum())
 
 
-def measure(renderer, c: Case, mode: str, precision: str, size: int = 32, refs: dict | None = None) -> Result:
-    """Render case ``c`` in one mode and precision and hold it against the float64 reference."""
+def measure(renderer, c: Case, mode: str, precision: str, size: int = 32, refs: dict | None = None,
+            lighting=None, reference_lighting=None) -> Result:
+    """Render case ``c`` in one mode and precision and hold it against the float64 reference.
+
+    ``lighting``: the lighting model to render with (default the case's,
+    Phong); ``reference_lighting`` the model whose twin the reference uses
+    (default the same).
+    """
     refs = {} if refs is None else refs
     try:
-        key = (c.name, mode, size)
+        key = (c.name, mode, size, getattr(lighting, "name", None))
         if key not in refs:
             prep = dataclasses.replace(c.make(size), mode=mode)
-            refs[key] = (prep, reference.render(prep))
+            if lighting is not None:
+                prep = dataclasses.replace(prep, lighting=lighting)
+            ref_prep = prep if reference_lighting is None else dataclasses.replace(prep, lighting=reference_lighting)
+            refs[key] = (prep, reference.render(ref_prep))
         prep, ref = refs[key]
         t0 = time.perf_counter()
         frame = renderer.render(prep, mode=mode, precision=precision)
         ms = 1e3 * (time.perf_counter() - t0)
         mx, p999, nonfinite, mismatches = compare(frame.color, frame.visibility, ref)
-        return Result(c.name, mode, precision, mx, p999, nonfinite, mismatches, ms, c.bound(precision))
+        same = frame.visibility == ref.triangle
+        d = np.nan_to_num(frame.color.astype(np.float64), nan=np.inf)[same] - ref.color[same]
+        rms = float(np.sqrt(np.mean(d * d))) if d.size else 0.0
+        return Result(c.name, mode, precision, mx, p999, nonfinite, mismatches, ms, c.bound(precision), rms_error=rms)
     except Exception as exc:  # a crash is a result: the table shows it and the command fails
         msg = f"{type(exc).__name__}: {exc}".splitlines()[0][:200]
         return Result(c.name, mode, precision, float("nan"), float("nan"), 0, 0, 0.0, c.bound(precision), msg)

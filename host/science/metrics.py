@@ -44,6 +44,8 @@ import math
 
 import numpy as np
 
+from polyshade.shading.modes import MODES
+
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 PLATEAU = 1e-6  # pixels within this of an image's maximum share the peak
 
@@ -177,10 +179,6 @@ def mach_banding(intensity: np.ndarray, visibility: np.ndarray, truth_intensity:
 # cost
 # ---------------------------------------------------------------------------
 
-# the GpuScene buffers filled from the host (the rest are written by the GPU)
-UPLOADED = ("frame", "faces", "positions", "shade_positions", "normals", "materials", "lights")
-
-
 def work(mode: str, n_vertices: int, n_faces: int, pixels_covered: int) -> dict:
     """Lighting-model evaluations by where they happen (SCENE.md's shading modes).
 
@@ -188,34 +186,18 @@ def work(mode: str, n_vertices: int, n_faces: int, pixels_covered: int) -> dict:
     (vertex pass), Phong every covered pixel (shade pass); the others only
     interpolate or copy.
     """
+    light_at = MODES[mode].light_at
     return {
-        "vertices_lit": n_vertices if mode == "gouraud" else 0,
-        "facets_lit": n_faces if mode == "flat" else 0,
-        "pixels_lit": pixels_covered if mode == "phong" else 0,
+        "vertices_lit": n_vertices if light_at == "vertex" else 0,
+        "facets_lit": n_faces if light_at == "facet" else 0,
+        "pixels_lit": pixels_covered if light_at == "pixel" else 0,
         "pixels_covered": pixels_covered,
     }
 
 
-def bytes_uploaded(gpu_scene) -> dict:
-    """Bytes the host wrote into the GpuScene's buffers, and bytes of device buffers allocated.
+def bytes_uploaded(backend) -> dict:
+    """Bytes the host wrote into a scene's device buffers, and bytes of device buffers allocated.
 
-    Reads ``gpu_scene.buffers`` (name -> Buffer with ``.size``; with chunks
-    of faces, every chunk's) and ``gpu_scene._owned``; a buffer bound under
-    two names counts once.
-    Values are None for a scene object without those attributes.
+    ``backend``: what ``Renderer.upload`` returns (the Backend protocol).
     """
-    buffers = getattr(gpu_scene, "buffers", None)
-    owned = getattr(gpu_scene, "_owned", None)
-    if buffers is None:
-        return {"uploaded": None, "allocated": None}
-    seen, up = set(), 0
-    # a scene drawn in chunks of faces: every chunk's buffers, and the shared ones once
-    tables = [dict(getattr(gpu_scene, "shared", {}), **ch.buffers) for ch in getattr(gpu_scene, "chunks", [])]
-    for table in tables or [buffers]:
-        for name in UPLOADED:
-            b = table.get(name)
-            if b is not None and id(b) not in seen:
-                seen.add(id(b))
-                up += int(b.size)
-    allocated = sum(int(o.size) for o in (owned or buffers.values()) if hasattr(o, "size") and hasattr(o, "write"))
-    return {"uploaded": up, "allocated": allocated}
+    return {"uploaded": int(backend.uploaded_bytes), "allocated": int(backend.allocated_bytes)}

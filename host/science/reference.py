@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from polyshade.scene.prepared import Prepared
+from polyshade.shading.models import PHONG, LightingModel
+from polyshade.shading.modes import MODES
 
 __all__ = ["ReferenceImage", "render", "lighting", "srgb_encode"]
 
@@ -93,8 +95,9 @@ def lighting(
     point_position: np.ndarray,
     point_intensity: np.ndarray,
     point_attenuation: np.ndarray,
+    model: LightingModel = PHONG,
 ) -> np.ndarray:
-    """The Phong lighting model of SCENE.md at K surface points, clamped to [0, 1].
+    """A lighting model (default Phong, SCENE.md's) at K surface points, clamped to [0, 1].
 
     P (K, 3) world position; N (K, 3) unit world normal, or a zero row for
     "no normal" (then N.L = 0 and only the ambient term remains); V (K, 3)
@@ -102,20 +105,19 @@ def lighting(
     (K, 3); ka, kd, ks, shininess (K,). Lights: ambient (3,); dir_to_light
     (Ld, 3) unit, dir_intensity (Ld, 3); point_position (Lp, 3) world,
     point_intensity (Lp, 3), point_attenuation (Lp, 3) = (c, l, q).
-    Returns (K, 3) float64 linear RGB:
+    Returns (K, 3) float64 linear RGB: the model twin's
 
-        C = ka Ia Cd + sum_i I_i (kd max(0, N.L_i) Cd
-                                 + ks max(0, R_i.V)^n Cs [N.L_i > 0]),
-        R_i = 2 (N.L_i) N - L_i,   point lights: I_i / (c + l d + q d^2)
+        C = ambient(Ia, m) + sum_i light(N, L_i, V, I_i, m),
+        point lights: I_i / (c + l d + q d^2)
 
-    Never NaN or Inf for finite inputs:
+    which for Phong is ka Ia Cd + sum_i I_i (kd max(0, N.L_i) Cd + ks max(0,
+    R_i.V)^n Cs [N.L_i > 0]), R_i = 2 (N.L_i) N - L_i. Never NaN or Inf for
+    finite inputs:
 
     - a point light at distance 0 from P has no direction; L is defined as N
       there (the light is "in" the surface and lights it head-on);
     - the attenuation is floored at the smallest normal float64, so c = 0 at
       d = 0 gives a huge finite intensity (the colour saturates to 1);
-    - max(0, R.V) is also capped at 1 (it is <= 1 for unit vectors; the cap
-      keeps rounding from overflowing a large power); 0^0 = 1 as numpy does;
     - with every input non-negative, an Inf can only be an overflowed product
       whose true value is > 1 (clamps to 1), and a NaN only Inf * 0 with an
       exact zero factor, whose true value is 0.
@@ -123,24 +125,15 @@ def lighting(
     P = np.asarray(P, np.float64)
     N = np.asarray(N, np.float64)
     V = np.asarray(V, np.float64)
-    cd = np.asarray(color, np.float64)
-    cs = np.asarray(specular_color, np.float64)
-    kd_ = np.asarray(kd, np.float64)[:, None]
-    ks_ = np.asarray(ks, np.float64)[:, None]
-    shin = np.asarray(shininess, np.float64)
-
-    def term(L, I):
-        # one light: L (K, 3) unit towards the light, I (K, 3) or (3,) intensity
-        ndl = np.einsum("kc,kc->k", N, L)
-        R = 2.0 * ndl[:, None] * N - L
-        rv = np.clip(np.einsum("kc,kc->k", R, V), 0.0, 1.0)
-        spec = np.where(ndl > 0, np.power(rv, shin), 0.0)[:, None]
-        return I * (kd_ * np.maximum(ndl, 0.0)[:, None] * cd + ks_ * spec * cs)
+    m = {"color": np.asarray(color, np.float64), "specular_color": np.asarray(specular_color, np.float64),
+         "ka": np.asarray(ka, np.float64), "kd": np.asarray(kd, np.float64), "ks": np.asarray(ks, np.float64),
+         "shininess": np.asarray(shininess, np.float64)}
+    twin = model.twin
 
     with np.errstate(over="ignore", invalid="ignore", under="ignore", divide="ignore"):
-        C = np.asarray(ka, np.float64)[:, None] * np.asarray(ambient, np.float64) * cd
+        C = twin.ambient(np.asarray(ambient, np.float64), m)
         for L, I in zip(np.asarray(dir_to_light, np.float64), np.asarray(dir_intensity, np.float64)):
-            C = C + term(np.broadcast_to(L, P.shape), I)
+            C = C + twin.light(N, np.broadcast_to(L, P.shape), V, I, m)
         for pos, I, (c, l, q) in zip(
             np.asarray(point_position, np.float64),
             np.asarray(point_intensity, np.float64),
@@ -153,8 +146,8 @@ def lighting(
             att = c + (l * d if l > 0 else 0.0) + (q * d * d if q > 0 else 0.0)
             # (K,) even when l = q = 0 leave att a scalar
             att = np.broadcast_to(np.maximum(att, _TINY), dq.shape)
-            C = C + term(L, I[None, :] / att[:, None])
-        C = np.nan_to_num(C, nan=0.0, posinf=1.0)
+            C = C + twin.light(N, L, V, I[None, :] / att[:, None], m)
+        C = np.nan_to_num(np.asarray(C, np.float64), nan=0.0, posinf=1.0)
     return np.clip(C, 0.0, 1.0)
 
 
@@ -170,6 +163,7 @@ def _light_points(prep: Prepared, P, N, V, obj) -> np.ndarray:
         point_position=np.reshape(prep.point_position, (-1, 3)),
         point_intensity=np.reshape(prep.point_intensity, (-1, 3)),
         point_attenuation=np.reshape(prep.point_attenuation, (-1, 3)),
+        model=prep.lighting,
     )
 
 
@@ -452,7 +446,8 @@ def _view_dirs(prep: Prepared, P: np.ndarray, fallback: np.ndarray) -> np.ndarra
 def _shade(prep, mode, f, sign, b) -> np.ndarray:
     """(N, 3) colours of N visible pixels: face rows f, sign (N,) +-1, weights b (N, 3)."""
     obj = prep.face_object[f]
-    if mode == "flat":
+    light_at = MODES[mode].light_at
+    if light_at == "facet":
         # one evaluation per visible face, then spread over its pixels
         uf, inv = np.unique(f, return_inverse=True)
         usign = np.ones(len(uf))
@@ -462,7 +457,7 @@ def _shade(prep, mode, f, sign, b) -> np.ndarray:
         Nf = _face_normals(prep, uf) * usign[:, None]
         C = _light_points(prep, Pc, Nf, _view_dirs(prep, Pc, Nf), prep.face_object[uf])
         return C[inv]
-    if mode == "gouraud":
+    if light_at == "vertex":
         uf, inv = np.unique(f, return_inverse=True)
         usign = np.ones(len(uf))
         usign[inv] = sign
@@ -472,7 +467,7 @@ def _shade(prep, mode, f, sign, b) -> np.ndarray:
         Cv = _light_points(prep, Pv, Nv, _view_dirs(prep, Pv, Nv), prep.vertex_object[vid])
         Cv = Cv.reshape(-1, 3, 3)[inv]  # (N, corner, rgb)
         return np.clip(np.einsum("nk,nkc->nc", b, Cv), 0.0, 1.0)
-    if mode == "phong":
+    if light_at == "pixel":
         vid = prep.faces[f]
         P = np.einsum("nk,nkc->nc", b, prep.positions[vid])
         N = np.einsum("nk,nkc->nc", b, prep.normals[vid])
@@ -491,7 +486,7 @@ def render(prep: Prepared, *, mode: str | None = None, interpolation: str | None
     """Render ``prep`` in float64 by the written rules; mode and interpolation default to prep's."""
     mode = mode or prep.mode
     interpolation = interpolation or prep.interpolation
-    if mode not in ("flat", "gouraud", "phong"):
+    if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}")
     if interpolation not in ("perspective", "screen"):
         raise ValueError(f"unknown interpolation {interpolation!r}")

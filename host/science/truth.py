@@ -16,7 +16,7 @@ docs/rasterization.md: pixel (i, j) has NDC centre
 its eye-space depth lies in [near, far], and with ``cull = "back"`` only when
 the surface faces the ray (``cull = "none"`` lights the inside with the
 normal negated, as the rasterizer does). The colour is the lighting model of
-SCENE.md (``polyshade.science.reference.lighting``), clamped to [0, 1].
+the scene's lighting model (``polyshade.science.reference.lighting``, Phong by default), clamped to [0, 1].
 
 Sphere and ellipsoid hits solve a quadratic (the stable form); torus hits
 solve the ray-torus quartic for all pixels at once as the eigenvalues of a
@@ -33,6 +33,7 @@ import numpy as np
 from polyshade.errors import InputError
 from polyshade.scene.prepare import object_transform
 from polyshade.science.reference import lighting
+from polyshade.shading.models import resolve
 from polyshade.scene.format import Scene
 
 __all__ = ["Surface", "TruthImage", "surfaces", "supported", "render", "box_filter"]
@@ -336,6 +337,7 @@ def _render_1x(scene: Scene) -> TruthImage:
             point_position=np.array([lt.position for lt in points], np.float64).reshape(-1, 3),
             point_intensity=np.array([lt.intensity for lt in points], np.float64).reshape(-1, 3),
             point_attenuation=np.array([lt.attenuation for lt in points], np.float64).reshape(-1, 3),
+            model=resolve(scene.render.lighting, twin=scene.render.lighting_twin),
         )
         full = lighting(P, N, V, ks=per_point("ks"), **kw)
         diffuse = lighting(P, N, V, ks=np.zeros(len(P)), **kw)

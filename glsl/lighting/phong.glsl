@@ -1,0 +1,22 @@
+// The Phong lighting model (the default, and the rendering contract's):
+//   model_ambient = ka Ia Cd
+//   model_light   = I (kd max(0, N.L) Cd + ks max(0, R.V)^n Cs [N.L > 0]),  R = 2 (N.L) N - L
+// Interface and spaces: docs/lighting-models.md. Twin: polyshade/shading/phong.py.
+
+real3 model_ambient(real3 Ia, Material m) {
+    return m.ka * Ia * m.Cd;
+}
+
+real3 model_light(real3 N, real3 L, real3 V, real3 I, Material m) {
+    real ndl = dot(N, L);
+    if (ndl <= R(0)) return R3(0);
+    real3 c = R3(0);
+#if DIFFUSE
+    c += m.kd * ndl * m.Cd;
+#endif
+#if SPECULAR
+    real3 Rv = R(2) * ndl * N - L;
+    c += m.ks * specular_power(dot(Rv, V), m.shininess) * m.Cs;
+#endif
+    return I * c;
+}

@@ -1,0 +1,463 @@
+"""The compute backend: polyshade's own passes for one prepared scene (the Backend protocol).
+
+    clear -> vertex -> facet (+ small-triangle raster) -> setup -> raster_large
+          -> shade/<mode> -> copy to the readback buffer
+
+recorded once per scene and resubmitted. Which buffers exist and which
+pass binds what come from the scene plan (polyshade.render.plan) and the
+mode table (polyshade.shading.modes); the shaders are compiled with the
+scene's lighting model. Images whose visibility buffer would pass the
+storage-buffer limit are rendered in horizontal bands, meshes whose buffers
+would pass it in chunks of faces.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from polyshade.errors import DeviceError, InputError
+from polyshade.gpu import layouts as L
+from polyshade.gpu.commands import Recording, groups_1d
+from polyshade.gpu.memory import INDIRECT, STORAGE, UNIFORM, Buffer, StorageImage
+from polyshade.gpu.pipeline import ComputePass
+from polyshade.render.backend import UPLOADED
+from polyshade.render.chunks import split
+from polyshade.render.frame import quantize_thresholds
+from polyshade.render.plan import FAN_CAPACITY, make_plan, piece_capacity
+from polyshade.scene.prepared import Prepared
+from polyshade.shading.modes import MODES
+
+SHADE_GROUP = (8, 8)  # lanes per workgroup of the shade passes (x, y)
+
+
+class _Chunk:
+    """One run of the scene's faces with its own buffers (polyshade.render.chunks)."""
+
+    def __init__(self, first: int, n_faces: int, n_vertices: int):
+        self.first, self.n_faces, self.n_vertices = first, n_faces, n_vertices
+        self.buffers: dict = {}
+        self.piece_capacity = self.fan_capacity = self.clip_capacity = 0
+
+    def name(self, buffer: str) -> str:
+        """A buffer's debug name: the first chunk's plain, the others' with their first face."""
+        return f"{buffer}[{self.first}]" if self.first else buffer
+
+
+class ComputeScene:
+    """Buffers, passes and recordings for one prepared scene (one mode, one size): a Backend."""
+
+    def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, specialize: bool = True,
+                 color_target: str = "buffer", max_chunk_faces: int | None = None, output: str = "float",
+                 shade_run: int | None = None, shader_defines: dict | None = None):
+        self.ctx, self.pool, self.prep = ctx, pool, prep
+        # extra -D flags on every pass, after the plan's: e.g. GUARD_<NAME>=0 compiles a guard
+        # of glsl/include/guards.glsl out, to show what it prevents
+        self.shader_defines = dict(shader_defines or {})
+        self.specialize = specialize
+        if output not in ("float", "rgba8"):
+            raise InputError(f"output {output!r}: one of float, rgba8")
+        # "rgba8": the shade pass writes the 8-bit image, packed, and only it is read back
+        self.output = output
+        self.rgba8 = output == "rgba8"
+        # "buffer": shade passes write the mapped readback buffer; "image": a
+        # storage image, copied to it (the scanline path writes an image)
+        self.color_image = color_target == "image" or prep.raster == "scanline"
+        if self.rgba8 and self.color_image:
+            raise InputError("output rgba8: the shade pass packs the 8-bit image itself; not with color_target "
+                             "image or raster scanline")
+        self._owned: list = []
+        try:
+            self._build(max_band_rows, max_chunk_faces, shade_run)
+        except Exception:
+            self.destroy()
+            raise
+
+    # -- construction ----------------------------------------------------------
+
+    def _buffer(self, size, usage=(STORAGE,), name=""):
+        b = Buffer(self.ctx, size, usage, name)
+        self._owned.append(b)
+        return b
+
+    def _upload(self, array, name, usage=(STORAGE,)):
+        array = np.ascontiguousarray(array)
+        b = self._buffer(array.nbytes, usage, name)
+        b.write(array)
+        return b
+
+    def _build(self, max_band_rows, max_chunk_faces, shade_run):
+        ctx, p = self.ctx, self.prep
+        if p.precision == "fp64" and not ctx.info.float64:
+            raise DeviceError(f"precision fp64: {ctx.info.name} has no shaderFloat64")
+        if p.precision == "fp16" and not ctx.info.float16:
+            raise DeviceError(f"precision fp16: {ctx.info.name} has no shaderFloat16")
+        W, H = p.width, p.height
+        self.mode = p.mode
+        real = np.float64 if p.precision == "fp64" else np.float32
+        nv, nf = len(p.positions), len(p.faces)
+        if nf >= 1 << 30:
+            raise InputError(f"scene: {nf} triangles; at most {1 << 30} fit the visibility key")
+        self.n_vertices, self.n_faces = nv, nf
+
+        # --- bands: no buffer a pass binds may pass maxStorageBufferRange
+        limit = ctx.info.max_storage_buffer_range
+        # the colour buffer (16 bytes a pixel) and the visibility buffer (8) stay within one storage buffer each
+        rows = max(1, min(H, limit // (16 * W)))
+        if max_band_rows:
+            rows = max(1, min(rows, max_band_rows))
+        self.band_rows = rows
+        # ... and chunks of faces, for the same reason (polyshade.render.chunks)
+        # 8-bit output: linear codes are computed in float64 where the device has it; the sRGB
+        # curve (and linear codes without float64) needs the table of thresholds
+        self.quantize_table = self.rgba8 and (bool(p.srgb) or not ctx.info.float64)
+        parts = split(p, limit, max_chunk_faces)
+        self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image,
+                              rgba8=self.rgba8, quantize_table=self.quantize_table, parts=parts)
+        self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
+        if shade_run is not None:
+            if shade_run not in (1, 2, 4, 8, 16):
+                raise InputError(f"shade_run {shade_run!r}: one of 1, 2, 4, 8, 16")
+            self.plan.shade_run = shade_run
+        if len(self.plan.chunks) > 1 and p.raster == "scanline":
+            raise InputError(f"raster scanline: {nf} triangles need {len(self.plan.chunks)} chunks of buffers; "
+                             f"the scanline path draws at most {self.plan.chunks[0]['faces']} (use raster "
+                             f"barycentric)")
+        self.face_ids = np.asarray(p.face_ids, np.int64)
+
+        # --- shared by every chunk: materials, lights, visibility, colour out
+        need = self.plan.buffers
+        shared = {}
+        shared["materials"] = self._upload(L.material_rows(p, real), "materials")
+        if "lights" in need:
+            shared["lights"] = self._upload(L.light_rows(p, real), "lights")
+        shared["visibility"] = self._buffer(need["visibility"], name="visibility")
+        if self.quantize_table:
+            shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize")
+        self.readback = self._buffer(need["readback"], name="readback")
+        self.image = None
+        if self.color_image:
+            self.image = StorageImage(ctx, W, rows, "color")
+            self._owned.append(self.image)
+        self.shared = shared
+        self.screen = bool(self.plan.defines["SCREEN_INTERPOLATION"])
+
+        # --- per chunk: its faces, vertices and work buffers, uploaded once
+        # (positions relative to the eye: precision is spent near the camera,
+        # and moving scene and camera together changes nothing)
+        self.chunk_list = []
+        for i, ((first, sub), info) in enumerate(zip(parts, self.plan.chunks)):
+            self.chunk_list.append(self._make_chunk(sub, first, info["buffers"], background=i == 0))
+        # the buffers of a one-chunk scene by name (the scanline path and tests read them)
+        self.buffers = dict(shared, **self.chunk_list[0].buffers)
+
+        # --- passes
+        defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image))
+        spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
+        self.defines = defines
+        B = L.BINDINGS
+        extra = MODES[p.mode].binds
+        facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters", "clip_list",
+                       *(["fan_shade"] if self.screen else []), *extra.get("facet", ())]
+        self._pass_binds = {
+            "vertex": ["frame", "positions", "clip", *extra.get("vertex", ())],
+            "facet": facet_binds,
+            "clip": facet_binds,
+            "setup": ["counters"],
+            "raster_large": ["frame", "visibility", "pieces", "counters"],
+            "shade": ["frame", "tri_flags", "visibility", "color_out", "quantize",
+                      *(["fan_shade"] if self.screen else []), *extra.get("shade", ())],
+        }
+        shaders = {
+            "vertex": "passes/vertex.comp",
+            "facet": "passes/facet.comp",
+            "clip": "passes/facet.comp",
+            "setup": "passes/setup.comp",
+            "raster_large": "passes/raster_large.comp",
+            "shade": MODES[p.mode].shader,
+        }
+        push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
+                "shade": L.PUSH.itemsize}
+        # a variant reads only what its defines let it read
+        available = set(self.buffers) | {"color_out"}
+        self._pass_binds = {k: [n for n in v if n in available] for k, v in self._pass_binds.items()}
+        self.passes = {}
+        for name, shader in shaders.items():
+            kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
+            if self.color_image and "color_out" in self._pass_binds[name]:
+                kinds[B["color_out"]] = "image"
+            variant = dict(defines, CLIP_PASS=int(name == "clip"))
+            if name == "shade":
+                variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(p.srgb)),
+                               QUANTIZE_TABLE=int(self.quantize_table),
+                               SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run)
+            variant.update(self.shader_defines)
+            cp = ComputePass(ctx, shader, bindings=kinds, defines=variant,
+                             push_size=push.get(name, 0),
+                             spec=spec if name in ("vertex", "facet", "clip", "shade") else None, name=name,
+                             sets=len(self.chunk_list), model=p.lighting.glsl)
+            self.passes[name] = cp
+            self._owned.append(cp)
+        self._bind_all()
+        if p.raster == "scanline":
+            from polyshade.render.scanline import ScanlinePath  # the classic incremental span form replaces the shade pass
+
+            self.scanline = ScanlinePath(self)
+            self._owned.append(self.scanline)
+        self._record()
+
+    def _make_chunk(self, sub: Prepared, first: int, need: dict, background: bool) -> "_Chunk":
+        p = self.prep
+        real = np.float64 if p.precision == "fp64" else np.float32
+        nv, nf = len(sub.positions), len(sub.faces)
+        pos = np.zeros((max(nv, 1), 4), np.float64)
+        pos[:nv, :3] = sub.positions - p.eye
+        pos[:nv, 3] = sub.vertex_object
+        faces = np.zeros((max(nf, 1), 4), np.uint32)
+        if nf:
+            faces[:nf, :3] = sub.faces
+            faces[:nf, 3] = sub.face_object.astype(np.uint32) | (p.two_sided[sub.face_object].astype(np.uint32) << 31)
+
+        frame = np.zeros(1, L.FRAME)
+        R4 = np.eye(4)
+        R4[:3, :3] = p.view[:3, :3]
+        frame["clip_from_eye_columns"][0] = (p.projection @ R4).T
+        frame["view_vector"][0] = [*p.view_vector, 1.0 if p.orthographic else 0.0]
+        frame["ambient"][0, :3] = p.ambient
+        frame["background"][0, :3] = p.background
+        frame["size"][0] = [p.width, p.height, nf, nv]
+        frame["lights"][0] = [len(p.dir_to_light), len(p.point_position), first, int(background)]
+
+        ch = _Chunk(first, nf, nv)
+        b = ch.buffers
+        # only the buffers the plan names are made (plan.py decides, for
+        # `polyshade plan` to report exactly what a render uploads)
+        b["frame"] = self._upload(frame, ch.name("frame"), (UNIFORM,))
+        b["faces"] = self._upload(faces, ch.name("faces"))
+        b["positions"] = self._upload(pos, ch.name("positions"))
+        b["clip"] = self._buffer(max(nv, 1) * 32, name=ch.name("clip"))
+        if "shade_positions" in need:
+            b["shade_positions"] = self._upload(pos.astype(real), ch.name("shade_positions"))
+        elif self.plan.defines["LIT"]:
+            b["shade_positions"] = b["positions"]  # fp64: the float64 positions serve shading as they are
+        if "normals" in need:
+            nrm = np.zeros((max(nv, 1), 4), real)
+            nrm[:nv, :3] = sub.normals
+            b["normals"] = self._upload(nrm, ch.name("normals"))
+        for name in ("colors", "tri_shade", "tri_flags", "facet_colors"):
+            if name in need:
+                b[name] = self._buffer(need[name], name=ch.name(name))
+        b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name=ch.name("counters"))
+        ch.overflow = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["overflow"][1])
+        ch.piece_capacity = piece_capacity(nf)
+        ch.fan_capacity = FAN_CAPACITY if self.screen else 0
+        ch.clip_capacity = need["clip_list"] // 4
+        b["clip_list"] = self._buffer(need["clip_list"], name=ch.name("clip_list"))
+        self._sized_lists(ch)
+        return ch
+
+    def _replace(self, ch, key, size):
+        old = ch.buffers.pop(key, None)
+        if old is not None:
+            self._owned.remove(old)
+            old.destroy()
+        ch.buffers[key] = self._buffer(size, name=ch.name(key))
+
+    def _sized_lists(self, ch):
+        """(Re)allocate a chunk's piece list and fan table at their current capacities."""
+        self._replace(ch, "pieces", ch.piece_capacity * L.PIECE.itemsize)
+        if self.screen:
+            real4 = 4 * (8 if self.prep.precision == "fp64" else 4)
+            self._replace(ch, "fan_shade", max(ch.fan_capacity, 1) * 3 * real4)
+
+    def _bind_all(self):
+        B = L.BINDINGS
+        for i, ch in enumerate(self.chunk_list):
+            res = dict(self.shared, **ch.buffers, color_out=self.image if self.color_image else self.readback)
+            for name, cp in self.passes.items():
+                cp.bind({B[k]: res[k] for k in self._pass_binds[name]}, i)
+        self.buffers = dict(self.shared, **self.chunk_list[0].buffers)
+
+    def _push(self, ch, y0, rows) -> bytes:
+        return np.array([(y0, rows, ch.piece_capacity, ch.fan_capacity, ch.clip_capacity)], L.PUSH).tobytes()
+
+    def _record(self):
+        for rec in getattr(self, "recordings", []):
+            self._owned.remove(rec)
+            rec.destroy()
+        self.recordings = []
+        P = self.passes
+        chunks = list(enumerate(self.chunk_list))
+        for band, (y0, rows) in enumerate(self.bands):
+            rec = Recording(self.ctx, self.pool)
+            self._owned.append(rec)
+            push = [self._push(ch, y0, rows) for ch in self.chunk_list]
+            rec.begin()
+            if self.color_image:
+                rec.image_for_shaders(self.image)
+            rec.mark("start")
+            rec.fill(self.shared["visibility"], 0xFFFFFFFF)
+            for _, ch in chunks:
+                rec.fill(ch.buffers["counters"], 0)
+            rec.barrier()
+            rec.mark("clear")
+            # stage by stage over the chunks: one barrier per stage, and each
+            # stage's timestamp covers every chunk
+            if band == 0:
+                for i, ch in chunks:
+                    rec.dispatch(P["vertex"], groups_1d(ch.n_vertices), set_index=i)
+                rec.barrier()
+                rec.mark("vertex")
+            for i, ch in chunks:
+                rec.dispatch(P["facet"], groups_1d(ch.n_faces), push[i], set_index=i)
+            rec.barrier()
+            rec.mark("facet")
+            for i, ch in chunks:
+                rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
+            rec.barrier()
+            for i, ch in chunks:
+                rec.dispatch_indirect(P["clip"], ch.buffers["counters"], L.COUNTERS_CLIP_DISPATCH_OFFSET, push[i],
+                                      set_index=i)
+            rec.barrier()
+            for i, ch in chunks:
+                rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
+            rec.barrier()
+            for i, ch in chunks:
+                rec.dispatch_indirect(P["raster_large"], ch.buffers["counters"], L.COUNTERS_DISPATCH_OFFSET, push[i],
+                                      set_index=i)
+            rec.barrier()
+            rec.mark("raster")
+            W = self.prep.width
+            if self.prep.raster == "scanline":
+                self.scanline.record(rec, push[0], rows)
+            else:
+                # every chunk's shade pass colours its own pixels (the first, the background too)
+                run = self.plan.shade_run  # pixels a lane (glsl/shade/run.glsl)
+                groups = (-(-W // (SHADE_GROUP[0] * run)), -(-rows // SHADE_GROUP[1]), 1)
+                for i, ch in chunks:
+                    rec.dispatch(P["shade"], groups, push[i], set_index=i)
+            if self.color_image:
+                rec.image_for_copy(self.image)
+                rec.mark("shade")
+                rec.copy_image_to_buffer(self.image, self.readback, rows)
+                rec.barrier()
+                rec.mark("copy")
+            else:
+                rec.barrier()
+                rec.mark("shade")
+            rec.end()
+            self.recordings.append(rec)
+
+    # -- running -------------------------------------------------------------
+
+    def _grow_lists(self) -> bool:
+        """After a submit: grow every list that overflowed; True if any did (then render again)."""
+        grown = False
+        for ch in self.chunk_list:
+            if not ch.overflow[0]:  # a view of the counters' overflow word, made once
+                continue
+            counters = ch.buffers["counters"].array(L.COUNTERS, 1)[0]
+            overflow = int(counters["overflow"])
+            grown = True
+            pieces = int(counters["pieces_pairs"]) >> L.PAIR_BITS
+            ch.piece_capacity = max(ch.piece_capacity, int(pieces * 1.25) + 16)
+            ch.fan_capacity = max(ch.fan_capacity, int(counters["fan_count"] * 1.25) + 16)
+            if overflow & 4:
+                ch.clip_capacity = max(ch.clip_capacity, int(counters["clip_count"] * 1.25) + 16)
+                self._replace(ch, "clip_list", 4 * ch.clip_capacity)
+            self._sized_lists(ch)
+        if grown:
+            self._bind_all()
+            self._record()
+        return grown
+
+    def run_band(self, band: int, rgba_out=None, keys_out=None):
+        """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms).
+
+        With ``rgba_out`` (rows, W, 4) float32 and ``keys_out`` (rows, W) uint64
+        the mapped buffers are copied straight into them (one copy, no
+        intermediate array) and views of them are returned.
+        """
+        y0, rows = self.bands[band]
+        W = self.prep.width
+        self.submit_ms = 0.0
+        for _attempt in range(8):
+            rec = self.recordings[band]
+            rec.submit()
+            self.submit_ms += rec.submit_ms
+            if not self._grow_lists():
+                break
+            if band > 0:
+                self.recordings[0].submit()  # the vertex pass (band 0 only) runs again for the new buffers
+        else:
+            raise DeviceError("piece list kept overflowing")
+        ms = rec.timings()
+        t0 = time.perf_counter()
+        if self.rgba8:
+            # the packed 8-bit image alone: one copy of 4 bytes a pixel
+            rgba8 = self.readback.array(np.uint8, rows * W * 4).reshape(rows, W, 4)
+            if rgba_out is None:
+                rgba_out = rgba8.copy()
+            else:
+                np.copyto(rgba_out, rgba8)
+            self.copy_ms = 1e3 * (time.perf_counter() - t0)
+            return y0, rgba_out[:, :, :3], None, ms
+        # one copy of the mapped buffer; the (rows, W, 3) colours are a view of it
+        rgba = self.readback.array(np.float32, rows * W * 4).reshape(rows, W, 4)
+        vis = self.shared["visibility"].array(np.uint64, rows * W).reshape(rows, W)
+        if rgba_out is None:
+            rgba_out, keys_out = rgba.copy(), vis.copy()
+        else:
+            np.copyto(rgba_out, rgba)
+            np.copyto(keys_out, vis)
+        self.copy_ms = 1e3 * (time.perf_counter() - t0)
+        return y0, rgba_out[:, :, :3], keys_out, ms
+
+    def triangle_ids(self, keys: np.ndarray) -> np.ndarray:
+        """Global face id per pixel from visibility keys; -1 for background."""
+        # the empty key's triangle field (0x3FFFFFFF) is past every real
+        # triangle: clipped to one past the last, it finds the -1 appended there
+        table = np.append(self.face_ids, -1)
+        local = ((keys & np.uint64(0xFFFFFFFF)) >> np.uint64(2)).astype(np.int64)
+        np.minimum(local, len(self.face_ids), out=local)
+        return table[local]
+
+    # -- what the scene holds (the Backend protocol) ---------------------------
+
+    @property
+    def chunks(self) -> int:
+        return len(self.chunk_list)
+
+    def _tables(self) -> list:
+        return [dict(self.shared, **ch.buffers) for ch in self.chunk_list]
+
+    @property
+    def buffer_sizes(self) -> dict:
+        sizes, seen = {}, set()
+        for table in self._tables() + [{"readback": self.readback}]:
+            for name, b in table.items():
+                if id(b) not in seen:
+                    seen.add(id(b))
+                    sizes[name] = sizes.get(name, 0) + int(b.size)
+        return sizes
+
+    @property
+    def uploaded_bytes(self) -> int:
+        seen, up = set(), 0
+        for table in self._tables():
+            for name in UPLOADED:
+                b = table.get(name)
+                if b is not None and id(b) not in seen:
+                    seen.add(id(b))
+                    up += int(b.size)
+        return up
+
+    @property
+    def allocated_bytes(self) -> int:
+        return sum(int(o.size) for o in self._owned if isinstance(o, Buffer))
+
+    def destroy(self):
+        for obj in reversed(self._owned):
+            obj.destroy()
+        self._owned = []

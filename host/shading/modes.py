@@ -1,0 +1,75 @@
+"""The shading modes as one table, and the other render-setting vocabularies.
+
+A mode says where the lighting model runs and what the shade pass
+interpolates; the passes, the plan, both backends, the scanline path and the
+float64 reference read it from here. Each pass's shader branches on the
+``LIGHT_AT_*`` defines a mode sets, never on its name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# Where a lighting model can run; each mode picks one.
+STAGES = ("facet", "vertex", "pixel")
+
+
+@dataclass(frozen=True)
+class ShadingMode:
+    name: str
+    label: str  # for people: tables, plot legends
+    light_at: str  # "facet": once per triangle, at its centroid with the face normal;
+    #                "vertex": once per vertex, clamped, colours interpolated;
+    #                "pixel": normals and positions interpolated, lit per pixel
+    shader: str  # the shade pass (relative to glsl/)
+    interpolates: str  # what the shade pass interpolates across a triangle, in words
+    binds: dict  # pass -> buffers it binds for this mode, beyond what it binds in every mode
+    #             (the vertex, facet and shade passes; the scanline path's spans take the shade pass's)
+    cost: int  # rank in the order of cost: the cheapest of the modes a plan proves equal wins
+
+    @property
+    def weights(self) -> bool:
+        """Whether the shade pass needs interpolation weights (only a per-facet colour needs none)."""
+        return self.light_at != "facet"
+
+    @property
+    def defines(self) -> dict:
+        """``LIGHT_AT_FACET``, ``LIGHT_AT_VERTEX``, ``LIGHT_AT_PIXEL``: where the passes light."""
+        return {f"LIGHT_AT_{s.upper()}": int(self.light_at == s) for s in STAGES}
+
+
+MODES = {
+    m.name: m
+    for m in (
+        ShadingMode("flat", "flat", "facet", "shade/flat.comp", "nothing (the facet's colour)", {
+            "facet": ("shade_positions", "materials", "lights", "facet_colors"),
+            "shade": ("facet_colors",),
+        }, 0),
+        ShadingMode("gouraud", "Gouraud", "vertex", "shade/gouraud.comp", "the clamped vertex colours", {
+            "vertex": ("shade_positions", "normals", "colors", "materials", "lights"),
+            "facet": ("tri_shade",),
+            "shade": ("tri_shade", "faces", "colors"),
+        }, 1),
+        ShadingMode("phong", "Phong", "pixel", "shade/phong.comp", "normal and position, renormalize the normal", {
+            "facet": ("tri_shade",),
+            "shade": ("tri_shade", "faces", "shade_positions", "normals", "materials", "lights"),
+        }, 2),
+    )
+}
+MODE_NAMES = tuple(sorted(MODES, key=lambda m: MODES[m].cost))  # cheapest first
+LABELS = {m: MODES[m].label for m in MODE_NAMES}
+AUTO = "auto"  # render.mode = "auto": the cheapest mode, precision and tessellation within a tolerance
+
+PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
+PRECISIONS = tuple(PRECISION_BITS)
+INTERPOLATIONS = ("perspective", "screen")
+RASTERS = ("barycentric", "scanline")
+BACKENDS = ("compute", "graphics")
+
+
+def mode(name: str) -> ShadingMode:
+    """The mode called ``name``; a KeyError names the ones there are."""
+    try:
+        return MODES[name]
+    except KeyError:
+        raise KeyError(f"unknown shading mode {name!r} (one of {', '.join(MODES)})") from None
