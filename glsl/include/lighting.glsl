@@ -12,6 +12,7 @@
 #define LIGHTING_GLSL
 
 #include "guards.glsl"
+#include "vectors.glsl"  // for the models: safe_normalize, safe_length
 
 #if PRECISION == 64
 // GLSL has no double pow/exp/log: x^n = 2^(n log2 x) with both halves
