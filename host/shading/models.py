@@ -212,3 +212,4 @@ def _builtin(name: str, module: str, description: str) -> LightingModel:
 
 
 PHONG = _builtin("phong", "phong", "ka Ia Cd + sum I (kd max(0, N.L) Cd + ks max(0, R.V)^n Cs [N.L > 0])")
+BLINN_PHONG = _builtin("blinn-phong", "blinn_phong", "as phong, with the specular base max(0, N.H), H = normalize(L + V)")
