@@ -65,7 +65,7 @@ def test_chunks_and_bands_together(renderer, tmp_path, mode):
 
 def test_coincident_faces_in_different_chunks_show_the_lower_face(renderer):
     """Two copies of one square at the same place, the copy in the next chunk:
-    every depth ties, and SCENE.md gives the pixel to the lower global index,
+    every depth ties, and docs/scene-format.md gives the pixel to the lower global index,
     so the first object's two faces (global 0 and 1) cover the whole square."""
     square = Object(primitive="plane", params={"size": 1.6}, material=RED)
     scene = Scene(image=Image(width=40, height=40), camera=Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0)),

@@ -1,4 +1,4 @@
-"""Vertex normals against hand-computed values (SCENE.md, "Vertex normals")."""
+"""Vertex normals against hand-computed values (docs/scene-format.md, "Vertex normals")."""
 
 import numpy as np
 import pytest

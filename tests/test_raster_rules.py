@@ -1,4 +1,4 @@
-"""The rasterization rules of SCENE.md / docs/rasterization.md on the GPU.
+"""The rasterization rules of docs/scene-format.md / docs/rasterization.md on the GPU.
 
 Most scenes here use a "pixel camera": an orthographic camera over a W x H
 image with vertical extent H, centred on (W/2, H/2), so that world x is the

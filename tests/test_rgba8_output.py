@@ -5,7 +5,7 @@ below each float32 colour; the thresholds are found from
 ``polyshade.render.frame.quantize`` itself, so the codes must equal, bit for bit,
 those the host makes from the float output of the same scene. The float
 output is checked against the float64 reference elsewhere; here the
-thresholds are checked against SCENE.md's formula, floor(255 c + 0.5) after
+thresholds are checked against docs/scene-format.md's formula, floor(255 c + 0.5) after
 the IEC 61966-2-1 encoding, written out below without polyshade's code.
 """
 

@@ -1,4 +1,4 @@
-"""The TOML scene format: defaults, overrides and every bad-input rule of SCENE.md."""
+"""The TOML scene format: defaults, overrides and every bad-input rule of docs/scene-format.md."""
 
 import math
 

@@ -31,7 +31,7 @@ layout(location = LOC_B) VARYING in vec3 v_normal;
 layout(location = 0) out vec4 out_color;
 layout(location = 1) out uvec2 out_key;
 
-// SCENE.md: an interpolated normal shorter than this falls back to the face normal.
+// docs/scene-format.md: an interpolated normal shorter than this falls back to the face normal.
 #ifndef SHORT_NORMAL
 #define SHORT_NORMAL R(1e-6)
 #endif

@@ -60,7 +60,7 @@
 #define GUARD_FACE_EDGE_SCALE 1
 #endif
 
-// SCENE.md: an interpolated normal shorter than this falls back to the face normal.
+// docs/scene-format.md: an interpolated normal shorter than this falls back to the face normal.
 #define SHORT_NORMAL R(1e-6)
 #ifdef POLYSHADE_DISABLE_GUARD_SHORT_NORMAL
 #define GUARD_SHORT_NORMAL 0

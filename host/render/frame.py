@@ -81,7 +81,7 @@ class Frame:
 
     @property
     def image(self) -> np.ndarray:
-        """(H, W, 3) uint8, quantized as SCENE.md says."""
+        """(H, W, 3) uint8, quantized as docs/scene-format.md says."""
         if self._image is None:
             self._image = quantize(self.color, self.srgb)
         return self._image

@@ -1,4 +1,4 @@
-"""The TOML scene format (see shared/SCENE.md): dataclasses, loading, validation.
+"""The TOML scene format (docs/scene-format.md): dataclasses, loading, validation.
 
 A scene is read with ``Scene.load(path)`` or built in code from the
 dataclasses below, whose defaults are the contract's. Every value is checked

@@ -1,4 +1,4 @@
-"""Vertex normals in object space (shared/SCENE.md, "Vertex normals").
+"""Vertex normals in object space (docs/scene-format.md, "Vertex normals").
 
 Vertices at exactly the same position are one vertex here, so a mesh whose
 file splits vertices along seams (as OBJ files with texture coordinates do)

@@ -89,7 +89,7 @@ def build(vertices, faces, *, size=(32, 32), eye=(0.0, 0.0, 3.0), target=(0.0, 0
     """A Prepared scene straight from world-space arrays (no file, no transform).
 
     vertices (V, 3) world; faces (F, 3) int; normals (V, 3) unit or zero rows
-    (default: SCENE.md "average" normals); face_object (F,) object of each
+    (default: docs/scene-format.md "average" normals); face_object (F,) object of each
     face (default all 0; vertices take the object of a face using them);
     materials: list of dicts with color, specular_color, ka, kd, ks,
     shininess; directional: ((direction the light travels, intensity), ...);

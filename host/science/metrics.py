@@ -180,7 +180,7 @@ def mach_banding(intensity: np.ndarray, visibility: np.ndarray, truth_intensity:
 # ---------------------------------------------------------------------------
 
 def work(mode: str, n_vertices: int, n_faces: int, pixels_covered: int) -> dict:
-    """Lighting-model evaluations by where they happen (SCENE.md's shading modes).
+    """Lighting-model evaluations by where they happen (docs/scene-format.md's shading modes).
 
     flat lights every facet once (facet pass), Gouraud every vertex once
     (vertex pass), Phong every covered pixel (shade pass); the others only

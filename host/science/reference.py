@@ -1,6 +1,6 @@
 """A float64 numpy renderer: the second, independent implementation of the contract.
 
-``render(prep)`` follows ``shared/SCENE.md`` and ``docs/rasterization.md``
+``render(prep)`` follows docs/scene-format.md and ``docs/rasterization.md``
 rule by rule (clip -> facing -> near/far clipping -> screen space -> guard
 band -> snapping and coverage -> depth and visibility -> interpolation
 weights -> shading), with no code shared with the GPU path, so that the
@@ -97,7 +97,7 @@ def lighting(
     point_attenuation: np.ndarray,
     model: LightingModel = PHONG,
 ) -> np.ndarray:
-    """A lighting model (default Phong, SCENE.md's) at K surface points, clamped to [0, 1].
+    """A lighting model (default Phong, docs/scene-format.md's) at K surface points, clamped to [0, 1].
 
     P (K, 3) world position; N (K, 3) unit world normal, or a zero row for
     "no normal" (then N.L = 0 and only the ambient term remains); V (K, 3)
