@@ -102,3 +102,16 @@ def test_modes_are_listed_once():
         if module == "polyshade.shading.modes":
             continue
         assert '("flat", "gouraud", "phong")' not in path.read_text(), module
+
+
+def test_both_backends_are_backends(renderer):
+    from polyshade.render.backend import Backend
+    from polyshade.scene.format import Image, Light, Object, Scene
+
+    scene = Scene(image=Image(width=8, height=8), lights=[Light(type="directional")],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 0})])
+    for backend in ("compute", "graphics"):
+        gs = renderer.upload(scene, backend=backend)
+        assert isinstance(gs, Backend), backend
+        # what measurement reads, through the protocol: 20 faces of 16 bytes among the buffers
+        assert gs.buffer_sizes["faces"] >= 16 * 20 and gs.allocated_bytes >= gs.uploaded_bytes > 0

@@ -194,3 +194,34 @@ def test_bands(r):
     # a band restarts the row walk by direct evaluation at its first row, so
     # the drift differs a little; within the fp32 Phong bound
     np.testing.assert_allclose(stacked, whole.color, rtol=0, atol=BOUND["fp32", "phong"])
+
+
+def test_ambient_only_phong(r):
+    """No light reaches the sphere (no lights at all): every covered pixel is ka I_ambient Cd, here
+    0.25 x (0.5, 0.4, 0.2) x (0.8, 0.6, 1.0) = (0.1, 0.06, 0.05); the background elsewhere."""
+    scene = Scene(image=Image(width=48, height=48, background=(0.0, 0.0, 0.5)), ambient=(0.8, 0.6, 1.0),
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 1},
+                                  material=Material(color=(0.5, 0.4, 0.2), ka=0.25))])
+    for precision, tol in (("fp32", 1e-7), ("fp64", 1e-8), ("fp16", 1e-4)):
+        scan, bary, covered = both(r, scene, mode="phong", precision=precision)
+        assert covered.sum() > 500
+        assert np.abs(scan.color[covered] - (0.1, 0.06, 0.05)).max() <= tol
+        assert (scan.color[~covered] == (0.0, 0.0, 0.5)).all()
+
+
+@pytest.mark.parametrize("lighting", ["blinn-phong", "examples/cel/cel.glsl"])
+@pytest.mark.parametrize("mode", ["gouraud", "phong"])
+def test_other_lighting_models(r, lighting, mode):
+    """The spans light with the scene's model: within the fp32 bounds of the barycentric path's
+    image with the same model, and far from Phong's where the highlight is."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    model = str(root / lighting) if lighting.endswith(".glsl") else lighting
+    scene = sphere().replace(lighting=model)
+    scan, bary, covered = both(r, scene, mode=mode, precision="fp32", interpolation="screen")
+    # the cel model's band edges are 30 times steeper than Phong's terms (tests/test_lighting_models.py)
+    bound = BOUND[("fp32", mode)] * (30 if lighting.endswith(".glsl") else 1)
+    assert drift(scan, bary, covered) <= bound
+    phong = r.render(sphere(), raster="scanline", mode=mode, precision="fp32", interpolation="screen")
+    assert np.abs(phong.color - scan.color)[covered].max() > 0.02

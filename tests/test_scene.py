@@ -264,3 +264,15 @@ def test_nan_check_covers_every_vector():
     s = Scene(lights=[Light(type="point", intensity=(1.0, math.nan, 1.0))])
     with pytest.raises(InputError, match=r"light\[0\]\.intensity\[1\]"):
         s.validate()
+
+
+def test_a_loaded_scene_is_validated_once(tmp_path):
+    """Scene.load checks the file; prepare checks it again only if it was changed since."""
+    path = tmp_path / "s.toml"
+    path.write_text('[[object]]\nprimitive = "icosphere"\n')
+    scene = Scene.load(path)
+    assert scene.validate() is scene  # nothing to check again
+    assert scene.replace(width=20).validate().image.width == 20  # a checked override keeps it checked
+    scene.objects[0].material.ks = -1.0  # changed in code: checked again, and refused
+    with pytest.raises(InputError, match=r"object\[0\]\.material\.ks"):
+        scene.validate()

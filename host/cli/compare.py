@@ -34,6 +34,7 @@ def add_parser(subparsers):
     p.add_argument("--height", type=int)
     p.add_argument("--precision", help="fp16 | fp32 | fp64")
     p.add_argument("--interpolation", help="perspective | screen")
+    p.add_argument("--lighting", help="lighting model: phong, blinn-phong, a .glsl file (twin beside it) or module:name")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output file")
     return p
@@ -47,7 +48,7 @@ def run(args) -> int:
     inputs = [Path(args.scene)] + [Path(o.mesh) for o in scene.objects if o.mesh]
     out = check_output(args.output or Path(args.scene).with_suffix("").name + "_compare.png", "-o", args.force, inputs)
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
-                          interpolation=args.interpolation)
+                          interpolation=args.interpolation, lighting=args.lighting)
     with Renderer(device=args.device) as r:
         numbers = compare_figure(r, scene, out)
     for name, n in numbers.items():

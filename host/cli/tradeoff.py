@@ -51,6 +51,7 @@ from polyshade.science import metrics
 from polyshade.science import truth
 from polyshade.errors import DeviceError, InputError, PolyshadeError
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from polyshade.shading import models
 from polyshade.shading.modes import LABELS, MODE_NAMES
 
 MODES = MODE_NAMES
@@ -119,13 +120,15 @@ def lights(setup: str) -> list[Light]:
     raise InputError(f"unknown lighting set-up {setup!r}")
 
 
-def build_scene(surface: str, level: int, setup: str, size: int = 256, surfaces=SURFACES, ks: float | None = None) -> Scene:
-    """The scene of one sweep point (mode and precision are render overrides)."""
+def build_scene(surface: str, level: int, setup: str, size: int = 256, surfaces=SURFACES, ks: float | None = None,
+                lighting: str = "phong") -> Scene:
+    """The scene of one sweep point (mode and precision are render overrides), lit by ``lighting``."""
     primitive, transform, levels = surfaces[surface]
     mat = MATERIAL if ks is None else dataclasses.replace(MATERIAL, ks=ks)
     obj = Object(primitive=primitive, params=dict(levels[level]), material=mat, **transform)
     cam = Camera(eye=tuple(EYE), fov_y=45.0)
-    return Scene(image=Image(width=size, height=size), camera=cam, lights=lights(setup), objects=[obj])
+    return Scene(image=Image(width=size, height=size), camera=cam, lights=lights(setup), objects=[obj]).replace(
+        lighting=lighting)
 
 
 # ---------------------------------------------------------------------------
@@ -162,8 +165,9 @@ def scanline_status(renderer) -> str | None:
 
 
 class Sweep:
-    def __init__(self, renderer, frames: int, surfaces=SURFACES, log=print):
+    def __init__(self, renderer, frames: int, surfaces=SURFACES, log=print, lighting: str = "phong"):
         self.r, self.frames, self.surfaces, self.log = renderer, frames, surfaces, log
+        self.lighting = lighting
         self._truth: dict = {}
         self.results: list[dict] = []
         self.failed: list[dict] = []
@@ -171,7 +175,8 @@ class Sweep:
     def truth_of(self, surface, setup, size, samples):
         key = (surface, setup, size, samples)
         if key not in self._truth:
-            self._truth[key] = truth.render(build_scene(surface, 0, setup, size, self.surfaces), samples=samples)
+            self._truth[key] = truth.render(build_scene(surface, 0, setup, size, self.surfaces, lighting=self.lighting),
+                                            samples=samples)
         return self._truth[key]
 
     @staticmethod
@@ -187,13 +192,14 @@ class Sweep:
     def measure(self, block: str, **cfg) -> dict:
         cfg = {**CENTRAL, **cfg}
         k, size = cfg["samples"], cfg["size"]
-        scene = build_scene(cfg["surface"], cfg["level"], cfg["setup"], size * k, self.surfaces)
+        scene = build_scene(cfg["surface"], cfg["level"], cfg["setup"], size * k, self.surfaces, lighting=self.lighting)
         self._render(scene, cfg)  # warm-up: builds the buffers and pipelines
         gs = self.r.upload(scene, **self._settings(cfg))  # the scene just made ready (kept, read only)
         runs = [self._render(scene, cfg) for _ in range(self.frames)]
         f = runs[-1]
         passes = {p: float(np.median([r.timings.get(p, 0.0) for r in runs])) for p in f.timings}
-        nospec = self._render(build_scene(cfg["surface"], cfg["level"], cfg["setup"], size * k, self.surfaces, ks=0.0), cfg)
+        nospec = self._render(build_scene(cfg["surface"], cfg["level"], cfg["setup"], size * k, self.surfaces, ks=0.0,
+                                          lighting=self.lighting), cfg)
 
         if not (np.isfinite(f.color).all() and np.isfinite(nospec.color).all()):
             raise DeviceError(f"the renderer returned non-finite colours for {cfg}")
@@ -291,6 +297,8 @@ def add_parser(subparsers):
     p.add_argument("--quick", action="store_true", help="a tiny sweep (seconds), for CI")
     p.add_argument("-o", "--output", default="docs", help="directory for tradeoff.json, .md and the pictures (default: docs)")
     p.add_argument("--frames", type=int, help="timed frames per configuration (default 9, --quick 2)")
+    p.add_argument("--lighting", default="phong",
+                   help="lighting model: phong (default), blinn-phong, a .glsl file (twin beside it) or module:name")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
     return p
@@ -318,12 +326,15 @@ def run(args) -> int:
     frames = args.frames or (2 if args.quick else 9)
     if frames < 1:
         raise InputError(f"--frames: must be >= 1, got {frames}")
+    # a model file is named as the user gave it, relative to here; a bad one is refused before any render
+    lighting = str(Path(args.lighting).resolve()) if args.lighting.endswith(".glsl") else args.lighting
+    models.resolve(lighting)
     t0 = time.perf_counter()
     with Renderer(device=args.device) as r:
         scan = scanline_status(r)
         print("raster scanline:", scan or "available")
         surfaces, runs = plan(args.quick, scan is None)
-        sweep = Sweep(r, frames, surfaces)
+        sweep = Sweep(r, frames, surfaces, lighting=lighting)
         for block, cfg in runs:
             try:
                 sweep.measure(block, **cfg)
@@ -337,10 +348,11 @@ def run(args) -> int:
         size = 48 if args.quick else 192
         for name in pictures:
             surface, level, setup = shots[name]
-            compare_figure(r, build_scene(surface, level, setup, size, surfaces if surface in surfaces else SURFACES),
+            compare_figure(r, build_scene(surface, level, setup, size, surfaces if surface in surfaces else SURFACES,
+                                          lighting=lighting),
                            paths[name], title=f"{surface}, level {level}, light {setup}")
         info = r.ctx.info
-        meta = {"machine": _machine(info), "device": info.name, "driver": info.driver, "quick": bool(args.quick),
+        meta = {"machine": _machine(info), "lighting": lighting, "device": info.name, "driver": info.driver, "quick": bool(args.quick),
                 "frames": frames, "raster_scanline": scan or "available", "target_rmse": TARGET,
                 "sweep_seconds": time.perf_counter() - t0, "central": CENTRAL,
                 "surfaces": {k: {"primitive": v[0], "transform": v[1], "levels": v[2]} for k, v in surfaces.items()},

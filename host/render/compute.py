@@ -48,6 +48,8 @@ class _Chunk:
 class ComputeScene:
     """Buffers, passes and recordings for one prepared scene (one mode, one size): a Backend."""
 
+    submit_ms = copy_ms = 0.0  # of the last band run
+
     def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, specialize: bool = True,
                  color_target: str = "buffer", max_chunk_faces: int | None = None, output: str = "float",
                  shade_run: int | None = None, shader_defines: dict | None = None):

@@ -106,6 +106,7 @@ class GraphicsScene:
 
     output = "float"
     chunks = 1
+    submit_ms = copy_ms = 0.0  # of the last band run
 
     def __init__(self, ctx, pool, prep: Prepared, max_band_rows: int | None = None, *, output: str = "float",
                  shader_defines: dict | None = None, specialize: bool = True, max_chunk_faces: int | None = None,

@@ -78,6 +78,8 @@ class ScanlinePath:
             **MODES[p.mode].defines,
             "TWO_SIDED": d["TWO_SIDED"],
             "LIT": d.get("LIT", 1),
+            # the model's terms as the plan has them (every one a define: none may default to 0)
+            **{t.define: d.get(t.define, 1) for t in p.lighting.light_terms},
             "PERSPECTIVE": int(p.interpolation == "perspective" and MODES[p.mode].weights),
             "SPAN_GROUP": SPAN_GROUP,
             "POISON": 0,  # 1: covered pixels start at -1, so a pixel no span wrote shows (shader_defines)
