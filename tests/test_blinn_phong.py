@@ -14,22 +14,18 @@ the light directional and the camera orthographic, so every mode gives it.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from palette import LAMP, SUN
-from polyshade.gpu.commands import Recording
-from polyshade.gpu.memory import Buffer
-from polyshade.gpu.pipeline import ComputePass
+from probe import run_probe as probe_shader
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import reference
 from polyshade.shading import models
 from polyshade.shading.modes import MODE_NAMES
 
-PROBE = Path(__file__).resolve().parent / "shaders" / "model_probe.comp"
 C45, C225 = math.cos(math.pi / 4), math.cos(math.pi / 8)
 BLINN = 0.4 * C45 * 0.5 + 0.5 * C225**10
 PHONG = 0.4 * C45 * 0.5 + 0.5 * C45**10
@@ -63,29 +59,10 @@ def test_plane_by_hand(renderer, mode, precision, backend):
 
 
 def run_probe(renderer, points, precision=32):
-    ctx = renderer.ctx
-    data = np.ascontiguousarray(points, np.float32).reshape(-1, 4)
-    cp = ComputePass(ctx, str(PROBE), bindings={0: "storage", 1: "storage"}, defines={"PRECISION": precision},
-                     name="model_probe", model=models.BLINN_PHONG.glsl)
-    n = len(data) // 3
-    src, dst = Buffer(ctx, data.nbytes), Buffer(ctx, 16 * n)
-    rec = Recording(ctx, renderer.pool)
-    try:
-        src.write(data)
-        cp.bind({0: src, 1: dst})
-        rec.begin()
-        rec.dispatch(cp, (n, 1, 1))
-        rec.barrier()
-        rec.end()
-        rec.submit()
-        out = dst.array(np.float32, 4 * n).reshape(n, 4)[:, :3].copy()
-    finally:
-        rec.destroy()
-        src.destroy()
-        dst.destroy()
-        cp.destroy()
-    ctx.check_validation()
-    return out
+    n = len(np.asarray(points, np.float32).reshape(-1, 4)) // 3
+    out = probe_shader(renderer, "model_probe.comp", points, n, {"PRECISION": precision},
+                       model=models.BLINN_PHONG.glsl)
+    return out[:, :3]
 
 
 # (N, L, V, shininess) -> specular term alone (kd = 0, ks = 1), by hand

@@ -10,43 +10,18 @@ its raw result is read back: wrong without the guard, right with it.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from polyshade.gpu.commands import Recording
-from polyshade.gpu.memory import Buffer
-from polyshade.gpu.pipeline import ComputePass
-
-PROBE = Path(__file__).resolve().parent / "shaders" / "guard_probe.comp"
+from probe import run_probe as probe_shader
 
 
 def run_probe(renderer, probe, inputs, disable=None, precision=32):
-    ctx = renderer.ctx
-    inputs = np.ascontiguousarray(inputs, dtype=np.float32).reshape(-1, 4)
+    n = np.asarray(inputs, np.float32).reshape(-1, 4).shape[0]
     defines = {"PROBE": probe, "PRECISION": precision}
     if disable:
         defines[f"POLYSHADE_DISABLE_GUARD_{disable}"] = 1
-    cp = ComputePass(ctx, str(PROBE), bindings={0: "storage", 1: "storage"}, defines=defines, name="probe")
-    src, dst = Buffer(ctx, inputs.nbytes), Buffer(ctx, inputs.nbytes)
-    rec = Recording(ctx, renderer.pool)
-    try:
-        src.write(inputs)
-        cp.bind({0: src, 1: dst})
-        rec.begin()
-        rec.dispatch(cp, (len(inputs), 1, 1))
-        rec.barrier()
-        rec.end()
-        rec.submit()
-        out = dst.array(np.float32, inputs.size).reshape(-1, 4).copy()
-    finally:
-        rec.destroy()
-        src.destroy()
-        dst.destroy()
-        cp.destroy()
-    ctx.check_validation()
-    return out
+    return probe_shader(renderer, "guard_probe.comp", inputs, n, defines)
 
 
 def test_intensity_saturate(renderer):
