@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from polyshade.cli.output import add_define_option, check_output, number_or_text, shader_defines
@@ -28,6 +29,9 @@ def add_parser(sub):
     r.add_argument("--lighting-twin", help="the numpy twin of a --lighting .glsl file, where it is not beside it")
     r.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     add_define_option(r)
+    r.add_argument("--fit", action="store_true", help="frame the scene's bounding sphere even where the camera names "
+                                                    "an eye (keeping its direction)")
+    r.add_argument("--strict", action="store_true", help="exit 2 where nothing, or not every object, reaches the image")
     r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
 
 
@@ -49,18 +53,26 @@ def run(args) -> int:
         scene = demo_scene()
         default_out = "demo.png"
     out = check_output(args.output or default_out, "-o", args.force, inputs)
+    if out.suffix.lower() != ".png":
+        raise InputError(f"-o {out}: polyshade writes PNG; name the file .png")
     raw = check_output(args.raw, "--raw", args.force, inputs) if args.raw else None
+    if raw is not None and raw.suffix.lower() != ".npy":
+        raise InputError(f"--raw {raw}: the raw colours are a numpy array; name the file .npy")
     if raw is not None and raw.resolve() == out.resolve():
         raise InputError(f"--raw {args.raw}: same file as -o")
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
                           interpolation=args.interpolation, mode=args.mode, raster=args.raster,
                           tolerance=number_or_text(args.tolerance),
-                          backend=args.backend, lighting=args.lighting, lighting_twin=args.lighting_twin)
+                          backend=args.backend, lighting=args.lighting, lighting_twin=args.lighting_twin,
+                          fit=True if args.fit else None)
     modes = [scene.render.mode] if (args.scene or args.mode) else list(DEMO_MODES)
 
     with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r:
         frames = [auto.render(r, scene) if m == AUTO else r.render(scene, mode=m) for m in modes]
         device = r.device_name
+    problems = _report(frames[0], scene)
+    if problems and args.strict:
+        raise InputError(f"--strict: {problems[0]}; nothing written")
     color = np.concatenate([f.color for f in frames], axis=1)
     from PIL import Image
 
@@ -75,3 +87,22 @@ def run(args) -> int:
         print(f"{m}: {f.width}x{f.height}, {f.gpu_ms:.2f} ms GPU ({passes}), {f.wall_ms:.1f} ms wall")
     print(f"wrote {out}" + (f" and {raw}" if raw else "") + f" on {device}")
     return 0
+
+
+def _report(frame, scene) -> list:
+    """Tell the user, on stderr, what was decided for them and what does not show; returns the problems."""
+    for note in frame.notes:
+        print(f"polyshade: note: {note}", file=sys.stderr)
+    problems = []
+    if scene.objects:
+        seen = set(frame.objects_seen())
+        names = frame.prep.object_names
+        if not seen:
+            problems.append("nothing of the scene reaches the image (check the camera, or render with --fit)")
+        else:
+            missing = [f"object[{i}] ({names[i]})" for i in range(len(scene.objects)) if i not in seen]
+            if missing:
+                problems.append(f"{', '.join(missing)} draw(s) no pixel: outside the view, culled or hidden")
+    for p in problems:
+        print(f"polyshade: warning: {p}", file=sys.stderr)
+    return problems

@@ -67,6 +67,20 @@ class Frame:
         self._image = image  # given: the 8-bit output of the GPU (then color is None)
         # set by Renderer.render: host ms from submit to fence, and ms copying out of the mapped buffers
         self.submit_ms = self.readback_ms = None
+        self.prep = None  # set by Renderer.render: the Prepared scene drawn (read only)
+
+    @property
+    def notes(self) -> list:
+        """What was decided for the user while preparing the scene (framing, headlight), in words."""
+        return list(self.prep.notes) if self.prep is not None else []
+
+    def objects_seen(self) -> list:
+        """Indices of the scene's objects that drew at least one pixel (objects in file order)."""
+        ids = np.unique(self.visibility)
+        ids = ids[ids >= 0]
+        p = self.prep
+        rows = np.searchsorted(p.face_ids, ids)  # face_ids is increasing
+        return sorted(set(int(o) for o in p.face_object[rows]))
 
     @property
     def visibility(self) -> np.ndarray:

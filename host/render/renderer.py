@@ -181,6 +181,7 @@ class Renderer:
             frame = Frame(color=color, keys=keys, to_ids=gs.triangle_ids, **common)
         # host time from submit to fence, and copying out of the mapped buffers
         frame.submit_ms, frame.readback_ms = submit_ms, copy_ms
+        frame.prep = gs.prep
         return frame
 
     def close(self):

@@ -33,6 +33,9 @@ MODES = (*MODE_NAMES, AUTO)  # auto: the cheapest that meets render.tolerance
 NORMAL_METHODS = ("average", "area", "angle", "file", "facet")  # facet: an extension, one normal per face
 CULLS = ("back", "none")
 CAMERA_TYPES = ("perspective", "orthographic")
+UP_AXES = {"y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+# the eye where none is given: 3 units in front of the origin, as seen with that up axis
+DEFAULT_EYES = {"y": (0.0, 0.0, 3.0), "z": (0.0, -3.0, 0.0)}
 LIGHT_TYPES = ("directional", "point")
 MAX_IMAGE_SIZE = 16384
 
@@ -55,6 +58,10 @@ class Camera:
     height: float = 2.0  # world units of the vertical extent, orthographic only
     near: float = 0.1  # eye-space distance
     far: float = 100.0
+    # fit: frame the bounding sphere of what the scene draws (eye distance, near, far, target
+    # chosen by prepare; docs/scene-format.md, "Framing"); a scene file's camera without `eye` fits
+    fit: bool = False
+    up_axis: str = "y"  # "y" | "z": the world's up for `up`'s default and the framing direction
 
 
 @dataclass
@@ -111,6 +118,9 @@ class RenderSettings:
     raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
     tolerance: float = 1.0 / 255.0  # mode = "auto": largest error allowed, linear intensity
     backend: str = "compute"  # compute | graphics (lavapipe's own vertex + fragment pipeline)
+    # a directional light along the view direction, for scenes with no lights of their own
+    # (a scene file with no [[light]] gets it unless it says headlight = false)
+    headlight: bool = False
     # the lighting model: a registered name, a user's GLSL file (absolute once loaded) or module:name
     lighting: str = "phong"
     lighting_twin: str | None = None  # the model's numpy twin, where it is not the .py beside the .glsl
@@ -195,7 +205,7 @@ class Scene:
         """
         changes = {k: v for k, v in changes.items() if v is not None}
         p = _Parser("command line", self.base_dir)
-        render, image, top = {}, {}, {}
+        render, image, camera, top = {}, {}, {}, {}
         for key, value in changes.items():
             opt = "--" + key.replace("_", "-")
             if key == "mode":
@@ -218,6 +228,8 @@ class Scene:
                 image[key] = p.integer(value, opt, 1, MAX_IMAGE_SIZE)
             elif key == "srgb":
                 image[key] = p.boolean(value, opt)
+            elif key == "fit":
+                camera[key] = p.boolean(value, opt)
             elif key == "background":
                 image[key] = p.vec3(value, opt, minimum=0.0)
             elif key in {f.name for f in dataclasses.fields(self)}:
@@ -229,6 +241,8 @@ class Scene:
             new.render = dataclasses.replace(new.render, **render)
         if image:
             new.image = dataclasses.replace(new.image, **image)
+        if camera:
+            new.camera = dataclasses.replace(new.camera, **camera)
         if not top and self._checked is not None and self._checked == repr(self):
             new._checked = repr(new)  # only checked settings changed
         return new
@@ -341,13 +355,16 @@ class _Parser:
         ambient = self.table(d.get("ambient", {}), "ambient", ("intensity",))
         lights = self.array_of_tables(d.get("light", []), "light")
         objects = self.array_of_tables(d.get("object", []), "object")
+        render = self.render(d.get("render", {}))
+        if "headlight" not in d.get("render", {}) and not lights:
+            render.headlight = True  # a file with no lights is lit from the eye unless it says otherwise
         scene = Scene(
             image=self.image(d.get("image", {})),
             camera=self.camera(d.get("camera", {})),
             ambient=self.vec3(ambient.get("intensity", Scene.ambient), "ambient.intensity", minimum=0.0),
             lights=[self.light(x, f"light[{i}]") for i, x in enumerate(lights)],
             objects=[self.object(x, f"object[{i}]") for i, x in enumerate(objects)],
-            render=self.render(d.get("render", {})),
+            render=render,
             source=self.source,
             base_dir=self.base_dir,
         )
@@ -368,7 +385,11 @@ class _Parser:
         # fov_y and height are both accepted whatever the type: the contract's
         # own defaults block lists both, and the unused one is ignored.
         keys = [f.name for f in dataclasses.fields(Camera)]
-        d = {**dataclasses.asdict(Camera()), **self.table(d, "camera", keys)}
+        given = self.table(d, "camera", keys)
+        up_axis = self.choice(given.get("up_axis", "y"), "camera.up_axis", tuple(UP_AXES))
+        # no eye: the camera frames the scene; `up` defaults to the up axis
+        d = {**dataclasses.asdict(Camera()), "fit": "eye" not in given, "up": UP_AXES[up_axis],
+             "eye": DEFAULT_EYES[up_axis], **given}
         kind = self.choice(d["type"], "camera.type", CAMERA_TYPES)
         perspective = kind == "perspective"
         near = self.number(d["near"], "camera.near", above=0.0 if perspective else None)
@@ -397,6 +418,8 @@ class _Parser:
             height=self.number(d["height"], "camera.height", above=0.0),
             near=near,
             far=far,
+            fit=self.boolean(d["fit"], "camera.fit"),
+            up_axis=up_axis,
         )
 
     def light(self, d, key) -> Light:
@@ -511,6 +534,7 @@ class _Parser:
             tolerance=self.tolerance(d["tolerance"], "render.tolerance"),
             backend=self.choice(d["backend"], "render.backend", BACKENDS),
             lighting=self.lighting(d["lighting"], "render.lighting"),
+            headlight=self.boolean(d["headlight"], "render.headlight"),
             lighting_twin=None if d["lighting_twin"] is None else self.path(d["lighting_twin"], "render.lighting_twin"),
         )
 

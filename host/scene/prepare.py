@@ -16,7 +16,7 @@ from polyshade.errors import InputError
 from polyshade.scene.meshes import load_mesh, primitive_mesh
 from polyshade.scene.normals import facet_cross, unit_rows, vertex_normals
 from polyshade.scene.prepared import Prepared
-from polyshade.scene.format import Object, Scene
+from polyshade.scene.format import Camera, Light, Object, Scene
 from polyshade.shading import models
 
 # (path, mtime_ns, size) or (primitive, params) -> (vertices, faces, file_normals),
@@ -81,20 +81,56 @@ def object_transform(obj: Object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return r * s, np.asarray(obj.translate, dtype=np.float64), r / s
 
 
+# the framed bounding sphere's radius times this fills the image's shorter side
+FIT_MARGIN = 1.05
+FIT_DIRECTION = {"y": (0.0, 0.0, 1.0), "z": (0.0, -1.0, 0.0)}  # from the target towards the eye
+
+
+def bounding_sphere(positions: np.ndarray) -> tuple[np.ndarray, float]:
+    """(centre, radius) of points (N, 3): the centre of their axis-aligned box, the farthest point's distance."""
+    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    centre = 0.5 * lo + 0.5 * hi
+    radius = float(np.sqrt(np.max(np.einsum("nc,nc->n", positions - centre, positions - centre))))
+    # a point (or coincident points) still gets a finite view volume
+    return centre, max(radius, 1e-6 * max(1.0, float(np.abs(centre).max())))
+
+
+def fit_camera(cam: Camera, positions: np.ndarray, aspect: float) -> Camera:
+    """``cam`` aimed at the bounding sphere of ``positions`` so that it fills the image's shorter side.
+
+    The rule (docs/scene-format.md, "Framing"): the target is the sphere's
+    centre; the eye looks from the direction of ``eye - target`` where the
+    camera names an eye, else from +z (``up_axis = "y"``) or -y (``"z"``);
+    perspective: at the distance where the sphere, grown by FIT_MARGIN,
+    touches the narrower of the two field-of-view angles; orthographic: the
+    vertical extent that holds it. near and far bound the grown sphere.
+    """
+    centre, radius = bounding_sphere(positions)
+    r = FIT_MARGIN * radius
+    given = np.asarray(cam.eye, np.float64) - np.asarray(cam.target, np.float64)
+    explicit = cam.eye != Camera.eye or cam.target != Camera.target
+    direction = unit_rows((given if explicit else np.asarray(FIT_DIRECTION[cam.up_axis]))[None])[0]
+    if cam.type == "perspective":
+        half_v = math.radians(cam.fov_y) / 2
+        half = min(half_v, math.atan(math.tan(half_v) * aspect))
+        distance = r / math.sin(half)
+        height = cam.height
+    else:
+        distance = 2.0 * r
+        height = 2.0 * r / min(1.0, aspect)
+    eye = centre + distance * direction
+    near, far = max(distance - r, 1e-4 * distance), distance + r
+    return Camera(type=cam.type, eye=tuple(float(x) for x in eye), target=tuple(float(x) for x in centre),
+                  up=cam.up, fov_y=cam.fov_y, height=height, near=near, far=far, fit=False, up_axis=cam.up_axis)
+
+
 def prepare(scene: Scene) -> Prepared:
     """Validate ``scene`` and flatten it into world-space arrays (see Prepared)."""
     scene = scene.validate()
     src = scene.source
-    img, cam = scene.image, scene.camera
+    img = scene.image
     aspect = img.width / img.height
-    view = view_matrix(cam.eye, cam.target, cam.up, where=f"{src}: camera")
-    orthographic_camera = cam.type == "orthographic"
-    if orthographic_camera:
-        projection = orthographic(cam.height, aspect, cam.near, cam.far)
-    else:
-        projection = perspective(cam.fov_y, aspect, cam.near, cam.far)
-    eye = np.asarray(cam.eye, dtype=np.float64)
-    view_vector = unit_rows((eye - np.asarray(cam.target, dtype=np.float64))[None])[0]
+    notes = []
 
     positions, normals, faces, face_ids, face_object, vertex_object, names = [], [], [], [], [], [], []
     n_vertices = n_faces = 0
@@ -145,9 +181,34 @@ def prepare(scene: Scene) -> Prepared:
     def cat(parts, shape, dtype):
         return np.concatenate(parts).astype(dtype) if parts else np.zeros(shape, dtype=dtype)
 
+    all_positions, all_faces = cat(positions, (0, 3), np.float64), cat(faces, (0, 3), np.int64)
+    cam = scene.camera
+    if not scene.objects:
+        notes.append("the scene has no objects: the image is the background")
+    elif not len(all_faces):
+        notes.append("no object has a face of non-zero area: the image is the background")
+    elif cam.fit:
+        cam = fit_camera(cam, all_positions[np.unique(all_faces)], aspect)
+        notes.append(f"camera framed to the scene's bounding sphere: eye {_vec(cam.eye)}, target {_vec(cam.target)}, "
+                     f"near {cam.near:.4g}, far {cam.far:.4g}")
+    view = view_matrix(cam.eye, cam.target, cam.up, where=f"{src}: camera")
+    orthographic_camera = cam.type == "orthographic"
+    if orthographic_camera:
+        projection = orthographic(cam.height, aspect, cam.near, cam.far)
+    else:
+        projection = perspective(cam.fov_y, aspect, cam.near, cam.far)
+    eye = np.asarray(cam.eye, dtype=np.float64)
+    view_vector = unit_rows((eye - np.asarray(cam.target, dtype=np.float64))[None])[0]
+
     mats = [o.material for o in scene.objects]
-    directional = [lt for lt in scene.lights if lt.type == "directional"]
-    point = [lt for lt in scene.lights if lt.type == "point"]
+    lights = list(scene.lights)
+    if scene.render.headlight:
+        # along the view: what faces the camera is lit head-on
+        lights.append(Light(type="directional", direction=tuple(float(x) for x in -view_vector)))
+        notes.append("no lights in the scene: a headlight (directional, along the view) lights it; "
+                     "[render] headlight = false for ambient light only")
+    directional = [lt for lt in lights if lt.type == "directional"]
+    point = [lt for lt in lights if lt.type == "point"]
 
     def rows(values, width=3):
         return np.array(values, dtype=np.float64).reshape(-1, width) if width else np.array(values, dtype=np.float64)
@@ -168,9 +229,9 @@ def prepare(scene: Scene) -> Prepared:
         view=view,
         projection=projection,
         view_vector=view_vector,
-        positions=cat(positions, (0, 3), np.float64),
+        positions=all_positions,
         normals=cat(normals, (0, 3), np.float64),
-        faces=cat(faces, (0, 3), np.int64),
+        faces=all_faces,
         face_ids=cat(face_ids, (0,), np.int64),
         face_object=cat(face_object, (0,), np.int32),
         vertex_object=cat(vertex_object, (0,), np.int32),
@@ -190,4 +251,9 @@ def prepare(scene: Scene) -> Prepared:
         point_intensity=rows([lt.intensity for lt in point]),
         point_attenuation=rows([lt.attenuation for lt in point]),
         object_names=names,
+        notes=notes,
     )
+
+
+def _vec(v) -> str:
+    return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"

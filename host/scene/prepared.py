@@ -66,6 +66,7 @@ class Prepared:
     point_attenuation: np.ndarray  # (Lp, 3) constant, linear, quadratic
 
     object_names: list = field(default_factory=list)  # for error messages
+    notes: list = field(default_factory=list)  # what prepare decided for the user (framing, headlight), in words
     raster: str = "barycentric"  # "barycentric" | "scanline"
     backend: str = "compute"  # "compute" | "graphics"
     lighting: models.LightingModel = models.PHONG  # what is computed at a surface point
