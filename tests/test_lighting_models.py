@@ -4,9 +4,10 @@ The example user model (examples/cel: a two-band cel model with smoothed band
 edges) is rendered in every mode on both backends and held against its own
 float64 twin through the reference renderer, which shares no code with the
 GPU path. Its band edges are smoothsteps over 0.1 of N.L (slope at most
-0.7 * 1.5 / 0.1 = 10.5) and 0.05 of R.V (slope 1.5 / 0.05 = 30), so a
-rounding error e in N.L or R.V becomes at most 30 e in the colour: the fp32
-bound here is 30 x the Phong bound of docs/stability.md (1e-4), 3e-3.
+0.7 * 1.5 / 0.1 = 10.5), 0.05 of N.L at the terminator (0.3 * 1.5 / 0.05 =
+9) and 0.05 of R.V (1.5 / 0.05 = 30), so a rounding error e in N.L or R.V
+becomes at most 30 e in the colour: the fp32 bound here is 30 x the Phong
+bound of docs/stability.md (1e-4), 3e-3.
 """
 
 from __future__ import annotations
@@ -169,7 +170,8 @@ def test_check_model_passes_the_example_and_fails_a_wrong_twin(tmp_path):
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     # a twin whose dark band is 0.35 instead of 0.3: off by 0.05 * kd * Cd wherever the dark band shows
     shutil.copy(CEL, tmp_path / "cel.glsl")
-    (tmp_path / "cel.py").write_text(CEL.with_suffix(".py").read_text().replace("0.3 + 0.7", "0.35 + 0.65"))
+    twin = CEL.with_suffix(".py").read_text()
+    (tmp_path / "cel.py").write_text(twin.replace("band = 0.3 * lit", "band = 0.35 * lit"))
     proc = _polyshade("check-model", str(tmp_path / "cel.glsl"), "--quick", "--precision", "fp64", "--mode", "phong",
                       "-o", str(tmp_path / "table.md"))
     assert proc.returncode == 1
