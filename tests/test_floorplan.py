@@ -10,6 +10,7 @@ below. Imports inside functions count too.
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -88,7 +89,7 @@ def test_no_test_machinery_in_the_package():
         text = path.read_text()
         assert "unittest" not in text, module
         assert "POLYSHADE_EXTRA_DEFINES" not in text, module
-        assert "._cache" not in text, module
+        assert not re.search(r"\._cache\b", text), module  # a library's private cache
 
 
 def test_the_renderer_probes_no_backend():

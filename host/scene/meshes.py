@@ -2,25 +2,34 @@
 
 Every loader returns ``(vertices, faces, file_normals)``: vertices (V, 3)
 float64 object-space positions in file order, faces (F, 3) int64 vertex
-indices in file order (polygons split into fans), file_normals (V, 3)
-float64 unit normals read from the file, or None when the file has none.
-Errors are ``InputError`` messages that start with the ``where`` string the
-caller passes (e.g. ``"scene.toml: object[2]"``).
+indices in file order (polygons split into in-order fans), file_normals
+(V, 3) float64 the normals stored in the file (``prepare`` scales them to
+unit length), or None when the file has none. Errors are ``InputError``
+messages that start with the ``where`` string the caller passes (e.g.
+``"scene.toml: object[2]"``).
+
+OBJ, PLY and OFF are read by polyshade's own readers
+(``polyshade.scene.mesh_files``, where their rules are written down); STL,
+GLB and glTF by trimesh, without processing (no merging, no reordering).
 """
 
 from __future__ import annotations
 
-import contextlib
+import io
 import os
-from unittest import mock
+import struct
 
 import numpy as np
 import trimesh
-import trimesh.exchange.off
-import trimesh.exchange.ply
+import trimesh.exchange.gltf
+import trimesh.resolvers
+import trimesh.scene.transforms
 
 from polyshade.errors import InputError
+from polyshade.scene.mesh_files import READERS, MeshFileError, fan_triangulate
 from polyshade.scene.normals import unit_rows
+
+__all__ = ["MESH_FORMATS", "PRIMITIVES", "fan_triangulate", "load_mesh", "plane", "primitive_mesh"]
 
 # file extensions accepted for `mesh = "..."`
 MESH_FORMATS = ("obj", "ply", "stl", "off", "glb", "gltf")
@@ -53,52 +62,6 @@ PRIMITIVES = {
 Mesh = tuple[np.ndarray, np.ndarray, "np.ndarray | None"]
 
 
-def fan_triangulate(polygons, dtype=np.int64, use_fan=True) -> np.ndarray:
-    """Split polygons (a (P, n) array or a ragged sequence) into fans, in order.
-
-    Polygon ``(a, b, c, d, ...)`` becomes ``(a, b, c), (a, c, d), ...`` and
-    the triangles of polygon p come before those of polygon p + 1. Returns
-    (T, 3) vertex indices. (trimesh's own ``triangulate_quads`` groups
-    triangles by polygon size, which reorders faces.)
-    """
-    if isinstance(polygons, np.ndarray) and polygons.ndim == 2:
-        lengths = np.full(len(polygons), polygons.shape[1], dtype=np.int64)
-        flat = polygons.reshape(-1)
-    else:
-        lengths = np.array([len(p) for p in polygons], dtype=np.int64)
-        flat = np.concatenate([np.asarray(p).reshape(-1) for p in polygons]) if len(polygons) else np.zeros(0)
-    flat = flat.astype(np.int64)
-    starts = np.cumsum(lengths) - lengths
-    n_tri = np.maximum(lengths - 2, 0)
-    poly = np.repeat(np.arange(len(lengths)), n_tri)
-    k = np.arange(n_tri.sum()) - np.repeat(np.cumsum(n_tri) - n_tri, n_tri)
-    first = starts[poly]
-    tris = np.stack([flat[first], flat[first + k + 1], flat[first + k + 2]], axis=1)
-    return tris.astype(dtype)
-
-
-@contextlib.contextmanager
-def _fan_order():
-    """Make trimesh's PLY and OFF readers triangulate polygons as in-order fans."""
-    with (
-        mock.patch.object(trimesh.geometry, "triangulate_quads", fan_triangulate),
-        mock.patch.object(trimesh.exchange.ply, "triangulate_quads", fan_triangulate),
-        mock.patch.object(trimesh.exchange.off, "triangulate_quads", fan_triangulate),
-    ):
-        yield
-
-
-def _stored_normals(mesh: trimesh.Trimesh) -> np.ndarray | None:
-    # With process=False trimesh keeps the file's normals in its cache and
-    # computes them only on request; asking `mesh.vertex_normals` would
-    # invent normals for a file that has none, so look in the cache.
-    if "vertex_normals" in mesh._cache:
-        n = np.asarray(mesh._cache["vertex_normals"], dtype=np.float64)
-        if n.shape == mesh.vertices.shape:
-            return n
-    return None
-
-
 def load_mesh(path: str | os.PathLike, where: str = "object") -> Mesh:
     """Read a mesh file; a scene of several geometries is concatenated.
 
@@ -113,29 +76,74 @@ def load_mesh(path: str | os.PathLike, where: str = "object") -> Mesh:
         raise InputError(f"{where}.mesh: unsupported format {ext or '(none)'!r} (one of: {', '.join(MESH_FORMATS)})")
     if not os.path.isfile(path):
         raise InputError(f"{where}.mesh: file not found: {path}")
+    if ext in READERS:
+        try:
+            with open(path, "rb") as f:
+                data = f.read()
+        except OSError as e:
+            raise InputError(f"{where}.mesh: cannot read {path}: {e.strerror or e}") from None
+        try:
+            vertices, faces, normals = READERS[ext](data)
+        except MeshFileError as e:
+            raise InputError(f"{where}.mesh: cannot read {path}: {e}".replace("\n", " ")) from None
+        return _checked(vertices, faces, normals, where)
     try:
-        with _fan_order():
-            loaded = trimesh.load(path, file_type=ext, process=False, maintain_order=True)
+        parts = _trimesh_parts(path, ext)
+    except MeshFileError as e:
+        raise InputError(f"{where}.mesh: cannot read {path}: {e}") from None
     except Exception as e:  # trimesh raises anything from KeyError to IndexError on bad files
         raise InputError(f"{where}.mesh: cannot read {path}: {type(e).__name__}: {e}".replace("\n", " ")) from None
-
-    parts = []  # (vertices, faces, normals or None) in world-of-the-file coordinates
-    if isinstance(loaded, trimesh.Trimesh):
-        parts.append((loaded.vertices, loaded.faces, _stored_normals(loaded)))
-    elif isinstance(loaded, trimesh.Scene):
-        for node in loaded.graph.nodes_geometry:
-            transform, geom_name = loaded.graph[node]
-            geom = loaded.geometry[geom_name]
-            if not isinstance(geom, trimesh.Trimesh):
-                continue  # paths and point clouds draw nothing
-            m = np.asarray(transform, dtype=np.float64)
-            v = np.asarray(geom.vertices, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]
-            n = _stored_normals(geom)
-            if n is not None:
-                n = unit_rows(n @ np.linalg.inv(m[:3, :3]))
-            parts.append((v, geom.faces, n))
     vertices, faces, normals = _concatenate(parts)
     return _checked(vertices, faces, normals, where)
+
+
+def _trimesh_parts(path: str, ext: str) -> list:
+    """[(vertices, faces, normals or None)] of an STL, GLB or glTF file, node transforms applied."""
+    if ext == "stl":
+        # STL stores facet normals only: no vertex normals
+        with open(path, "rb") as f:
+            data = f.read()
+        binary = len(data) >= 84 and len(data) == 84 + 50 * struct.unpack_from("<I", data, 80)[0]
+        if not binary and (data.lstrip(b"\xef\xbb\xbf \t\r\n")[:5].lower() != b"solid" or b"\0" in data):
+            raise MeshFileError("not an STL file (neither a binary STL of the size its header gives "
+                                "nor an ASCII one starting with 'solid')")
+        loaded = trimesh.load(io.BytesIO(data), file_type="stl", process=False, maintain_order=True)
+        meshes = [loaded] if isinstance(loaded, trimesh.Trimesh) else [
+            g for g in loaded.dump() if isinstance(g, trimesh.Trimesh)]
+        return [(m.vertices, m.faces, None) for m in meshes]
+    # glTF: trimesh's loader returns the scene as keyword arguments, whose
+    # geometry entries carry the file's NORMAL accessor as "vertex_normals";
+    # the node graph gives each placement of a geometry its transform.
+    with open(path, "rb") as f:
+        resolver = trimesh.resolvers.FilePathResolver(path)
+        loader = trimesh.exchange.gltf.load_glb if ext == "glb" else trimesh.exchange.gltf.load_gltf
+        kwargs = loader(f, resolver=resolver, skip_materials=True)
+    graph = trimesh.scene.transforms.SceneGraph(base_frame=kwargs.get("base_frame", "world"))
+    for edge in kwargs.get("graph") or []:
+        graph.update(**edge)
+    geometry = kwargs.get("geometry") or {}
+    parts = []
+    for node in graph.nodes_geometry:
+        transform, name = graph[node]
+        geom = geometry.get(name)
+        if geom is None or geom.get("faces") is None or geom.get("vertices") is None:
+            continue  # lines and points draw nothing
+        v = np.asarray(geom["vertices"], dtype=np.float64).reshape(-1, 3)
+        faces = np.asarray(geom["faces"], dtype=np.int64).reshape(-1, 3)
+        m = np.asarray(transform, dtype=np.float64)
+        n = geom.get("vertex_normals")
+        with np.errstate(all="ignore"):  # non-finite results are reported by _checked
+            world = v @ m[:3, :3].T + m[:3, 3]
+            if n is not None and np.shape(n) == v.shape:
+                try:
+                    inverse = np.linalg.inv(m[:3, :3])
+                except np.linalg.LinAlgError:
+                    raise MeshFileError(f"node {node!r} has a singular transform") from None
+                n = unit_rows(np.asarray(n, dtype=np.float64) @ inverse)
+            else:
+                n = None
+        parts.append((world, faces, n))
+    return parts
 
 
 def _concatenate(parts) -> Mesh:
