@@ -29,6 +29,8 @@ def add_parser(sub):
     r.add_argument("--lighting-twin", help="the numpy twin of a --lighting .glsl file, where it is not beside it")
     r.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     add_define_option(r)
+    r.add_argument("--aov", help="also write these per-pixel outputs as .npy beside -o (OUT_depth.npy, ...): "
+                                 + ", ".join(AOVS))
     r.add_argument("--fit", action="store_true", help="frame the scene's bounding sphere even where the camera names "
                                                     "an eye (keeping its direction)")
     r.add_argument("--strict", action="store_true", help="exit 2 where nothing, or not every object, reaches the image")
@@ -58,6 +60,7 @@ def run(args) -> int:
     raw = check_output(args.raw, "--raw", args.force, inputs) if args.raw else None
     if raw is not None and raw.suffix.lower() != ".npy":
         raise InputError(f"--raw {raw}: the raw colours are a numpy array; name the file .npy")
+    aovs = _aov_paths(args.aov, out, args.force, inputs)
     if raw is not None and raw.resolve() == out.resolve():
         raise InputError(f"--raw {args.raw}: same file as -o")
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
@@ -79,14 +82,33 @@ def run(args) -> int:
     Image.fromarray(quantize(color, scene.image.srgb), "RGB").save(out)
     if raw is not None:
         np.save(raw, color.astype(np.float32))
+    for name, path in aovs.items():  # the first frame's (the demo's: flat)
+        np.save(path, np.ascontiguousarray(getattr(frames[0], AOVS[name])))
     for m, f in zip(modes, frames):
         if f.auto is not None:
             print(f.auto.summary())
             m = f.auto.mode
         passes = ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())
         print(f"{m}: {f.width}x{f.height}, {f.gpu_ms:.2f} ms GPU ({passes}), {f.wall_ms:.1f} ms wall")
-    print(f"wrote {out}" + (f" and {raw}" if raw else "") + f" on {device}")
+    written = [str(out)] + ([str(raw)] if raw else []) + [str(p) for p in aovs.values()]
+    print(f"wrote {', '.join(written)} on {device}")
     return 0
+
+
+# --aov name -> Frame attribute: depth (H, W) float32 in [0, 1], distance (H, W) float64 world
+# units from the eye, position and normal (H, W, 3) float64 world space, id (H, W) int64 face index
+AOVS = {"depth": "depth", "distance": "distance", "position": "position", "normal": "normal", "id": "visibility"}
+
+
+def _aov_paths(spec, out: Path, force: bool, inputs) -> dict:
+    """The .npy path of each --aov output, checked before any work."""
+    if not spec:
+        return {}
+    names = [n.strip() for n in spec.split(",") if n.strip()]
+    bad = [n for n in names if n not in AOVS]
+    if bad or not names:
+        raise InputError(f"--aov {spec}: unknown output {bad[0] if bad else '(none)'!r} (any of: {', '.join(AOVS)})")
+    return {n: check_output(str(out.with_name(f"{out.stem}_{n}.npy")), "--aov", force, inputs) for n in names}
 
 
 def _report(frame, scene) -> list:

@@ -90,8 +90,66 @@ class Frame:
             raise PolyshadeError("visibility: not read back (this frame was rendered with output rgba8)")
         if self._visibility is None:
             self._visibility = self._to_ids(self._keys)
-            self._keys = self._to_ids = None
+            self._to_ids = None
         return self._visibility
+
+    # -- more outputs, made on the host from the visibility and the prepared scene -------------
+
+    @property
+    def depth(self) -> np.ndarray:
+        """(H, W) float32: the depth in [0, 1] that visibility compared (z_ndc / 2 + 1/2), inf for background.
+
+        The very value the GPU stored in the visibility key (float32).
+        """
+        if self._keys is None:
+            from polyshade.errors import PolyshadeError
+
+            raise PolyshadeError("depth: not read back (this frame was rendered with output rgba8, or bands)")
+        bits = (self._keys >> np.uint64(32)).astype(np.uint32)
+        d = bits.view(np.float32).copy()
+        d[self.visibility < 0] = np.inf
+        return d
+
+    def _surface(self):
+        """World position P, interpolated normal N (as the shading sees it) and face normal, per covered pixel."""
+        if getattr(self, "_surface_cache", None) is None:
+            self._surface_cache = surface_at_pixels(self.prep, self.visibility)
+        return self._surface_cache
+
+    @property
+    def position(self) -> np.ndarray:
+        """(H, W, 3) float64 world-space point of the visible surface at each pixel centre, NaN for background.
+
+        The pixel-centre ray cut with the visible triangle's plane, in float64.
+        """
+        return self._surface()[0]
+
+    @property
+    def distance(self) -> np.ndarray:
+        """(H, W) float64 distance from the eye to ``position`` (world units), inf for background."""
+        d = np.linalg.norm(self.position - np.asarray(self.prep.eye, np.float64), axis=-1)
+        return np.where(np.isnan(d), np.inf, d)
+
+    @property
+    def normal(self) -> np.ndarray:
+        """(H, W, 3) float64 unit world-space shading normal per pixel, NaN for background.
+
+        Phong and Gouraud: the vertex normals interpolated at ``position``
+        (perspective-correct) and renormalized, the face normal where that is
+        shorter than 1e-6; flat: the face normal. Turned to the camera's side
+        on a two-sided back face, as the lighting sees it.
+        """
+        return self._surface()[1]
+
+    def _repr_png_(self) -> bytes:
+        """The 8-bit image as PNG bytes, so that a notebook shows the frame."""
+        import io
+
+        from PIL import Image
+
+        buf = io.BytesIO()
+        Image.fromarray(np.ascontiguousarray(self.image), "RGB").save(buf, format="PNG")
+        return buf.getvalue()
 
     @property
     def image(self) -> np.ndarray:
@@ -131,3 +189,58 @@ class Frame:
 
                 raise PolyshadeError("raw: no float colours (this frame was rendered with output rgba8)")
             np.save(raw, np.ascontiguousarray(self.color, dtype=np.float32))
+
+
+def surface_at_pixels(prep, ids: np.ndarray):
+    """(position (H, W, 3), normal (H, W, 3)) of the visible surface at each pixel centre; NaN for background.
+
+    ``ids``: (H, W) global face ids (Frame.visibility). The ray through the
+    pixel centre is cut with the triangle's plane in float64; the normal is
+    the mode's shading normal (module docstring of Frame.normal).
+    """
+    from polyshade.shading.modes import MODES
+
+    H, W = ids.shape
+    position = np.full((H, W, 3), np.nan)
+    normal = np.full((H, W, 3), np.nan)
+    pix = np.nonzero(ids.reshape(-1) >= 0)[0]
+    if not len(pix):
+        return position, normal
+    rows = np.searchsorted(prep.face_ids, ids.reshape(-1)[pix])  # face_ids is increasing
+    tri = prep.faces[rows]
+    v0, v1, v2 = (prep.positions[tri[:, k]] for k in range(3))
+    # the pixel-centre ray in world space, through the inverse of projection @ view
+    inv = np.linalg.inv(prep.projection @ prep.view)
+    x = 2.0 * ((pix % W) + 0.5) / W - 1.0
+    y = 1.0 - 2.0 * ((pix // W) + 0.5) / H
+
+    def unproject(z):
+        h = np.stack([x, y, np.full_like(x, z), np.ones_like(x)], axis=1) @ inv.T
+        return h[:, :3] / h[:, 3:4]
+
+    near, far = unproject(-1.0), unproject(1.0)
+    d = far - near
+    n = np.cross(v1 - v0, v2 - v0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.einsum("kc,kc->k", n, v0 - near) / np.einsum("kc,kc->k", n, d)
+        P = near + t[:, None] * d
+        # barycentrics of P in the triangle (areas against the face normal)
+        nn = np.einsum("kc,kc->k", n, n)
+        b1 = np.einsum("kc,kc->k", np.cross(P - v0, v2 - v0), n) / nn
+        b2 = np.einsum("kc,kc->k", np.cross(v1 - v0, P - v0), n) / nn
+    b0 = 1.0 - b1 - b2
+    face_n = n / np.sqrt(nn)[:, None]
+    if MODES[prep.mode].light_at == "facet":
+        N = face_n
+    else:
+        N = (b0[:, None] * prep.normals[tri[:, 0]] + b1[:, None] * prep.normals[tri[:, 1]]
+             + b2[:, None] * prep.normals[tri[:, 2]])
+        length = np.linalg.norm(N, axis=1, keepdims=True)
+        N = np.where(length < 1e-6, face_n, N / np.where(length < 1e-6, 1.0, length))
+    # a two-sided back face is lit from the camera's side: the normal turns with it
+    toward_eye = (np.asarray(prep.eye, np.float64) - P) if not prep.orthographic else np.asarray(prep.view_vector)
+    back = np.einsum("kc,kc->k", face_n, np.broadcast_to(toward_eye, P.shape)) < 0
+    N = np.where(back[:, None], -N, N)
+    position.reshape(-1, 3)[pix] = P
+    normal.reshape(-1, 3)[pix] = N
+    return position, normal
