@@ -15,6 +15,7 @@ intensities are linear RGB tuples; angles are degrees.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import os
 import tomllib
@@ -106,6 +107,9 @@ class Object:
     rotate: Vec3 = (0.0, 0.0, 0.0)  # Euler degrees, applied X then Y then Z
     scale: float | Vec3 = 1.0
     cull: str = "back"  # back | none
+    # computed normals split at edges sharper than this (degrees); None: smooth everywhere
+    crease_angle: float | None = None
+    flip: bool = False  # reverse every face's winding (a mesh whose faces wind clockwise seen from outside)
     material: Material = field(default_factory=Material)
     name: str | None = None
 
@@ -460,11 +464,19 @@ class _Parser:
     def object(self, d, key) -> Object:
         if not isinstance(d, dict):
             self.fail(key, f"must be a table, got {_fmt(d)}")
-        common = ("mesh", "primitive", "normals", "translate", "rotate", "scale", "cull", "material", "name")
+        common = ("mesh", "primitive", "normals", "crease_angle", "flip", "translate", "rotate", "scale", "cull",
+                  "material", "name")
         has_mesh, has_prim = "mesh" in d, "primitive" in d
         if has_mesh and has_prim:
             self.fail(f"{key}.primitive", "an object has a mesh or a primitive, not both")
         if not (has_mesh or has_prim):
+            # a misspelt key is the likely cause: name it, with the key it resembles
+            every = set(common) | {p for spec in PRIMITIVES.values() for p in spec}
+            for k in d:
+                if k not in every:
+                    near = difflib.get_close_matches(k, ["mesh", "primitive", *sorted(every)], n=1)
+                    hint = f"; did you mean {near[0]!r}?" if near else ""
+                    self.fail(f"{key}.{k}", f"unknown key{hint} (an object needs a mesh or a primitive)")
             self.fail(key, "needs a mesh (a file) or a primitive")
 
         params: dict = {}
@@ -498,6 +510,13 @@ class _Parser:
         normals = self.choice(d.get("normals", "average"), f"{key}.normals", NORMAL_METHODS)
         if normals == "file" and primitive is not None:
             self.fail(f"{key}.normals", "'file' needs a mesh file; a primitive has no stored normals")
+        crease = d.get("crease_angle")
+        if crease is not None:
+            crease = self.number(crease, f"{key}.crease_angle", above=0.0)
+            if crease > 180.0:
+                self.fail(f"{key}.crease_angle", f"degrees in (0, 180], got {crease!r}")
+            if normals in ("file", "facet"):
+                self.fail(f"{key}.crease_angle", f"splits computed normals; normals = {normals!r} computes none")
         scale = d.get("scale", 1.0)
         if isinstance(scale, (list, tuple)):
             scale = self.vec3(scale, f"{key}.scale")
@@ -519,6 +538,8 @@ class _Parser:
             rotate=self.vec3(d.get("rotate", (0.0, 0.0, 0.0)), f"{key}.rotate"),
             scale=scale,
             cull=self.choice(d.get("cull", "back"), f"{key}.cull", CULLS),
+            crease_angle=crease,
+            flip=self.boolean(d.get("flip", False), f"{key}.flip"),
             material=self.material(d.get("material", {}), f"{key}.material"),
             name=name,
         )

@@ -49,6 +49,116 @@ def _corner_angles(p: np.ndarray) -> np.ndarray:
     return np.arctan2(sin, cos)
 
 
+def _facet_weights(vertices, faces, method):
+    """(face rows kept, unit normals (G, 3), per-corner weights (G, 3, 3)) of the non-zero-area faces."""
+    cross = facet_cross(vertices, faces)
+    good = np.any(cross != 0.0, axis=1)
+    face_index = np.nonzero(good)[0]
+    # Directions come from edges divided by their largest component, so a
+    # mesh of size 1e200 (whose raw cross products overflow) or 1e-160 (whose
+    # squared lengths underflow) gets the same normals as a unit-sized one.
+    p = vertices[faces[good]]
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    s1 = np.max(np.abs(e1), axis=1, keepdims=True)
+    s2 = np.max(np.abs(e2), axis=1, keepdims=True)
+    scaled_cross = np.cross(e1 / s1, e2 / s2)
+    unit = unit_rows(scaled_cross)
+    if method == "average":
+        weights = np.repeat(unit[:, None, :], 3, axis=1)
+    elif method == "area":
+        # raw cross = s1 s2 scaled_cross = normal * twice the area; dividing
+        # by the largest edge scale keeps s1 s2 in range
+        big = np.max(np.maximum(s1, s2)) if len(p) else 1.0
+        area_cross = scaled_cross * ((s1 / big) * (s2 / big))
+        weights = np.repeat(area_cross[:, None, :], 3, axis=1)
+    else:
+        angles = _corner_angles(p)
+        weights = unit[:, None, :] * angles[:, :, None]
+    return face_index, unit, weights
+
+
+MAX_CREASE_PAIRS = 50_000_000  # corner pairs compared at shared vertices (sum of degree squared)
+
+
+def crease_normals(vertices: np.ndarray, faces: np.ndarray, method: str, crease_deg: float):
+    """Normals split at creases: (vertices (V', 3), faces (F, 3), normals (V', 3)), object space.
+
+    A corner's normal sums (by ``method``) only the facets at its vertex
+    whose unit normal is within ``crease_deg`` degrees of its own facet's, so
+    an edge sharper than the crease angle stays sharp; a vertex whose corners
+    get different normals is split into one vertex per normal (new ones after
+    the file's, in order of first use). Zero-area facets keep the vertex's
+    first corner normal, or none.
+    """
+    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    _, welded = np.unique(vertices + 0.0, axis=0, return_inverse=True)
+    welded = welded.reshape(-1)
+    face_index, unit, weights = _facet_weights(vertices, faces, method)
+    flat = welded[faces[face_index]].reshape(-1)  # welded vertex of each corner of the kept faces
+    order = np.argsort(flat, kind="stable")
+    sv = flat[order]
+    count = np.bincount(sv)[sv]
+    start = np.searchsorted(sv, sv, side="left")
+    if int(count.sum()) > MAX_CREASE_PAIRS:
+        from polyshade.errors import InputError
+
+        raise InputError(f"crease_angle: {int(count.sum()):,d} corner pairs to compare (a vertex shared by "
+                         f"{int(count.max()):,d} faces); at most {MAX_CREASE_PAIRS:,d}")
+    rep = np.repeat(np.arange(len(sv)), count)
+    offset = np.arange(len(rep)) - np.repeat(np.cumsum(count) - count, count)
+    ci, cj = order[rep], order[start[rep] + offset]  # every pair of corners at one vertex
+    close = np.einsum("kc,kc->k", unit[ci // 3], unit[cj // 3]) >= np.cos(np.radians(crease_deg)) - 1e-12
+    w = weights.reshape(-1, 3)
+    summed = np.stack([np.bincount(ci[close], weights=w[cj[close], c], minlength=len(flat)) for c in range(3)],
+                      axis=1)
+    corner_n = unit_rows(summed)
+    empty = ~np.any(corner_n != 0.0, axis=1)
+    corner_n[empty] = unit[np.nonzero(empty)[0] // 3]  # a sum that cancels: the corner's own facet
+    # every corner of every face: the kept ones as computed, a zero-area face's from its vertex's first corner
+    all_n = np.zeros((len(faces) * 3, 3))
+    rows = (face_index[:, None] * 3 + np.arange(3)).reshape(-1)
+    all_n[rows] = corner_n
+    dead = np.setdiff1d(np.arange(len(faces)), face_index)
+    if len(dead):
+        first = np.full(int(welded.max()) + 1, -1, np.int64)
+        first[flat[::-1]] = rows[::-1]  # the lowest corner row of each welded vertex
+        for k in range(3):
+            src = first[welded[faces[dead, k]]]
+            all_n[dead * 3 + k] = np.where((src >= 0)[:, None], all_n[np.maximum(src, 0)], 0.0)
+    # one vertex per (file vertex, normal) pair
+    key = np.concatenate([faces.reshape(-1, 1).astype(np.float64), all_n], axis=1)
+    uniq, first_use, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    # number the vertices in order of first use, the file's own index order kept where unsplit
+    rank = np.argsort(np.lexsort((first_use, uniq[:, 0])), kind="stable")
+    new_faces = rank[inverse].reshape(-1, 3)
+    out_vertices = np.empty((len(uniq), 3))
+    out_normals = np.empty((len(uniq), 3))
+    out_vertices[rank] = vertices[uniq[:, 0].astype(np.int64)]
+    out_normals[rank] = uniq[:, 1:]
+    return out_vertices, new_faces, out_normals
+
+
+def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Signed volume enclosed by the faces (positive: counter-clockwise seen from outside)."""
+    p = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
+    c = p.reshape(-1, 3).mean(axis=0) if len(p) else np.zeros(3)  # about the centre: less cancellation
+    p = p - c
+    return float(np.einsum("fc,fc->f", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6.0)
+
+
+def is_closed(faces: np.ndarray) -> bool:
+    """Every edge used exactly twice, once in each direction (a closed, consistently wound surface)."""
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if not len(f):
+        return False
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    fwd = np.unique(e, axis=0, return_counts=True)
+    back = np.unique(e[:, ::-1], axis=0)
+    return bool(np.all(fwd[1] == 1) and len(fwd[0]) == len(back) and np.array_equal(fwd[0], back))
+
+
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray, method: str = "average") -> np.ndarray:
     """Unit object-space vertex normals (V, 3) float64; a zero row = no normal.
 
@@ -73,31 +183,8 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, method: str = "avera
     welded = welded.reshape(-1)
     n_welded = int(welded.max()) + 1
 
-    cross = facet_cross(vertices, faces)
-    good = np.any(cross != 0.0, axis=1)
-    face_index = np.nonzero(good)[0]
-    # Directions come from edges divided by their largest component, so a
-    # mesh of size 1e200 (whose raw cross products overflow) or 1e-160 (whose
-    # squared lengths underflow) gets the same normals as a unit-sized one.
-    p = vertices[faces[good]]
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
-    s1 = np.max(np.abs(e1), axis=1, keepdims=True)
-    s2 = np.max(np.abs(e2), axis=1, keepdims=True)
-    scaled_cross = np.cross(e1 / s1, e2 / s2)
-    unit = unit_rows(scaled_cross)
-    corners = welded[faces[good]]  # (G, 3) welded vertex of each corner
-
-    if method == "average":
-        weights = np.repeat(unit[:, None, :], 3, axis=1)
-    elif method == "area":
-        # raw cross = s1 s2 scaled_cross = normal * twice the area; dividing
-        # by the largest edge scale keeps s1 s2 in range
-        big = np.max(np.maximum(s1, s2)) if len(p) else 1.0
-        area_cross = scaled_cross * ((s1 / big) * (s2 / big))
-        weights = np.repeat(area_cross[:, None, :], 3, axis=1)
-    else:
-        angles = _corner_angles(p)
-        weights = unit[:, None, :] * angles[:, :, None]
+    face_index, unit, weights = _facet_weights(vertices, faces, method)
+    corners = welded[faces[face_index]]  # (G, 3) welded vertex of each corner
 
     flat = corners.reshape(-1)
     w = weights.reshape(-1, 3)

@@ -14,7 +14,7 @@ import numpy as np
 from polyshade.scene.camera import orthographic, perspective, view_matrix
 from polyshade.errors import InputError
 from polyshade.scene.meshes import load_mesh, primitive_mesh
-from polyshade.scene.normals import facet_cross, unit_rows, vertex_normals
+from polyshade.scene.normals import crease_normals, facet_cross, is_closed, signed_volume, unit_rows, vertex_normals
 from polyshade.scene.prepared import Prepared
 from polyshade.scene.format import Camera, Light, Object, Scene
 from polyshade.shading import models
@@ -29,6 +29,7 @@ def clear_cache() -> None:
     """Forget every loaded mesh (tests use this; files are re-read anyway when they change)."""
     _MESH_CACHE.clear()
     _NORMAL_CACHE.clear()
+    _INSIDE_OUT_CACHE.clear()
 
 
 def _frozen(*arrays):
@@ -53,6 +54,26 @@ def _object_mesh(obj: Object, where: str):
         if key not in _MESH_CACHE:
             _MESH_CACHE[key] = _frozen(*primitive_mesh(obj.primitive, obj.params, where))
     return (key, *_MESH_CACHE[key])
+
+
+INSIDE_OUT_MAX_FACES = 2_000_000  # larger meshes are not checked (the edge count would cost seconds)
+_INSIDE_OUT_CACHE: dict = {}
+
+
+def _inside_out(key, v, f, flipped) -> float | None:
+    """The (negative) signed volume of a closed mesh wound inside out, else None; object space."""
+    ckey = (key, flipped)
+    if ckey not in _INSIDE_OUT_CACHE:
+        result = None
+        if 4 <= len(f) <= INSIDE_OUT_MAX_FACES:
+            # closed once vertices at the same position are one (files split them at seams)
+            _, welded = np.unique(v + 0.0, axis=0, return_inverse=True)
+            wf = welded.reshape(-1)[f]
+            if is_closed(wf):
+                vol = signed_volume(v, f)
+                result = vol if vol < 0 else None
+        _INSIDE_OUT_CACHE[ckey] = result
+    return _INSIDE_OUT_CACHE[ckey]
 
 
 def _hashable(v):
@@ -137,7 +158,19 @@ def prepare(scene: Scene) -> Prepared:
     for i, obj in enumerate(scene.objects):
         where = f"{src}: object[{i}]"
         key, v, f, file_normals = _object_mesh(obj, where)
-        if obj.normals == "facet":
+        if obj.flip:
+            f = f[:, [0, 2, 1]]  # v0 first, the other two swapped: every face turned over
+        name = obj.name or (os.path.basename(obj.mesh) if obj.mesh else obj.primitive)
+        inside_out = _inside_out(key, v, f, obj.flip)
+        if inside_out is not None:
+            notes.append(f"object[{i}] ({name}) is inside out: a closed mesh whose faces wind clockwise seen "
+                         f"from outside (signed volume {inside_out:.3g}); set flip = true, or cull = \"none\"")
+        if obj.crease_angle is not None:
+            ckey = (key, obj.flip, obj.normals, obj.crease_angle)
+            if ckey not in _NORMAL_CACHE:
+                _NORMAL_CACHE[ckey] = _frozen(*crease_normals(v, f, obj.normals, obj.crease_angle))
+            v, f, n = _NORMAL_CACHE[ckey]
+        elif obj.normals == "facet":
             # every face gets its own three vertices carrying its own normal:
             # the faceted mesh on which flat, Gouraud and Phong can agree
             v, f = v[f].reshape(-1, 3), np.arange(3 * len(f), dtype=np.int64).reshape(-1, 3)
@@ -147,7 +180,7 @@ def prepare(scene: Scene) -> Prepared:
                 raise InputError(f"{where}.normals: 'file' asked for, but {obj.mesh} stores no vertex normals")
             n = unit_rows(file_normals)
         else:
-            nkey = (key, obj.normals)
+            nkey = (key, obj.flip, obj.normals)
             if nkey not in _NORMAL_CACHE:
                 _NORMAL_CACHE[nkey] = _frozen(vertex_normals(v, f, obj.normals))[0]
             n = _NORMAL_CACHE[nkey]
@@ -174,7 +207,7 @@ def prepare(scene: Scene) -> Prepared:
         face_ids.append(keep + n_faces)
         face_object.append(np.full(len(kept), i, dtype=np.int32))
         vertex_object.append(np.full(len(v), i, dtype=np.int32))
-        names.append(obj.name or (os.path.basename(obj.mesh) if obj.mesh else obj.primitive))
+        names.append(name)
         n_vertices += len(v)
         n_faces += len(f)
 
