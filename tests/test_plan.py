@@ -232,3 +232,25 @@ def test_general_plan_assumes_nothing():
 def test_the_renderer_leaves_auto_to_its_chooser(renderer):
     with pytest.raises(InputError, match=r"mode auto: choose the mode with polyshade.science.auto.render"):
         renderer.render(sphere().replace(mode="auto"))
+
+
+def test_the_clip_pass_only_where_a_triangle_may_need_it(renderer, monkeypatch):
+    """A sphere well inside the view needs no clipping: the plan leaves the clip pass out (and its
+    compilation). A plane through the near plane needs it. And where the plan wrongly left it out, the
+    renderer notices the triangles listed for clipping, makes the pass and renders again: the image
+    still matches the float64 reference."""
+    from polyshade.render import plan as plan_module
+    from polyshade.science import reference as ref_module
+
+    inside = sphere()
+    assert not make_plan(prepare(inside)).clip_pass
+    assert "clip" not in renderer.upload(inside).passes
+    crossing = Scene(image=Image(width=32, height=32), camera=Camera(eye=(0.0, 0.0, 1.0), near=0.5),
+                     lights=[Light(type="directional")],
+                     objects=[Object(primitive="plane", params={"size": 4.0}, rotate=(80.0, 0.0, 0.0))])
+    assert make_plan(prepare(crossing)).clip_pass
+    monkeypatch.setattr(plan_module, "clip_pass_needed", lambda p: False)
+    frame = renderer.render(crossing, max_chunk_faces=1)  # a new scene (two chunks), made under the wrong plan
+    assert "clip" in renderer.upload(crossing, max_chunk_faces=1).passes
+    ref = ref_module.render(prepare(crossing))
+    assert (ref.triangle >= 0).sum() > 200 and np.array_equal(frame.visibility, ref.triangle)

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from polyshade.cli.output import check_output
+from polyshade.cli.progress import Progress
 from polyshade.errors import InputError
 from polyshade.scene.demo import SCENES_DIR
 from polyshade.shading.modes import MODE_NAMES, PRECISIONS
@@ -42,6 +43,7 @@ def add_parser(sub):
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     p.add_argument("-o", "--output", help="also write the table as Markdown to this file")
     p.add_argument("-f", "--force", action="store_true", help="overwrite the output file")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
 
 
@@ -98,7 +100,9 @@ def run(args) -> int:
              for name, prep in _scene_cases(QUICK_SCENES if args.quick else (), size)]
     cases += [c for c in X.CASES if not args.quick or c.name in QUICK_CASES]
     rows, refs = [], {}
-    with Renderer(device=args.device) as r:
+    total = sum(len([m for m in c.modes if m in modes]) * len([p for p in c.precisions if p in precisions])
+                for c in cases)
+    with Renderer(device=args.device) as r, Progress(total, "check-model", args.quiet or args.json) as progress:
         machine = describe(r.device_info)
         for c in cases:
             for mode in (m for m in c.modes if m in modes):
@@ -114,6 +118,7 @@ def run(args) -> int:
                     row["ok"] = (not res.error and res.nonfinite == 0 and watch.nonfinite == 0
                                  and res.coverage_mismatches == 0 and res.max_error <= bound)
                     rows.append(row)
+                    progress.update()
                     if not args.json:
                         print(_line(row), flush=True) if len(rows) > 1 else print("\n".join(_header() + [_line(row)]),
                                                                                   flush=True)

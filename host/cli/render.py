@@ -89,7 +89,8 @@ def run(args) -> int:
             print(f.auto.summary())
             m = f.auto.mode
         passes = ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())
-        print(f"{m}: {f.width}x{f.height}, {f.gpu_ms:.2f} ms GPU ({passes}), {f.wall_ms:.1f} ms wall")
+        compiled = f", {f.compile_ms:.0f} ms compiling first" if f.compile_ms else ""
+        print(f"{m}: {f.width}x{f.height}, {f.gpu_ms:.2f} ms GPU ({passes}), {f.wall_ms:.1f} ms wall{compiled}")
     written = [str(out)] + ([str(raw)] if raw else []) + [str(p) for p in aovs.values()]
     print(f"wrote {', '.join(written)} on {device}")
     return 0

@@ -18,6 +18,7 @@ import sys
 from pathlib import Path
 
 from polyshade.cli.output import add_define_option, shader_defines
+from polyshade.cli.progress import Progress
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "stability.md"
 # --quick: one or two cases of each group, every mode and precision
@@ -34,6 +35,7 @@ def add_parser(subparsers):
     p.add_argument("--output", help="Markdown file to write (default docs/stability.md on full runs)")
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable)")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     add_define_option(p)
     return p
 
@@ -78,7 +80,9 @@ def run(args) -> int:
     cases = [c for c in X.CASES if (not args.quick or c.name in QUICK)
              and (not args.case or any(s in c.name for s in args.case))]
     results, refs = [], {}
-    with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r:
+    total = sum(len(c.modes) * len(c.precisions) for c in cases)
+    with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r, \
+            Progress(total, "stability", args.quiet or args.json) as progress:
         info = r.ctx.info
         depth = [] if args.quick or args.case else [
             (n, f, *X.depth_separation(r, n, f)) for n, f in ((1e-3, 1e3), (1e-2, 1e4), (0.1, 100.0))]
@@ -86,6 +90,7 @@ def run(args) -> int:
             for m in c.modes:
                 for p in c.precisions:
                     results.append(X.measure(r, c, m, p, size, refs))
+                    progress.update()
                     if not args.json:
                         print(table(results[-1:])[-1], flush=True) if len(results) > 1 else print(
                             "\n".join(table(results)), flush=True)

@@ -179,28 +179,15 @@ class ComputeScene:
             "raster_large": "passes/raster_large.comp",
             "shade": MODES[p.mode].shader,
         }
-        push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
-                "shade": L.PUSH.itemsize}
+        if not self.plan.clip_pass:  # no triangle can need clipping: neither the pass nor its compilation
+            del shaders["clip"]
         # a variant reads only what its defines let it read
         available = set(self.buffers) | {"color_out"}
         self._pass_binds = {k: [n for n in v if n in available] for k, v in self._pass_binds.items()}
+        self._spec = spec
         self.passes = {}
         for name, shader in shaders.items():
-            kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
-            if self.color_image and "color_out" in self._pass_binds[name]:
-                kinds[B["color_out"]] = "image"
-            variant = dict(defines, CLIP_PASS=int(name == "clip"))
-            if name == "shade":
-                variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(p.srgb)),
-                               QUANTIZE_TABLE=int(self.quantize_table),
-                               SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run)
-            variant.update(self.shader_defines)
-            cp = ComputePass(ctx, shader, bindings=kinds, defines=variant,
-                             push_size=push.get(name, 0),
-                             spec=spec if name in ("vertex", "facet", "clip", "shade") else None, name=name,
-                             sets=len(self.chunk_list), model=p.lighting.glsl)
-            self.passes[name] = cp
-            self._owned.append(cp)
+            self._make_pass(name, shader)
         self._bind_all()
         if p.raster == "scanline":
             from polyshade.render.scanline import ScanlinePath  # the classic incremental span form replaces the shade pass
@@ -208,6 +195,25 @@ class ComputeScene:
             self.scanline = ScanlinePath(self)
             self._owned.append(self.scanline)
         self._record()
+
+    def _make_pass(self, name: str, shader: str):
+        p, B = self.prep, L.BINDINGS
+        push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
+                "shade": L.PUSH.itemsize}
+        kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
+        if self.color_image and "color_out" in self._pass_binds[name]:
+            kinds[B["color_out"]] = "image"
+        variant = dict(self.defines, CLIP_PASS=int(name == "clip"))
+        if name == "shade":
+            variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(p.srgb)),
+                           QUANTIZE_TABLE=int(self.quantize_table),
+                           SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run)
+        variant.update(self.shader_defines)
+        cp = ComputePass(self.ctx, shader, bindings=kinds, defines=variant, push_size=push.get(name, 0),
+                         spec=self._spec if name in ("vertex", "facet", "clip", "shade") else None, name=name,
+                         sets=len(self.chunk_list), model=p.lighting.glsl)
+        self.passes[name] = cp
+        self._owned.append(cp)
 
     def _make_chunk(self, sub: Prepared, first: int, need: dict, background: bool) -> "_Chunk":
         p = self.prep
@@ -252,6 +258,7 @@ class ComputeScene:
                 b[name] = self._buffer(need[name], name=ch.name(name))
         b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name=ch.name("counters"))
         ch.overflow = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["overflow"][1])
+        ch.clip_count = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["clip_count"][1])
         ch.piece_capacity = piece_capacity(nf)
         ch.fan_capacity = FAN_CAPACITY if self.screen else 0
         ch.clip_capacity = need["clip_list"] // 4
@@ -318,13 +325,14 @@ class ComputeScene:
             for i, ch in chunks:
                 rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
             rec.barrier()
-            for i, ch in chunks:
-                rec.dispatch_indirect(P["clip"], ch.buffers["counters"], L.COUNTERS_CLIP_DISPATCH_OFFSET, push[i],
-                                      set_index=i)
-            rec.barrier()
-            for i, ch in chunks:
-                rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
-            rec.barrier()
+            if "clip" in P:
+                for i, ch in chunks:
+                    rec.dispatch_indirect(P["clip"], ch.buffers["counters"], L.COUNTERS_CLIP_DISPATCH_OFFSET,
+                                          push[i], set_index=i)
+                rec.barrier()
+                for i, ch in chunks:
+                    rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
+                rec.barrier()
             for i, ch in chunks:
                 rec.dispatch_indirect(P["raster_large"], ch.buffers["counters"], L.COUNTERS_DISPATCH_OFFSET, push[i],
                                       set_index=i)
@@ -354,8 +362,17 @@ class ComputeScene:
     # -- running -------------------------------------------------------------
 
     def _grow_lists(self) -> bool:
-        """After a submit: grow every list that overflowed; True if any did (then render again)."""
+        """After a submit: grow every list that overflowed; True if any did (then render again).
+
+        Also where the plan left the clip pass out and a triangle needed it
+        after all (the plan's test is conservative; this keeps it safe): the
+        pass is made and the frame rendered again.
+        """
         grown = False
+        if "clip" not in self.passes and any(ch.clip_count[0] for ch in self.chunk_list):
+            self.plan.clip_pass = True
+            self._make_pass("clip", "passes/facet.comp")
+            grown = True
         for ch in self.chunk_list:
             if not ch.overflow[0]:  # a view of the counters' overflow word, made once
                 continue

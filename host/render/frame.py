@@ -50,17 +50,22 @@ class Frame:
     (objects in file order, faces in mesh order), -1 for background; built
     from the raw visibility keys on first use. image: (H, W, 3) uint8, made
     on first use. timings: GPU milliseconds per pass (timestamp queries),
-    summed over bands. wall_ms: host wall-clock time of the render call.
+    summed over bands. wall_ms: host wall-clock time of the render call,
+    less compile_ms: the first render of a scene's shader compilation and
+    pipeline creation, reported apart.
     """
 
     def __init__(self, color, visibility=None, srgb=False, timings=None, wall_ms=0.0, bands=1, auto=None,
-                 *, keys=None, to_ids=None, chunks=1, image=None):
+                 *, keys=None, to_ids=None, chunks=1, image=None, compile_ms=0.0):
         self.color = color
         self._visibility = visibility
         self._keys, self._to_ids = keys, to_ids
         self.srgb = srgb
         self.timings = dict(timings or {})
         self.wall_ms = wall_ms
+        # the scene's first render: ms making its pipelines and compiling its shaders (not in timings
+        # or wall_ms); 0 for a scene rendered before
+        self.compile_ms = compile_ms
         self.bands = bands
         self.chunks = chunks  # chunks of faces the scene was drawn in (polyshade.render.chunks)
         self.auto = auto  # mode = "auto": the AutoChoice made (polyshade.science.auto)

@@ -50,6 +50,27 @@ def clip_candidates(p: Prepared) -> int:
     return int(odd[p.faces].any(axis=1).sum())
 
 
+def clip_pass_needed(p: Prepared) -> bool:
+    """Whether any triangle can reach the clip pass: a vertex near or past near/far or the guard band.
+
+    Conservative: the GPU decides from eye-relative float64 coordinates, a
+    rounding away from these, so a vertex within a millionth of a plane (or
+    past half the guard band) counts. A scene with none skips the clip pass,
+    and with it a shader whose compilation costs lavapipe about 2 s cold.
+    """
+    if not len(p.faces):
+        return False
+    with np.errstate(all="ignore"):
+        c = np.c_[p.positions, np.ones(len(p.positions))] @ (p.projection @ p.view).T
+        x, y, z, w = c.T
+        margin = 1e-6 * (np.abs(z) + np.abs(w))
+        xs = (x / w * 0.5) * p.width
+        ys = (y / w * 0.5) * p.height
+        odd = ((z + w <= margin) | (w - z <= margin) | ~(np.abs(xs) <= 0.5 * GUARD_PX)
+               | ~(np.abs(ys) <= 0.5 * GUARD_PX))
+    return bool(odd[p.faces].any())
+
+
 # vertex normals this close to the face normal (1 - dot) count as faceted
 FACETED_TOLERANCE = 1e-12
 
@@ -76,6 +97,7 @@ class Plan:
     counts: dict = field(default_factory=dict)  # vertices, faces, pixels
     chunks: list = field(default_factory=list)  # [{"first_face", "faces", "vertices", "buffers"}], one if unsplit
     shade_run: int = 1  # consecutive pixels of a row a shade lane colours (shade_run_for)
+    clip_pass: bool = True  # some triangle may cross near/far or the guard band (clip_pass_needed)
 
     @property
     def upload_bytes(self) -> int:
@@ -313,7 +335,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         objects_outside_view=_outside_view(p), varies=varies, exact=exact, stages=stages,
         buffers=buffers, defines=defines, spec=spec,
         counts={"vertices": nv, "faces": nf, "pixels": W * H, "bands": -(-H // band_rows), "chunks": len(chunks)},
-        chunks=chunks, shade_run=shade_run_for(W * H, nf),
+        chunks=chunks, shade_run=shade_run_for(W * H, nf), clip_pass=clip_pass_needed(p),
     )
 
 
@@ -323,7 +345,8 @@ def describe(plan: Plan, names: list | None = None) -> str:
            f"interpolation {plan.interpolation}"]
     c = plan.counts
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
-    out.append(f"shade pass: {plan.shade_run} pixel(s) a lane")
+    out.append(f"shade pass: {plan.shade_run} pixel(s) a lane; clip pass: "
+               + ("yes (a triangle may cross near, far or the guard band)" if plan.clip_pass else "not needed"))
     if len(plan.chunks) > 1:
         out.append(f"{len(plan.chunks)} chunks of faces (each buffer within the storage-buffer limit):")
         for ch in plan.chunks:

@@ -41,15 +41,21 @@ class Renderer:
     ``POLYSHADE_DEVICE``). ``validation``: enable the Khronos validation layer
     and raise its messages at the end of each render (default
     ``POLYSHADE_VALIDATION=1``). ``keep_scenes``: how many scenes keep their
-    buffers, pipelines and recorded command buffers. ``shader_defines``:
+    buffers, pipelines and recorded command buffers. ``warm_up``: a
+    scene's first render submits its first band twice and reports the
+    second, so that shader compilation (at the first dispatch on lavapipe)
+    is counted in ``Frame.compile_ms`` and not as GPU time. ``shader_defines``:
     more ``-D`` flags for every shader, after the plan's (``GUARD_<NAME>=0``
     compiles a guard of glsl/include/guards.glsl out, to show what it
     prevents; the scanline path's ``POISON=1`` starts covered pixels at -1).
     """
 
     def __init__(self, device: str | None = None, validation: bool | None = None, keep_scenes: int = 4,
-                 shader_defines: dict | None = None):
+                 shader_defines: dict | None = None, warm_up: bool = True):
         self.ctx = Context(device, validation)
+        # a scene's first submit also compiles its shaders (lavapipe compiles at the first dispatch):
+        # with warm_up that submit is made once more, and only the second one's timings are reported
+        self.warm_up = warm_up
         self.pool = CommandPool(self.ctx)
         self.shader_defines = dict(shader_defines or {})
         self._scenes: OrderedDict = OrderedDict()  # key -> (Backend, the scene it was made from)
@@ -95,13 +101,33 @@ class Renderer:
             self._scenes.move_to_end(key)
             return self._scenes[key][0]
         prep = self._prepared(scene, overrides)
+        t0 = time.perf_counter()
         backend = BACKENDS[prep.backend](self.ctx, self.pool, prep, max_band_rows,
                                          shader_defines=self.shader_defines, **options)
+        # host time to make it: SPIR-V (compiled or from the cache), pipelines, buffers, recordings
+        backend.build_ms = 1e3 * (time.perf_counter() - t0)
+        backend.compile_ms = None  # measured by its first render
         self._scenes[key] = (backend, scene)  # the scene stays alive while its id() is a key
         while len(self._scenes) > self._keep:
             _, (old, _) = self._scenes.popitem(last=False)
             old.destroy()
         return backend
+
+    def _warm(self, gs) -> float:
+        """Compile ``gs``'s shaders before the render that is timed; the ms that took (0 once warm).
+
+        ``build_ms`` (making the pipelines) plus the first submit's extra GPU
+        time over a warm one: what a cold start costs beyond the frame.
+        """
+        if gs.compile_ms is not None:
+            return 0.0
+        if not self.warm_up:
+            gs.compile_ms = gs.build_ms
+            return gs.compile_ms
+        cold = sum(gs.run_band(0)[3].values())
+        warm = sum(gs.run_band(0)[3].values())
+        gs.compile_ms = gs.build_ms + max(0.0, cold - warm)
+        return gs.compile_ms
 
     def forget(self) -> None:
         """Free every kept scene's device objects now (they are made again when next rendered)."""
@@ -116,11 +142,13 @@ class Renderer:
         memory should hold at once.
         """
         gs = self.upload(scene, max_band_rows=max_band_rows, **overrides)
+        compile_ms = self._warm(gs)
         for band in range(len(gs.bands)):
             t0 = time.perf_counter()
             y0, color, keys, ms = gs.run_band(band)
             self.ctx.check_validation()
-            common = dict(srgb=gs.prep.srgb, timings=ms, wall_ms=1e3 * (time.perf_counter() - t0))
+            common = dict(srgb=gs.prep.srgb, timings=ms, wall_ms=1e3 * (time.perf_counter() - t0),
+                          compile_ms=compile_ms if band == 0 else 0.0)
             if gs.output == "rgba8":  # the band's 8-bit image only
                 yield y0, Frame(color=None, image=color, **common)
             else:
@@ -153,6 +181,9 @@ class Renderer:
             raise InputError("mode auto: choose the mode with polyshade.science.auto.render(renderer, scene)")
         max_band_rows = overrides.pop("max_band_rows", None)
         gs = self.upload(scene, max_band_rows=max_band_rows, **overrides)
+        t_warm = time.perf_counter()
+        compile_ms = self._warm(gs)
+        warm_s = time.perf_counter() - t_warm
         H, W = gs.prep.height, gs.prep.width
         rgba8 = gs.output == "rgba8"
         timings: dict = {}
@@ -173,8 +204,10 @@ class Renderer:
                     timings[name] = timings.get(name, 0.0) + t
             color = rgba[:, :, :3]
         self.ctx.check_validation()
-        wall_ms = 1e3 * (time.perf_counter() - t0)
-        common = dict(srgb=gs.prep.srgb, timings=timings, wall_ms=wall_ms, bands=len(gs.bands), chunks=gs.chunks)
+        # the wall clock leaves out what compile_ms reports: building the pipelines, the warm-up submits
+        wall_ms = 1e3 * (time.perf_counter() - t0 - warm_s) - (gs.build_ms if compile_ms else 0.0)
+        common = dict(srgb=gs.prep.srgb, timings=timings, wall_ms=wall_ms, bands=len(gs.bands), chunks=gs.chunks,
+                      compile_ms=compile_ms)
         if rgba8:
             frame = Frame(color=None, image=color, **common)
         else:

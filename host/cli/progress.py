@@ -1,0 +1,51 @@
+"""Progress of the long commands, on stderr: a bar with count, rate and time left on a terminal
+(tqdm, a small, well-kept library, rather than a hand-made bar), plain lines elsewhere (a log or
+CI), nothing with --quiet.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+class Progress:
+    """``with Progress(total, "check-model", quiet) as p: ... p.update()`` once per unit of work."""
+
+    PLAIN_EVERY_S = 10.0  # a plain line at most this often, and at the end
+
+    def __init__(self, total: int, what: str, quiet: bool = False):
+        self.total, self.what, self.quiet = int(total), what, quiet
+        self.done, self.t0, self.last = 0, time.perf_counter(), 0.0
+        self.bar = None
+        if not quiet and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, desc=what, unit="run", file=sys.stderr, leave=False,
+                            dynamic_ncols=True)
+
+    def update(self, n: int = 1):
+        self.done += n
+        if self.bar is not None:
+            self.bar.update(n)
+        elif not self.quiet:
+            now = time.perf_counter() - self.t0
+            if now - self.last >= self.PLAIN_EVERY_S and self.done < self.total:
+                self.last = now
+                print(self.line(now), file=sys.stderr, flush=True)
+
+    def line(self, elapsed: float) -> str:
+        rate = self.done / elapsed if elapsed > 0 else 0.0
+        left = (self.total - self.done) / rate if rate > 0 else float("nan")
+        return (f"{self.what}: {self.done}/{self.total} ({100 * self.done / max(self.total, 1):.0f}%), "
+                f"{rate:.2f}/s, {elapsed:.0f} s so far, about {left:.0f} s left")
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.close()
+        if not self.quiet:
+            elapsed = time.perf_counter() - self.t0
+            print(f"{self.what}: {self.done}/{self.total} in {elapsed:.1f} s", file=sys.stderr, flush=True)
