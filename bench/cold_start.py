@@ -48,7 +48,11 @@ def main(argv=None) -> int:
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--also", action="append", default=[], help="another checkout to time beside this one")
     args = ap.parse_args(argv)
-    roots = {"this checkout": None, **{f"checkout {d}": Path(d).resolve() for d in args.also}}
+    def label(d) -> str:
+        rev = subprocess.run(["git", "-C", str(d), "log", "-1", "--format=%h %s"], capture_output=True, text=True)
+        return f"commit {rev.stdout.strip()[:60]}" if rev.returncode == 0 else f"checkout {Path(d).name}"
+
+    roots = {label(ROOT): None, **{label(d): Path(d).resolve() for d in args.also}}
     times = {k: {"cold": [], "warm": []} for k in roots}
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.runs):
