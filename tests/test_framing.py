@@ -131,8 +131,8 @@ def test_the_command_line_says_what_it_decided_and_what_does_not_show(tmp_path):
     assert "warning" not in proc.stderr
 
 
-@pytest.mark.parametrize("flag, name, words", [("-o", "out.exr", "polyshade writes PNG"),
-                                                ("-o", "out", "polyshade writes PNG"),
+@pytest.mark.parametrize("flag, name, words", [("-o", "out.tif", "polyshade writes PNG or OpenEXR"),
+                                                ("-o", "out", "polyshade writes PNG or OpenEXR"),
                                                 ("--raw", "a.txt", "name the file .npy")])
 def test_output_names_are_checked_before_any_work(tmp_path, flag, name, words):
     (tmp_path / "s.toml").write_text(BALL)

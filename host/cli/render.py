@@ -7,6 +7,7 @@ from pathlib import Path
 
 from polyshade.cli.output import add_define_option, check_output, number_or_text, shader_defines
 from polyshade.errors import InputError
+from polyshade.render.images import FORMATS, quantize16, write_exr, write_png
 from polyshade.science import auto
 from polyshade.shading.modes import AUTO
 
@@ -14,7 +15,9 @@ from polyshade.shading.modes import AUTO
 def add_parser(sub):
     r = sub.add_parser("render", help="render a scene file (or the built-in demo) to PNG")
     r.add_argument("scene", nargs="?", help="scene TOML file; none renders the built-in demo")
-    r.add_argument("-o", "--output", help="PNG to write (default: SCENE.png, or demo.png)")
+    r.add_argument("-o", "--output", help="image to write: .png (8-bit, or 16 with --png16) or .exr (linear float32) "
+                                          "(default: SCENE.png, or demo.png)")
+    r.add_argument("--png16", action="store_true", help="write the PNG with 16 bits a channel")
     r.add_argument("--raw", help="also write the linear float32 colours (H, W, 3) to this .npy")
     r.add_argument("--mode", help="flat | gouraud | phong | auto")
     r.add_argument("--tolerance", help="mode auto: largest error, linear (0.004) or 8-bit steps ('1 steps')")
@@ -29,8 +32,9 @@ def add_parser(sub):
     r.add_argument("--lighting-twin", help="the numpy twin of a --lighting .glsl file, where it is not beside it")
     r.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     add_define_option(r)
-    r.add_argument("--aov", help="also write these per-pixel outputs as .npy beside -o (OUT_depth.npy, ...): "
+    r.add_argument("--aov", help="also write these per-pixel outputs beside -o (OUT_depth.npy, ...): "
                                  + ", ".join(AOVS))
+    r.add_argument("--aov-format", choices=("npy", "exr"), default="npy", help="file format of --aov (default npy)")
     r.add_argument("--fit", action="store_true", help="frame the scene's bounding sphere even where the camera names "
                                                     "an eye (keeping its direction)")
     r.add_argument("--strict", action="store_true", help="exit 2 where nothing, or not every object, reaches the image")
@@ -55,12 +59,15 @@ def run(args) -> int:
         scene = demo_scene()
         default_out = "demo.png"
     out = check_output(args.output or default_out, "-o", args.force, inputs)
-    if out.suffix.lower() != ".png":
-        raise InputError(f"-o {out}: polyshade writes PNG; name the file .png")
+    if out.suffix.lower() not in FORMATS:
+        raise InputError(f"-o {out}: polyshade writes {' or '.join(FORMATS.values())}; name the file "
+                         f"{' or '.join(FORMATS)}")
+    if args.png16 and out.suffix.lower() != ".png":
+        raise InputError(f"--png16: for a .png output, not {out.name}")
     raw = check_output(args.raw, "--raw", args.force, inputs) if args.raw else None
     if raw is not None and raw.suffix.lower() != ".npy":
         raise InputError(f"--raw {raw}: the raw colours are a numpy array; name the file .npy")
-    aovs = _aov_paths(args.aov, out, args.force, inputs)
+    aovs = _aov_paths(args.aov, out, args.force, inputs, args.aov_format)
     if raw is not None and raw.resolve() == out.resolve():
         raise InputError(f"--raw {args.raw}: same file as -o")
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
@@ -77,13 +84,18 @@ def run(args) -> int:
     if problems and args.strict:
         raise InputError(f"--strict: {problems[0]}; nothing written")
     color = np.concatenate([f.color for f in frames], axis=1)
-    from PIL import Image
-
-    Image.fromarray(quantize(color, scene.image.srgb), "RGB").save(out)
+    if out.suffix.lower() == ".exr":
+        write_exr(out, {"RGB": color})  # linear float32, as rendered
+    else:
+        write_png(out, quantize16(color, scene.image.srgb) if args.png16 else quantize(color, scene.image.srgb))
     if raw is not None:
         np.save(raw, color.astype(np.float32))
     for name, path in aovs.items():  # the first frame's (the demo's: flat)
-        np.save(path, np.ascontiguousarray(getattr(frames[0], AOVS[name])))
+        value = np.ascontiguousarray(getattr(frames[0], AOVS[name]))
+        if path.suffix == ".exr":
+            write_exr(path, {AOV_CHANNELS[name]: value})
+        else:
+            np.save(path, value)
     for m, f in zip(modes, frames):
         if f.auto is not None:
             print(f.auto.summary())
@@ -99,17 +111,19 @@ def run(args) -> int:
 # --aov name -> Frame attribute: depth (H, W) float32 in [0, 1], distance (H, W) float64 world
 # units from the eye, position and normal (H, W, 3) float64 world space, id (H, W) int64 face index
 AOVS = {"depth": "depth", "distance": "distance", "position": "position", "normal": "normal", "id": "visibility"}
+# their EXR channels: one float32 channel or an RGB triple; id as uint32 (background 4294967295)
+AOV_CHANNELS = {"depth": "Z", "distance": "Z", "position": "RGB", "normal": "RGB", "id": "id"}
 
 
-def _aov_paths(spec, out: Path, force: bool, inputs) -> dict:
-    """The .npy path of each --aov output, checked before any work."""
+def _aov_paths(spec, out: Path, force: bool, inputs, fmt: str = "npy") -> dict:
+    """The path of each --aov output, checked before any work."""
     if not spec:
         return {}
     names = [n.strip() for n in spec.split(",") if n.strip()]
     bad = [n for n in names if n not in AOVS]
     if bad or not names:
         raise InputError(f"--aov {spec}: unknown output {bad[0] if bad else '(none)'!r} (any of: {', '.join(AOVS)})")
-    return {n: check_output(str(out.with_name(f"{out.stem}_{n}.npy")), "--aov", force, inputs) for n in names}
+    return {n: check_output(str(out.with_name(f"{out.stem}_{n}.{fmt}")), "--aov", force, inputs) for n in names}
 
 
 def _report(frame, scene) -> list:
