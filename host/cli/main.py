@@ -20,7 +20,7 @@ import sys
 from polyshade import __version__
 from polyshade.errors import InputError, PolyshadeError
 
-COMMANDS = ("render", "devices", "plan", "compare", "tradeoff", "stability", "check-model", "bench")
+COMMANDS = ("render", "devices", "plan", "compare", "tradeoff", "stability", "check-model", "bench", "schema")
 
 
 class _Parser(argparse.ArgumentParser):

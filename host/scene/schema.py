@@ -1,0 +1,147 @@
+"""The scene format as a JSON Schema, made from the definitions the validator uses.
+
+``polyshade schema`` prints it; an editor given it validates and completes
+scene files (TOML editors that read JSON Schemas, e.g. through Taplo).
+Defaults come from the dataclasses of polyshade.scene.format, vocabularies
+from polyshade.shading.modes and the format module, primitive parameters
+from polyshade.scene.meshes: a key added there appears here, and
+tests/test_schema.py holds docs/scene-format.md to the same list.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from polyshade.scene import format as F
+from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
+from polyshade.shading import models
+
+VEC3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
+COLOUR = {"type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 3, "maxItems": 3}
+
+
+def _default(cls, name):
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    if f.default is not dataclasses.MISSING:
+        v = f.default
+    elif f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+        v = f.default_factory()  # type: ignore[misc]
+    else:
+        return None
+    return list(v) if isinstance(v, tuple) else v
+
+
+def _table(cls, props: dict, description: str) -> dict:
+    for name, p in props.items():
+        d = _default(cls, name) if name in {f.name for f in dataclasses.fields(cls)} else None
+        if d is not None and "default" not in p:
+            p["default"] = d
+    return {"type": "object", "description": description, "properties": props, "additionalProperties": False}
+
+
+def image() -> dict:
+    size = {"type": "integer", "minimum": 1, "maximum": F.MAX_IMAGE_SIZE}
+    return _table(F.Image, {"width": dict(size, description="pixels"), "height": dict(size, description="pixels"),
+                            "background": dict(COLOUR, description="linear RGB"),
+                            "srgb": {"type": "boolean", "description": "encode linear -> sRGB before quantizing"}},
+                  "the image")
+
+
+def camera() -> dict:
+    return _table(F.Camera, {
+        "type": {"enum": list(F.CAMERA_TYPES)},
+        "eye": dict(VEC3, description="world; none given: the camera frames the scene"),
+        "target": dict(VEC3, description="world"),
+        "up": dict(VEC3, description="world direction; default from up_axis"),
+        "fov_y": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 180, "description": "degrees"},
+        "height": {"type": "number", "exclusiveMinimum": 0, "description": "orthographic vertical extent"},
+        "near": {"type": "number"},
+        "far": {"type": "number"},
+        "fit": {"type": "boolean", "description": "frame the bounding sphere of what the scene draws"},
+        "up_axis": {"enum": list(F.UP_AXES)},
+    }, "the camera (docs/scene-format.md, Geometry and camera; Framing)")
+
+
+def light() -> dict:
+    base = {"directional": {"direction": dict(VEC3, description="the way the light travels")},
+            "point": {"position": dict(VEC3, description="world"),
+                      "attenuation": dict(COLOUR, description="constant, linear, quadratic")}}
+    variants = []
+    for kind, extra in base.items():
+        props = {"type": {"const": kind}, "intensity": dict(COLOUR, description="linear RGB"), **extra}
+        for k, p in props.items():
+            if k != "type":
+                p["default"] = _default(F.Light, k)
+        variants.append({"type": "object", "properties": props, "required": ["type"], "additionalProperties": False})
+    return {"type": "array", "items": {"oneOf": variants}}
+
+
+def material() -> dict:
+    num = {"type": "number", "minimum": 0}
+    return _table(F.Material, {"color": dict(COLOUR, description="Cd"), "specular_color": dict(COLOUR, description="Cs"),
+                               "ka": dict(num), "kd": dict(num), "ks": dict(num),
+                               "shininess": dict(num, description="n")}, "the object's material")
+
+
+def obj() -> dict:
+    props = {
+        "mesh": {"type": "string", "description": "a file relative to the scene: " + ", ".join(MESH_FORMATS)},
+        "primitive": {"enum": list(PRIMITIVES)},
+        "normals": {"enum": list(F.NORMAL_METHODS), "default": "average"},
+        "crease_angle": {"type": "number", "exclusiveMinimum": 0, "maximum": 180, "description": "degrees"},
+        "flip": {"type": "boolean", "default": False},
+        "translate": dict(VEC3, default=[0.0, 0.0, 0.0]),
+        "rotate": dict(VEC3, default=[0.0, 0.0, 0.0], description="Euler degrees, X then Y then Z"),
+        "scale": {"oneOf": [{"type": "number"}, VEC3], "default": 1.0},
+        "cull": {"enum": list(F.CULLS), "default": "back"},
+        "material": material(),
+        "name": {"type": "string"},
+    }
+    for name, spec in PRIMITIVES.items():
+        for param, (kind, default, lo, hi) in spec.items():
+            p = {"int": {"type": "integer"}, "float": {"type": "number", "exclusiveMinimum": 0},
+                 "vec3": dict(COLOUR)}[kind]
+            p = dict(p, default=list(default) if isinstance(default, tuple) else default,
+                     description=f"{name} only")
+            if lo is not None:
+                p["minimum"] = lo
+            if hi is not None:
+                p["maximum"] = hi
+            props.setdefault(param, p)
+    return {"type": "array", "items": {"type": "object", "properties": props, "additionalProperties": False,
+                                       "oneOf": [{"required": ["mesh"]}, {"required": ["primitive"]}]}}
+
+
+def render() -> dict:
+    return _table(F.RenderSettings, {
+        "mode": {"enum": list(F.MODES)},
+        "interpolation": {"enum": list(F.INTERPOLATIONS)},
+        "precision": {"enum": list(F.PRECISIONS)},
+        "raster": {"enum": list(F.RASTERS)},
+        "backend": {"enum": list(F.BACKENDS)},
+        "lighting": {"type": "string", "description": "one of " + ", ".join(models.registered())
+                     + ", a .glsl file relative to the scene, or module:name"},
+        "lighting_twin": {"type": "string", "description": "the numpy twin of a .glsl model"},
+        "tolerance": {"oneOf": [{"type": "number", "minimum": 0}, {"type": "string", "pattern": r"^\S+ steps?$"}]},
+        "headlight": {"type": "boolean", "description": "a directional light along the view (the default of a "
+                                                        "file without lights)"},
+    }, "how the scene is rendered")
+
+
+def schema() -> dict:
+    """The JSON Schema (draft 2020-12) of a scene file."""
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "polyshade scene",
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {
+            "image": image(),
+            "camera": camera(),
+            "ambient": {"type": "object", "additionalProperties": False,
+                        "properties": {"intensity": dict(COLOUR, default=[1.0, 1.0, 1.0])}},
+            "light": light(),
+            "object": obj(),
+            "render": render(),
+        },
+    }
