@@ -3,8 +3,8 @@
 //   frame            push constants: clip_from_eye (OpenGL-style clip from
 //                    eye-relative world, float32), view_vector (w = 1:
 //                    orthographic), ambient, lights (directional, point counts).
-//                    Named `frame` because shade/lights.glsl reads
-//                    frame.view_vector and frame.lights from its entry.
+//                    Named `frame` like the compute passes' uniform, so the
+//                    entries pass frame.view_vector and frame.lights alike.
 //   faces[]          (v0, v1, v2, object | two_sided << 31) per triangle
 //   positions[]      eye-relative world position (xyz), float32
 //   normals[]        unit world vertex normal (xyz; zero: none), float32

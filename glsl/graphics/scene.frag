@@ -55,8 +55,8 @@ void main() {
         N /= len;
     }
     if (!gl_FrontFacing) N = -N;
-    real3 V = view_vector(-P);
-    real3 c = shade_point(P, N, V, v_object, TO_REAL3(frame.ambient.xyz));
+    real3 V = view_vector(-P, dvec4(frame.view_vector));
+    real3 c = shade_point(P, N, V, v_object, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));
     out_color = vec4(vec3(clamp(c, R(0), R(1))), 1.0);
 #endif
 }

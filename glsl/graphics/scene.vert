@@ -56,19 +56,19 @@ void main() {
         real3 p0 = real3(p), p1 = real3(positions[f.y].xyz), p2 = real3(positions[f.z].xyz);
         real3 center = (p0 + p1 + p2) / R(3);
         real3 N = face_normal(p0, p1, p2);
-        real3 V = view_vector(-center);
-        v_front = vec3(clamp(shade_point(center, N, V, object, ambient), R(0), R(1)));
+        real3 V = view_vector(-center, dvec4(frame.view_vector));
+        v_front = vec3(clamp(shade_point(center, N, V, object, ambient, LIGHT_COUNTS(frame.lights)), R(0), R(1)));
 #if TWO_SIDED
-        if ((f.w >> 31) != 0u) v_back = vec3(clamp(shade_point(center, -N, V, object, ambient), R(0), R(1)));
+        if ((f.w >> 31) != 0u) v_back = vec3(clamp(shade_point(center, -N, V, object, ambient, LIGHT_COUNTS(frame.lights)), R(0), R(1)));
 #endif
     }
 #elif LIGHT_AT_VERTEX
     real3 P = real3(p), N = real3(normals[v].xyz);
-    real3 V = view_vector(-P);
-    v_front = vec3(clamp(shade_point(P, N, V, object, ambient), R(0), R(1)));
+    real3 V = view_vector(-P, dvec4(frame.view_vector));
+    v_front = vec3(clamp(shade_point(P, N, V, object, ambient, LIGHT_COUNTS(frame.lights)), R(0), R(1)));
 #if TWO_SIDED
     v_back = vec3(0.0);
-    if ((f.w >> 31) != 0u) v_back = vec3(clamp(shade_point(P, -N, V, object, ambient), R(0), R(1)));
+    if ((f.w >> 31) != 0u) v_back = vec3(clamp(shade_point(P, -N, V, object, ambient, LIGHT_COUNTS(frame.lights)), R(0), R(1)));
 #endif
 #else
     v_object = object;

@@ -1,6 +1,7 @@
 // Provides: the GPU structs shared by host and shaders; host/layouts.py
 // mirrors every one of them byte for byte (tests/test_layouts.py checks).
 //   struct FrameData, struct Piece, struct Counters, PIECE_TILE, DECLARE_PUSH_CONSTANTS
+//   uint chunk_first_face(FrameData f), bool chunk_writes_background(FrameData f)
 #ifndef LAYOUTS_GLSL
 #define LAYOUTS_GLSL
 
@@ -18,8 +19,8 @@ struct FrameData {
 
 // A scene too large for one set of buffers is drawn in chunks of faces, all
 // into one visibility buffer; keys hold scene-wide face numbers.
-#define chunk_first_face() uint(frame.lights.z)
-#define chunk_writes_background() (frame.lights.w != 0)
+uint chunk_first_face(FrameData f) { return uint(f.lights.z); }
+bool chunk_writes_background(FrameData f) { return f.lights.w != 0; }
 
 // A triangle (or piece of one) too large to rasterize in the facet pass,
 // waiting for one raster_large lane per PIECE_TILE x PIECE_TILE block.

@@ -243,8 +243,8 @@ void finish_triangle(uint t, uvec4 f, bool back, uint fan_base) {
     real3 center = CENTROID(p0, p1, p2);
     real3 N = face_normal(p0, p1, p2);
     if (back) N = -N;
-    real3 V = view_vector(-center);
-    real3 c = shade_point(center, N, V, object, TO_REAL3(frame.ambient.xyz));
+    real3 V = view_vector(-center, dvec4(frame.view_vector));
+    real3 c = shade_point(center, N, V, object, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));
 #else
     real3 c = ambient_term(object, TO_REAL3(frame.ambient.xyz));
 #endif
@@ -304,7 +304,7 @@ void main() {
     write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
 #endif
     finish_triangle(t, f, back, 0u);
-    emit_snapped(snapped, (chunk_first_face() + t) << 2);
+    emit_snapped(snapped, (chunk_first_face(frame) + t) << 2);
 #else
     dvec4 P[5];
     dvec3 B[5];
@@ -339,7 +339,7 @@ void main() {
     finish_triangle(t, f, back, fan_base);
     for (int k = 0; k < 3; ++k) {
         if (k + 2 >= n) break;
-        emit_fan_triangle(S[0], S[k + 1], S[k + 2], ((chunk_first_face() + t) << 2) | uint(k), size);
+        emit_fan_triangle(S[0], S[k + 1], S[k + 2], ((chunk_first_face(frame) + t) << 2) | uint(k), size);
     }
 #endif
 }

@@ -37,10 +37,10 @@ void main() {
 #if LIT
     real3 P = TO_REAL3(shade_positions[v].xyz);
     real3 N = real3(normals[v].xyz);
-    real3 V = view_vector(-P);
-    real3 front = shade_point(P, N, V, object, ambient);
+    real3 V = view_vector(-P, dvec4(frame.view_vector));
+    real3 front = shade_point(P, N, V, object, ambient, LIGHT_COUNTS(frame.lights));
 #if TWO_SIDED
-    colors[2 * v + 1] = sreal4(clamp(shade_point(P, -N, V, object, ambient), R(0), R(1)), 0);
+    colors[2 * v + 1] = sreal4(clamp(shade_point(P, -N, V, object, ambient, LIGHT_COUNTS(frame.lights)), R(0), R(1)), 0);
 #endif
 #else
     real3 front = ambient_term(object, ambient);

@@ -35,7 +35,7 @@ layout(local_size_x = SPAN_GROUP) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #if LIGHT_AT_PIXEL
-#include "lights.glsl"  // after `frame`, which it reads
+#include "lights.glsl"
 #endif
 layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
 layout(std430, binding = 3) readonly buffer Clip { dvec4 clip[]; };
@@ -141,7 +141,7 @@ real3 pixel_color(Attr A, uint tri, uvec4 f, bool back, real3 p0, real3 p1, real
     N = (GUARD_SHORT_NORMAL != 0 && len < SHORT_NORMAL) ? face_normal(p0, p1, p2) : N / len;
     if (back) N = -N;
     real3 V = frame.view_vector.w != 0.0lf ? real3(frame.view_vector.xyz) : safe_normalize(-P);
-    return shade_point(P, N, V, f.w & 0x7FFFFFFFu, TO_REAL3(frame.ambient.xyz));
+    return shade_point(P, N, V, f.w & 0x7FFFFFFFu, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));
 #endif
 }
 

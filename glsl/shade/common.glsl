@@ -64,11 +64,11 @@ void write_background(ivec2 pb);
 bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
     uint64_t k = vis[uint(pb.y) * uint(frame.size.x) + uint(pb.x)];
     if (k == VIS_EMPTY) {
-        if (chunk_writes_background()) write_background(pb);
+        if (chunk_writes_background(frame)) write_background(pb);
         return false;
     }
     uint key = uint(k & 0xFFFFFFFFul);
-    tri = (key >> 2) - chunk_first_face();  // wraps past the face count for an earlier chunk's face
+    tri = (key >> 2) - chunk_first_face(frame);  // wraps past the face count for an earlier chunk's face
     fan = key & 3u;
     return tri < uint(frame.size.z);
 }

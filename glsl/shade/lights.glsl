@@ -2,7 +2,9 @@
 // (binding 8), and provides the scene's lighting model summed over them:
 //   Material material(uint object)
 //   real3 ambient_term(uint object, real3 ambient)
-//   real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient)   (LIT)
+//   real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient, ivec2 counts)   (LIT)
+//   real3 view_vector(real3 minus_P, dvec4 view)
+//   LIGHT_COUNTS(frame_lights)   the (directional, point) counts to pass as `counts`
 // P is the eye-relative world position (world position minus the eye),
 // N the unit world normal (a zero N gets the ambient term only), V the unit
 // vector towards the eye. This file, unlike include/, owns bindings: it is
@@ -20,10 +22,10 @@
 // light counts fixed when the pipeline is made: loops of known length
 layout(constant_id = 0) const int N_DIR = 0;
 layout(constant_id = 1) const int N_POINT = 0;
+#define LIGHT_COUNTS(frame_lights) ivec2(N_DIR, N_POINT)
 #else
-// the general variant reads them per frame (the entry declares `frame`)
-#define N_DIR frame.lights.x
-#define N_POINT frame.lights.y
+// the general variant reads them per frame: (directional, point) of the frame's lights
+#define LIGHT_COUNTS(frame_lights) ivec2((frame_lights).xy)
 #endif
 
 // per object: (Cd, ka), (Cs, kd), (ks, shininess, two_sided, 0)
@@ -33,19 +35,20 @@ layout(std430, binding = 7) readonly buffer Materials { sreal4 materials[]; };
 layout(std430, binding = 8) readonly buffer Lights { sreal4 lights[]; };
 #endif
 
-// V, the unit vector towards the eye from eye-relative position P:
+// V, the unit vector towards the eye from eye-relative position P; `view`
+// is the frame's view_vector (xyz: the orthographic V, w: 1 if orthographic).
 // ORTHOGRAPHIC 1 / 0 fixes the camera type in the variant; -1 (the general
-// variant) decides per frame. The entry declares `frame`.
+// variant) decides per frame.
 #ifndef ORTHOGRAPHIC
 #define ORTHOGRAPHIC -1
 #endif
-real3 view_vector(real3 minus_P) {
+real3 view_vector(real3 minus_P, dvec4 view) {
 #if ORTHOGRAPHIC == 1
-    return TO_REAL3(frame.view_vector.xyz);
+    return TO_REAL3(view.xyz);
 #elif ORTHOGRAPHIC == 0
     return safe_normalize(minus_P);
 #else
-    return frame.view_vector.w != 0.0lf ? TO_REAL3(frame.view_vector.xyz) : safe_normalize(minus_P);
+    return view.w != 0.0lf ? TO_REAL3(view.xyz) : safe_normalize(minus_P);
 #endif
 }
 
@@ -71,14 +74,14 @@ real3 ambient_term(uint object, real3 ambient) {
 }
 
 #if LIT
-real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient) {
+real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient, ivec2 counts) {
     Material m = material(object);
     real3 c = model_ambient(ambient, m);
-    for (int i = 0; i < N_DIR; ++i) {
+    for (int i = 0; i < counts.x; ++i) {
         c += model_light(N, real3(lights[3 * i].xyz), V, TO_REAL3(lights[3 * i + 1].xyz), m);
     }
-    for (int i = 0; i < N_POINT; ++i) {
-        int j = 3 * (N_DIR + i);
+    for (int i = 0; i < counts.y; ++i) {
+        int j = 3 * (counts.x + i);
         real3 half_to_light = HALF_SUB3(TO_REAL3(lights[j].xyz), P);
         real d = R(2) * safe_length(half_to_light);  // Inf beyond REAL_MAX: attenuated() copes
 #if GUARD_LIGHT_ON_SURFACE

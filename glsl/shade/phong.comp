@@ -47,8 +47,8 @@ real3 shade_pixel(TriangleData d, ivec2 pixel) {
     real len = length(N);
     N = (GUARD_SHORT_NORMAL != 0 && len < SHORT_NORMAL) ? face_normal(d.p0, d.p1, d.p2) : N / len;
     if (d.back) N = -N;
-    real3 V = view_vector(-P);
-    return shade_point(P, N, V, d.object, TO_REAL3(frame.ambient.xyz));
+    real3 V = view_vector(-P, dvec4(frame.view_vector));
+    return shade_point(P, N, V, d.object, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));
 }
 #else
 // no diffuse or specular light anywhere: nothing to interpolate
