@@ -130,3 +130,39 @@ def test_sphere_against_the_reference(renderer, mode, precision, bound):
     assert err.max() <= bound
     phong = reference.render(prepare(scene.replace(mode=mode, precision=precision)))
     assert np.abs(phong.color - ref.color).max() > 0.02  # the highlight is not Phong's
+
+
+@pytest.mark.parametrize("mode", MODE_NAMES)
+@pytest.mark.parametrize("interpolation, raster, backend", [
+    ("screen", "barycentric", "compute"), ("perspective", "scanline", "compute"),
+    ("screen", "scanline", "compute"), ("screen", "barycentric", "graphics")])
+def test_every_interpolation_raster_path_and_backend(renderer, mode, interpolation, raster, backend):
+    """fp32 against the reference in the same interpolation; the scanline path within its own drift bound
+    (1e-4, tests/test_scanline.py) and the graphics backend within 1/255 (float32 varyings)."""
+    scene = Scene(image=Image(width=64, height=64), lights=[SUN, LAMP],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 2},
+                                  material=Material(ks=0.7, shininess=40.0))])
+    prep = prepare(scene.replace(lighting="blinn-phong", mode=mode, interpolation=interpolation))
+    ref = reference.render(prep)
+    frame = renderer.render(prep, raster=raster, backend=backend)
+    same = (frame.visibility == ref.triangle) & (ref.triangle >= 0)
+    assert same.sum() > 0.99 * (ref.triangle >= 0).sum()
+    err = np.abs(frame.color.astype(np.float64) - ref.color).max(axis=-1)[same]
+    assert err.max() <= (1 / 255 if backend == "graphics" else 1e-4)
+
+
+def test_auto_holds_the_model_to_its_own_fp64_image(renderer):
+    """mode = "auto" with Blinn-Phong: the chosen image is within the tolerance of a separate Blinn-Phong
+    Phong-shaded fp64 render at full size (not Phong's, which differs by more than the tolerance here)."""
+    from polyshade.science import auto
+
+    scene = Scene(image=Image(width=64, height=64), lights=[SUN, LAMP],
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 3},
+                                  material=Material(ks=0.7, shininess=40.0))]).replace(lighting="blinn-phong")
+    tol = 4.0 / 255
+    frame = auto.render(renderer, scene.replace(mode="auto", tolerance=tol))
+    target = renderer.render(scene, mode="phong", precision="fp64")
+    same = (frame.visibility == target.visibility) & (target.visibility >= 0)
+    assert np.abs(frame.color - target.color)[same].max() <= tol + 1e-6
+    phong = renderer.render(scene.replace(lighting="phong"), mode="phong", precision="fp64")
+    assert np.abs(phong.color - target.color)[same].max() > tol

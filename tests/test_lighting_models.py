@@ -177,3 +177,18 @@ def test_check_model_passes_the_example_and_fails_a_wrong_twin(tmp_path):
     assert proc.returncode == 1
     table = (tmp_path / "table.md").read_text()
     assert "| scene:demo | phong | fp64 |" in table and "**NO**" in table
+
+
+def test_a_model_registered_in_python_is_used_by_name(renderer, tmp_path):
+    """register() makes a model usable as lighting = NAME; here the cel files under another name."""
+    shutil.copy(CEL, tmp_path / "toon.glsl")
+    shutil.copy(CEL.with_suffix(".py"), tmp_path / "toon.py")
+    model = models.from_files(tmp_path / "toon.glsl", name="toon-test")
+    models.register(model)
+    try:
+        assert models.resolve("toon-test") is model
+        a = renderer.render(torus(lighting="toon-test"))
+        b = renderer.render(torus(lighting=str(CEL)))
+        assert np.array_equal(a.color, b.color)  # the same GLSL: the same bits
+    finally:
+        models.unregister("toon-test")

@@ -38,6 +38,10 @@ class Backend(Protocol):
         """Scene-wide face index per pixel (Prepared.face_ids) from visibility keys; -1 for background."""
 
     @property
+    def pass_names(self) -> list:
+        """The passes a frame runs, in order (compute: vertex, facet, ... shade; graphics: its pipelines)."""
+
+    @property
     def buffer_sizes(self) -> dict:
         """Every device buffer this scene holds, by name, in bytes (chunks' buffers summed)."""
 

@@ -452,6 +452,13 @@ class ComputeScene:
         return [dict(self.shared, **ch.buffers) for ch in self.chunk_list]
 
     @property
+    def pass_names(self) -> list:
+        names = [n for n in ("vertex", "facet", "setup", "clip", "raster_large", "shade") if n in self.passes]
+        if self.prep.raster == "scanline":
+            names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]
+        return names
+
+    @property
     def buffer_sizes(self) -> dict:
         sizes, seen = {}, set()
         for table in self._tables() + [{"readback": self.readback}]:

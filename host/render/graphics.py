@@ -429,6 +429,10 @@ class GraphicsScene:
         return out
 
     @property
+    def pass_names(self) -> list:
+        return [f"draw ({'cull ' + ('none' if two else 'back')})" for two in sorted(self.pipelines)]
+
+    @property
     def buffer_sizes(self) -> dict:
         sizes = {name: int(b.size) for name, b in self.buffers.items()}
         sizes.update(readback=int(self.readback.size), key_readback=int(self.key_readback.size))

@@ -94,6 +94,11 @@ def register(model: LightingModel) -> LightingModel:
     return model
 
 
+def unregister(name: str) -> None:
+    """Forget the model registered as ``name`` (a built-in one too); no error if there is none."""
+    _REGISTRY.pop(name, None)
+
+
 def registered() -> dict[str, LightingModel]:
     """Every registered model by name, the built-in ones first."""
     return dict(_REGISTRY)
