@@ -90,3 +90,20 @@ def test_bench_writes_its_section_and_plots(tmp_path):
 def test_bad_arguments_are_one_line_errors(tmp_path):
     r = bench("--scenes", "teapot", cwd=tmp_path)
     assert r.returncode == 2 and "teapot" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_bench_times_a_users_scene_file(tmp_path):
+    """A scene file of one's own, in both backends, at its own size (40 x 30), writing nothing unasked."""
+    import subprocess
+    import sys
+
+    (tmp_path / "mine.toml").write_text('[image]\nwidth = 40\nheight = 30\n[[object]]\nprimitive = "torus"\n')
+    proc = subprocess.run([sys.executable, "-m", "polyshade", "bench", "mine.toml", "--frames", "1", "--warmup", "0",
+                           "--modes", "gouraud", "--quiet"], capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    rows = [line for line in proc.stdout.splitlines() if line.startswith("| mine.toml | 1024 | 40x30 | gouraud")]
+    assert len(rows) == 4  # the ratio row, one row per backend, and the 8-bit output row
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.toml"]
+    bad = subprocess.run([sys.executable, "-m", "polyshade", "bench", "missing.toml"], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=120)
+    assert bad.returncode == 2 and "scene file not found" in bad.stderr

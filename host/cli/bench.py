@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 from polyshade.shading.modes import LABELS, MODE_NAMES
+from polyshade.cli.progress import Progress
 
 ROOT = Path(__file__).resolve().parent.parent
 BACKENDS = ("compute", "graphics")
@@ -256,9 +257,15 @@ def result_rows(results):
         if r["backend"] not in BACKENDS:
             continue
         passes = ", ".join(f"{k} {v:.2f}" for k, v in r["passes"].items())
-        rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["backend"], r["gpu"], r["wall"],
+        rows.append([r["scene"], r["triangles"], _size(r), r["mode"], r["backend"], r["gpu"], r["wall"],
                      r["host"], r["readback"], passes, r["buffers_mb"], r["maxrss_mb"], r["chunks"]])
     return rows
+
+
+def _size(r) -> str:
+    """A row's image size: N² where square (every built-in row), W x H otherwise."""
+    h = r.get("height", r["size"])
+    return f"{r['size']}²" if h == r["size"] else f"{r['size']}x{h}"
 
 
 GOAL_HEADER = ["goal (1024²)", "scene", "flat", "gouraud", "phong", "target", "met"]
@@ -310,7 +317,7 @@ def rgba8_rows(results):
         if r["backend"] != "compute" or e is None:
             continue
         shade = f"{r['passes'].get('shade', 0.0):.2f} / {e['passes'].get('shade', 0.0):.2f}"
-        rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["wall"], r["host"], r["copy"],
+        rows.append([r["scene"], r["triangles"], _size(r), r["mode"], r["wall"], r["host"], r["copy"],
                      e["gpu"], e["wall"], e["host"], e["driver"], e["python"], e["copy"], shade])
     return rows
 
@@ -325,7 +332,7 @@ def ratio_rows(results, reference_ms):
         if g is None:
             continue
         ref = reference_ms.get((r["scene"], r["size"], r["mode"]))
-        rows.append([r["scene"], r["triangles"], f"{r['size']}²", r["mode"], r["gpu"], g["gpu"], g["gpu"] / r["gpu"],
+        rows.append([r["scene"], r["triangles"], _size(r), r["mode"], r["gpu"], g["gpu"], g["gpu"] / r["gpu"],
                      r["wall"], g["wall"], g["wall"] / r["wall"], "-" if ref is None else ref])
     return rows
 
@@ -405,7 +412,11 @@ def plot(results, out_dir: Path, size_for_triangles: int) -> list[Path]:
 
 def add_parser(subparsers):
     p = subparsers.add_parser("bench", help="time the compute backend against lavapipe's graphics pipeline")
+    p.add_argument("files", nargs="*", metavar="SCENE.toml",
+                   help="time these scene files (in both backends, at their own size unless --sizes) instead of "
+                        "the built-in rows; writes only with --out")
     p.add_argument("--quick", action="store_true", help="small scenes at 96x96, 1 + 3 frames, writes nothing (CI)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--sizes", type=int, nargs="+", help="square image sizes (default 256 1024 4096)")
     p.add_argument("--scenes", nargs="+", help=f"of {', '.join(FULL_SCENES)}")
     p.add_argument("--modes", nargs="+", help="flat gouraud phong")
@@ -426,25 +437,31 @@ def _settings(args):
     quick = args.quick
     s = argparse.Namespace(
         quick=quick,
-        sizes=args.sizes or ([96] if quick else [256, 1024, 4096]),
-        scenes=args.scenes or list(QUICK_SCENES if quick else FULL_SCENES),
+        sizes=args.sizes or ([None] if args.files else [96] if quick else [256, 1024, 4096]),
+        scenes=list(args.files) or args.scenes or list(QUICK_SCENES if quick else FULL_SCENES),
         modes=args.modes or list(MODES),
         frames=args.frames or (3 if quick else 7),
         warmup=args.warmup if args.warmup is not None else (1 if quick else 2),
         reference_sizes=args.reference_sizes if args.reference_sizes is not None else ([96] if quick else [256]),
-        write=not args.no_write and (args.out is not None or not quick),
+        write=not args.no_write and (args.out is not None or not (quick or args.files)),
         out=Path(args.out) if args.out else ROOT / "docs" / "benchmarks.md",
         data=Path(args.data) if args.data else ROOT / "bench" / "data",
         skip=set(args.skip),
     )
     s.plots = Path(args.plots) if args.plots else s.out.parent
+    if args.files and args.scenes:
+        raise InputError("--scenes: the built-in rows or scene files, not both")
     for name in s.scenes:
-        if name not in FULL_SCENES:
+        if args.files:
+            from polyshade.scene.format import Scene
+
+            Scene.load(name)  # a bad file is refused here, in one line, before any timing
+        elif name not in FULL_SCENES:
             raise InputError(f"--scenes: unknown scene {name!r} (one of: {', '.join(FULL_SCENES)})")
     for mode in s.modes:
         if mode not in MODES:
             raise InputError(f"--modes: unknown mode {mode!r}")
-    if any(n < 1 or n > 16384 for n in s.sizes):
+    if any(n is not None and (n < 1 or n > 16384) for n in s.sizes):
         raise InputError("--sizes: each size must be 1..16384")
     if s.frames < 1 or s.warmup < 0:
         raise InputError("--frames must be >= 1 and --warmup >= 0")
@@ -460,26 +477,42 @@ def run(args) -> int:
     t_start = time.perf_counter()
     # the two backends' scenes of the row being measured, no more: memory stays that of the row
     # the compute renderer keeps the row's float and 8-bit variants
-    with Renderer(device=args.device, keep_scenes=2) as r, Renderer(device=args.device, keep_scenes=1) as rg:
+    rows = sum(len([z for z in s.sizes if f"{n}:{z}" not in s.skip and z in SIZES_OF.get(n, (z,))]) * len(s.modes)
+               for n in s.scenes)
+    with Renderer(device=args.device, keep_scenes=2) as r, Renderer(device=args.device, keep_scenes=1) as rg, \
+            Progress(rows, "bench", args.quiet) as progress:
         info = r.ctx.info
         renderers = {"compute": r, "graphics": rg}
         for name in s.scenes:
-            base = prepare(bench_scene(name, s.data, s.quick))  # projection depends on the aspect only
-            tris = len(base.faces)
+            user = name.endswith(".toml")  # a user's scene file: prepared at each size, its aspect kept right
+            base = None if user else prepare(bench_scene(name, s.data, s.quick))  # projection: the aspect only
             backends = ("compute",) if name in COMPUTE_ONLY else BACKENDS
             for size in s.sizes:
                 if f"{name}:{size}" in s.skip or size not in SIZES_OF.get(name, (size,)):
                     continue
+                if user:
+                    from polyshade.scene.format import Scene
+
+                    scene = Scene.load(name)
+                    base = prepare(scene if size is None else scene.replace(width=size, height=size))
+                tris = len(base.faces)
                 for mode in s.modes:
-                    preps = {b: dataclasses.replace(base, width=size, height=size, mode=mode, backend=b)
+                    preps = {b: dataclasses.replace(base, mode=mode, backend=b, **({} if user else
+                                                                                  {"width": size, "height": size}))
                              for b in backends}
                     eight = {"compute rgba8": ("compute", {"output": "rgba8"})}
                     for backend, m in measure(renderers, preps, s.frames, s.warmup, eight).items():
-                        m.update(scene=name, triangles=tris, size=size, mode=mode, backend=backend)
+                        m.update(scene=Path(name).name if user else name, triangles=tris,
+                                 size=base.width if size is None else size, height=base.height if user else size,
+                                 mode=mode,
+                                 backend=backend)
                         results.append(m)
-                        print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, wall {m['wall']:.2f} ms"
-                              f" ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
-                    if size in s.reference_sizes:
+                        if not args.quiet:
+                            print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, "
+                                  f"wall {m['wall']:.2f} ms ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr,
+                                  flush=True)
+                    progress.update()
+                    if size in s.reference_sizes and not user:
                         prep = dataclasses.replace(base, width=size, height=size, mode=mode)
                         reference_ms[(name, size, mode)] = time_reference(prep, runs=1 if s.quick else 3)
             del base
@@ -488,8 +521,9 @@ def run(args) -> int:
     result_table = _table(RESULT_HEADER, result_rows(results))
     rgba8_table = _table(RGBA8_HEADER, rgba8_rows(results))
     goal_table = _table(GOAL_HEADER, goal_rows(results))
-    print("## goals\n")
-    print(goal_table)
+    if not args.files:  # the goals are the built-in rows'
+        print("## goals\n")
+        print(goal_table)
     print("\n## compute against graphics\n")
     print(ratio_table)
     print("\n## every row\n")

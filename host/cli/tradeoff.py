@@ -51,6 +51,7 @@ from polyshade.science import metrics
 from polyshade.science import truth
 from polyshade.errors import DeviceError, InputError, PolyshadeError
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from polyshade.cli.progress import Progress
 from polyshade.shading import models
 from polyshade.shading.modes import LABELS, MODE_NAMES
 
@@ -300,6 +301,7 @@ def add_parser(subparsers):
     p.add_argument("--lighting", default="phong",
                    help="lighting model: phong (default), blinn-phong, a .glsl file (twin beside it) or module:name")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
     return p
 
@@ -335,12 +337,14 @@ def run(args) -> int:
         print("raster scanline:", scan or "available")
         surfaces, runs = plan(args.quick, scan is None)
         sweep = Sweep(r, frames, surfaces, lighting=lighting)
-        for block, cfg in runs:
-            try:
-                sweep.measure(block, **cfg)
-            except PolyshadeError as e:  # one configuration the renderer cannot do: say so, go on
-                sweep.failed.append({"block": block, **cfg, "error": f"{type(e).__name__}: {e}"})
-                print(f"{block} {cfg}: {type(e).__name__}: {e}")
+        with Progress(len(runs), "tradeoff", args.quiet) as progress:
+            for block, cfg in runs:
+                try:
+                    sweep.measure(block, **cfg)
+                except PolyshadeError as e:  # one configuration the renderer cannot do: say so, go on
+                    sweep.failed.append({"block": block, **cfg, "error": f"{type(e).__name__}: {e}"})
+                    print(f"{block} {cfg}: {type(e).__name__}: {e}")
+                progress.update()
         from polyshade.cli.compare import compare_figure
 
         shots = {"compare_sphere.png": ("sphere", 2, "between"), "compare_vertex.png": ("sphere", 2, "vertex"),
