@@ -17,6 +17,8 @@ import re
 import shutil
 import subprocess
 import tempfile
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from polyshade.errors import DeviceError, ModelCompileError, ShaderCompileError
@@ -82,7 +84,7 @@ def _model_include_dir(model: Path) -> Path:
     target = folder / MODEL_INCLUDE
     if not target.is_file() or target.read_bytes() != data:
         folder.mkdir(parents=True, exist_ok=True)
-        tmp_path = target.with_suffix(f".{os.getpid()}")
+        tmp_path = target.with_suffix(f".{os.getpid()}.{threading.get_ident()}")
         tmp_path.write_bytes(data)
         os.replace(tmp_path, target)
     return folder
@@ -140,7 +142,21 @@ def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "
     deps[str(model_path)] = _sha(model_path)  # its copy is keyed by content, but the cache is checked against it
     # write-then-rename so a concurrent reader never sees half a file
     for target, data in ((spv_path, spirv), (deps_path, json.dumps(deps).encode())):
-        tmp_path = target.with_suffix(target.suffix + f".{os.getpid()}")
+        tmp_path = target.with_suffix(target.suffix + f".{os.getpid()}.{threading.get_ident()}")
         tmp_path.write_bytes(data)
         os.replace(tmp_path, target)
     return spirv
+
+
+def compile_many(jobs: list, model: str | Path | None = None) -> list[bytes]:
+    """SPIR-V of several ``(source, defines, stage)`` jobs, compiled side by side (one thread a core).
+
+    Each is a glslangValidator subprocess, so threads run them in parallel;
+    what the cache already holds returns at once. Errors are raised as
+    compile_glsl raises them, the first job's first.
+    """
+    if len(jobs) <= 1:
+        return [compile_glsl(src, d, stage, model=model) for src, d, stage in jobs]
+    with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1)) as pool:
+        futures = [pool.submit(compile_glsl, src, d, stage, model) for src, d, stage in jobs]
+        return [f.result() for f in futures]

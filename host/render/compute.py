@@ -22,6 +22,7 @@ from polyshade.gpu import layouts as L
 from polyshade.gpu.commands import Recording, groups_1d
 from polyshade.gpu.memory import INDIRECT, STORAGE, UNIFORM, Buffer, StorageImage
 from polyshade.gpu.pipeline import ComputePass
+from polyshade.gpu.shaders import compile_many
 from polyshade.render.backend import UPLOADED
 from polyshade.render.chunks import split
 from polyshade.render.frame import quantize_thresholds
@@ -186,6 +187,8 @@ class ComputeScene:
         self._pass_binds = {k: [n for n in v if n in available] for k, v in self._pass_binds.items()}
         self._spec = spec
         self.passes = {}
+        # glslangValidator runs as a subprocess: the variants compile side by side on a cold cache
+        compile_many([(shader, self._variant(name), "comp") for name, shader in shaders.items()], p.lighting.glsl)
         for name, shader in shaders.items():
             self._make_pass(name, shader)
         self._bind_all()
@@ -196,6 +199,16 @@ class ComputeScene:
             self._owned.append(self.scanline)
         self._record()
 
+    def _variant(self, name: str) -> dict:
+        """The defines of pass ``name``: the plan's, the pass's own, then the caller's shader_defines."""
+        variant = dict(self.defines, CLIP_PASS=int(name == "clip"))
+        if name == "shade":
+            variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
+                           QUANTIZE_TABLE=int(self.quantize_table),
+                           SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run)
+        variant.update(self.shader_defines)
+        return variant
+
     def _make_pass(self, name: str, shader: str):
         p, B = self.prep, L.BINDINGS
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
@@ -203,13 +216,7 @@ class ComputeScene:
         kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
-        variant = dict(self.defines, CLIP_PASS=int(name == "clip"))
-        if name == "shade":
-            variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(p.srgb)),
-                           QUANTIZE_TABLE=int(self.quantize_table),
-                           SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run)
-        variant.update(self.shader_defines)
-        cp = ComputePass(self.ctx, shader, bindings=kinds, defines=variant, push_size=push.get(name, 0),
+        cp = ComputePass(self.ctx, shader, bindings=kinds, defines=self._variant(name), push_size=push.get(name, 0),
                          spec=self._spec if name in ("vertex", "facet", "clip", "shade") else None, name=name,
                          sets=len(self.chunk_list), model=p.lighting.glsl)
         self.passes[name] = cp
