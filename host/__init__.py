@@ -17,5 +17,27 @@ from polyshade.scene.format import Camera, Image, Light, Material, Object, Rende
 
 __all__ = [
     "Camera", "DeviceError", "Frame", "Image", "InputError", "Light", "Material", "Object",
-    "PolyshadeError", "Renderer", "RenderSettings", "Scene", "reference", "__version__",
+    "PolyshadeError", "Renderer", "RenderSettings", "Scene", "preview", "reference", "__version__",
 ]
+
+_preview = None  # the Renderer previews share, made on first use, closed at exit
+
+
+def preview(scene, size: int = 256, **overrides) -> Frame:
+    """A quick look at ``scene`` (a Scene or a scene file's path), ``size`` pixels on its longer side.
+
+    Returns the Frame, which a notebook shows as its picture; overrides as
+    for ``Renderer.render`` (``mode="flat"``, ``lighting="blinn-phong"``...).
+    """
+    global _preview
+    import atexit
+
+    if not isinstance(scene, Scene):
+        scene = Scene.load(scene)
+    w, h = scene.image.width, scene.image.height
+    s = size / max(w, h)
+    scene = scene.replace(width=max(1, round(w * s)), height=max(1, round(h * s)))
+    if _preview is None:
+        _preview = Renderer(keep_scenes=2)
+        atexit.register(_preview.close)
+    return _preview.render(scene, **overrides)

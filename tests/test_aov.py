@@ -101,3 +101,12 @@ def test_aov_files_from_the_command_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "polyshade", "render", "s.toml", "-o", "o.png", "--aov", "depth"],
                           capture_output=True, text=True, env=env, cwd=tmp_path, timeout=300)
     assert proc.returncode == 2 and "file exists" in proc.stderr  # o.png and o_depth.npy are kept
+
+
+def test_preview_for_notebooks():
+    """polyshade.preview: a scene file at 64 px on its longer side, as a Frame a notebook can show."""
+    import polyshade
+
+    f = polyshade.preview(os.path.join(os.path.dirname(__file__), "..", "scenes", "eight-points.toml"), 64)
+    assert (f.width, f.height) == (64, 48)  # 320 x 240 scaled to 64 on the longer side
+    assert (f.visibility >= 0).any() and PILImage.open(io.BytesIO(f._repr_png_())).size == (64, 48)
