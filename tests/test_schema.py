@@ -60,6 +60,18 @@ def test_every_object_key_is_accepted_at_its_default():
         assert (list(got) if isinstance(got, tuple) else got) == p["default"], key
 
 
+def test_every_field_of_the_format_is_in_the_schema():
+    import dataclasses
+
+    from polyshade.scene import format as F
+
+    for cls, section in ((F.Image, S["image"]), (F.Camera, S["camera"]), (F.RenderSettings, S["render"]),
+                         (F.Material, S["object"]["items"]["properties"]["material"])):
+        assert {f.name for f in dataclasses.fields(cls)} == set(section["properties"]), cls.__name__
+    obj = {f.name for f in dataclasses.fields(F.Object)} - {"params"}
+    assert obj <= set(S["object"]["items"]["properties"])
+
+
 def test_an_unknown_key_is_refused_everywhere():
     for section in ("image", "camera", "render"):
         with pytest.raises(InputError, match="unknown key"):

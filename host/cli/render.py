@@ -25,6 +25,7 @@ def add_parser(sub):
     r.add_argument("--height", type=int)
     r.add_argument("--precision", help="fp16 | fp32 | fp64")
     r.add_argument("--interpolation", help="perspective | screen")
+    r.add_argument("--samples", type=int, help="k: k x k supersampling with a box filter (anti-aliasing), 1..16")
     r.add_argument("--raster", help="barycentric | scanline")
     r.add_argument("--backend", help="compute | graphics")
     r.add_argument("--lighting", help="lighting model: phong (default), another registered name, "
@@ -74,7 +75,7 @@ def run(args) -> int:
                           interpolation=args.interpolation, mode=args.mode, raster=args.raster,
                           tolerance=number_or_text(args.tolerance),
                           backend=args.backend, lighting=args.lighting, lighting_twin=args.lighting_twin,
-                          fit=True if args.fit else None)
+                          fit=True if args.fit else None, samples=args.samples)
     modes = [scene.render.mode] if (args.scene or args.mode) else list(DEMO_MODES)
 
     with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r:

@@ -73,6 +73,8 @@ class Frame:
         # set by Renderer.render: host ms from submit to fence, and ms copying out of the mapped buffers
         self.submit_ms = self.readback_ms = None
         self.prep = None  # set by Renderer.render: the Prepared scene drawn (read only)
+        self.samples = 1  # k of k x k supersampling (render.samples)
+        self.coverage = None  # supersampled: (H, W) share of each pixel's samples that drew
 
     @property
     def notes(self) -> list:

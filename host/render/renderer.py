@@ -179,6 +179,9 @@ class Renderer:
         wanted = overrides.get("mode") or (scene.mode if isinstance(scene, Prepared) else scene.render.mode)
         if wanted == AUTO:
             raise InputError("mode auto: choose the mode with polyshade.science.auto.render(renderer, scene)")
+        samples = overrides.pop("samples", None) or (1 if isinstance(scene, Prepared) else scene.render.samples)
+        if samples > 1:
+            return self._supersampled(scene, samples, overrides)
         max_band_rows = overrides.pop("max_band_rows", None)
         gs = self.upload(scene, max_band_rows=max_band_rows, **overrides)
         t_warm = time.perf_counter()
@@ -215,6 +218,44 @@ class Renderer:
         # host time from submit to fence, and copying out of the mapped buffers
         frame.submit_ms, frame.readback_ms = submit_ms, copy_ms
         frame.prep = gs.prep
+        return frame
+
+    # samples drawn per band of a supersampled frame: memory stays bounded whatever the size
+    SUPERSAMPLE_BAND_SAMPLES = 1 << 22
+
+    def _supersampled(self, scene, k: int, overrides) -> Frame:
+        """k x k samples a pixel (the image drawn k times larger), averaged with a box filter, band by band.
+
+        The Frame's colour is the mean of each pixel's k x k samples (in
+        float64, then float32), ``coverage`` the share of them that drew,
+        and ``visibility`` the triangle at each pixel's central sample.
+        """
+        if isinstance(scene, Prepared):
+            raise InputError("samples: supersampling needs a Scene (it draws the image larger), not a Prepared")
+        t0 = time.perf_counter()
+        W, H = (overrides.pop("width", None) or scene.image.width), (overrides.pop("height", None) or scene.image.height)
+        big = scene.replace(width=W * k, height=H * k)
+        # whole pixels a band: a multiple of k rows, within the device's storage-buffer limit too
+        limit_rows = self.ctx.info.max_storage_buffer_range // (16 * W * k)
+        rows = k * max(1, min(self.SUPERSAMPLE_BAND_SAMPLES // (W * k * k), limit_rows // k))
+        color = np.empty((H, W, 3), np.float32)
+        coverage = np.empty((H, W))
+        ids = np.empty((H, W), np.int64)
+        timings, compile_ms, prep = {}, 0.0, None
+        for y0, band in self.render_bands(big, max_band_rows=rows, **overrides):
+            r0, n = y0 // k, band.height // k
+            c = band.color.astype(np.float64).reshape(n, k, W, k, 3).mean(axis=(1, 3))
+            color[r0:r0 + n] = c.astype(np.float32)
+            drawn = band.visibility >= 0
+            coverage[r0:r0 + n] = drawn.reshape(n, k, W, k).mean(axis=(1, 3))
+            ids[r0:r0 + n] = band.visibility[k // 2::k, k // 2::k]
+            for name, t in band.timings.items():
+                timings[name] = timings.get(name, 0.0) + t
+            compile_ms += band.compile_ms
+        prep = self.upload(big, max_band_rows=rows, **overrides).prep
+        frame = Frame(color=color, visibility=ids, srgb=prep.srgb, timings=timings, compile_ms=compile_ms,
+                      wall_ms=1e3 * (time.perf_counter() - t0) - compile_ms)
+        frame.coverage, frame.samples, frame.prep = coverage, k, prep
         return frame
 
     def close(self):

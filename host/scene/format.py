@@ -39,6 +39,7 @@ UP_AXES = {"y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 DEFAULT_EYES = {"y": (0.0, 0.0, 3.0), "z": (0.0, -3.0, 0.0)}
 LIGHT_TYPES = ("directional", "point")
 MAX_IMAGE_SIZE = 16384
+MAX_SAMPLES = 16  # supersampling factor per axis
 
 
 @dataclass
@@ -125,6 +126,7 @@ class RenderSettings:
     # a directional light along the view direction, for scenes with no lights of their own
     # (a scene file with no [[light]] gets it unless it says headlight = false)
     headlight: bool = False
+    samples: int = 1  # k: k x k supersampling, box filter (anti-aliasing); 1..16
     # the lighting model: a registered name, a user's GLSL file (absolute once loaded) or module:name
     lighting: str = "phong"
     lighting_twin: str | None = None  # the model's numpy twin, where it is not the .py beside the .glsl
@@ -234,6 +236,8 @@ class Scene:
                 image[key] = p.boolean(value, opt)
             elif key == "fit":
                 camera[key] = p.boolean(value, opt)
+            elif key == "samples":
+                render[key] = p.integer(value, opt, 1, MAX_SAMPLES)
             elif key == "background":
                 image[key] = p.vec3(value, opt, minimum=0.0)
             elif key in {f.name for f in dataclasses.fields(self)}:
@@ -556,6 +560,7 @@ class _Parser:
             backend=self.choice(d["backend"], "render.backend", BACKENDS),
             lighting=self.lighting(d["lighting"], "render.lighting"),
             headlight=self.boolean(d["headlight"], "render.headlight"),
+            samples=self.integer(d["samples"], "render.samples", 1, MAX_SAMPLES),
             lighting_twin=None if d["lighting_twin"] is None else self.path(d["lighting_twin"], "render.lighting_twin"),
         )
 

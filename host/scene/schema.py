@@ -125,6 +125,8 @@ def render() -> dict:
         "tolerance": {"oneOf": [{"type": "number", "minimum": 0}, {"type": "string", "pattern": r"^\S+ steps?$"}]},
         "headlight": {"type": "boolean", "description": "a directional light along the view (the default of a "
                                                         "file without lights)"},
+        "samples": {"type": "integer", "minimum": 1, "maximum": F.MAX_SAMPLES,
+                    "description": "k: k x k supersampling with a box filter"},
     }, "how the scene is rendered")
 
 
