@@ -118,3 +118,26 @@ def test_schema_command_prints_json():
     assert proc.returncode == 0
     out = json.loads(proc.stdout)
     assert out["properties"]["render"]["properties"]["lighting"]["default"] == "phong"
+
+
+def test_the_documents_key_table_is_the_generated_one():
+    from polyshade.scene.schema import markdown
+
+    text = DOC.read_text()
+    table = text.split("<!-- keys -->\n", 1)[1].split("\n<!-- /keys -->", 1)[0]
+    assert table == markdown(), "docs/scene-format.md: rerun `polyshade schema --markdown` into its key table"
+
+
+def test_every_worked_example_of_an_object_is_valid():
+    text = DOC.read_text()
+    examples = text.split("## Objects, by example", 1)[1].split("## Framing", 1)[0]
+    blocks = re.findall(r"```toml\n(.*?)```", examples, re.S)
+    primitives = tomllib.loads(blocks[1])["object"]
+    assert sorted(o["primitive"] for o in primitives) == sorted(PRIMITIVES)
+    for o in primitives:  # every parameter shown, at its default, and accepted
+        params = Scene.from_dict({"object": [o]}).objects[0].params
+        shown = {k: tuple(v) if isinstance(v, list) else v for k, v in o.items() if k != "primitive"}
+        defaults = {k: spec[1] for k, spec in PRIMITIVES[o["primitive"]].items()}
+        assert shown == defaults and all(params[k] == v or tuple(params[k]) == v for k, v in shown.items())
+    mesh = tomllib.loads(blocks[0])["object"][0]
+    assert set(mesh) <= set(S["object"]["items"]["properties"])

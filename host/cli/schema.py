@@ -6,11 +6,12 @@ import json
 
 
 def add_parser(sub):
-    sub.add_parser("schema", help="print the JSON Schema of the scene format")
+    p = sub.add_parser("schema", help="print the JSON Schema of the scene format")
+    p.add_argument("--markdown", action="store_true", help="every key as a Markdown table instead")
 
 
-def run(_args) -> int:
-    from polyshade.scene.schema import schema
+def run(args) -> int:
+    from polyshade.scene.schema import markdown, schema
 
-    print(json.dumps(schema(), indent=1))
+    print(markdown() if args.markdown else json.dumps(schema(), indent=1))
     return 0

@@ -49,16 +49,16 @@ def image() -> dict:
 
 def camera() -> dict:
     return _table(F.Camera, {
-        "type": {"enum": list(F.CAMERA_TYPES)},
+        "type": {"enum": list(F.CAMERA_TYPES), "description": "the projection"},
         "eye": dict(VEC3, description="world; none given: the camera frames the scene"),
         "target": dict(VEC3, description="world"),
         "up": dict(VEC3, description="world direction; default from up_axis"),
         "fov_y": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 180, "description": "degrees"},
         "height": {"type": "number", "exclusiveMinimum": 0, "description": "orthographic vertical extent"},
-        "near": {"type": "number"},
-        "far": {"type": "number"},
+        "near": {"type": "number", "description": "eye-space distance of the near plane (> 0 in perspective)"},
+        "far": {"type": "number", "description": "eye-space distance of the far plane, > near"},
         "fit": {"type": "boolean", "description": "frame the bounding sphere of what the scene draws"},
-        "up_axis": {"enum": list(F.UP_AXES)},
+        "up_axis": {"enum": list(F.UP_AXES), "description": "the world's up: up's default and the framing view"},
     }, "the camera (docs/scene-format.md, Geometry and camera; Framing)")
 
 
@@ -86,16 +86,16 @@ def material() -> dict:
 def obj() -> dict:
     props = {
         "mesh": {"type": "string", "description": "a file relative to the scene: " + ", ".join(MESH_FORMATS)},
-        "primitive": {"enum": list(PRIMITIVES)},
-        "normals": {"enum": list(F.NORMAL_METHODS), "default": "average"},
+        "primitive": {"enum": list(PRIMITIVES), "description": "a built-in shape instead of a mesh"},
+        "normals": {"enum": list(F.NORMAL_METHODS), "default": "average", "description": "how vertex normals are made"},
         "crease_angle": {"type": "number", "exclusiveMinimum": 0, "maximum": 180, "description": "degrees"},
-        "flip": {"type": "boolean", "default": False},
-        "translate": dict(VEC3, default=[0.0, 0.0, 0.0]),
+        "flip": {"type": "boolean", "default": False, "description": "reverse every face's winding"},
+        "translate": dict(VEC3, default=[0.0, 0.0, 0.0], description="world units"),
         "rotate": dict(VEC3, default=[0.0, 0.0, 0.0], description="Euler degrees, X then Y then Z"),
-        "scale": {"oneOf": [{"type": "number"}, VEC3], "default": 1.0},
-        "cull": {"enum": list(F.CULLS), "default": "back"},
+        "scale": {"oneOf": [{"type": "number"}, VEC3], "default": 1.0, "description": "applied first; never 0"},
+        "cull": {"enum": list(F.CULLS), "default": "back", "description": "none: two-sided lighting"},
         "material": material(),
-        "name": {"type": "string"},
+        "name": {"type": "string", "description": "in messages; default: the file's or primitive's name"},
     }
     for name, spec in PRIMITIVES.items():
         for param, (kind, default, lo, hi) in spec.items():
@@ -114,15 +114,16 @@ def obj() -> dict:
 
 def render() -> dict:
     return _table(F.RenderSettings, {
-        "mode": {"enum": list(F.MODES)},
-        "interpolation": {"enum": list(F.INTERPOLATIONS)},
-        "precision": {"enum": list(F.PRECISIONS)},
-        "raster": {"enum": list(F.RASTERS)},
-        "backend": {"enum": list(F.BACKENDS)},
+        "mode": {"enum": list(F.MODES), "description": "where the lighting model runs; auto: the cheapest in tolerance"},
+        "interpolation": {"enum": list(F.INTERPOLATIONS), "description": "of attributes across a triangle"},
+        "precision": {"enum": list(F.PRECISIONS), "description": "of the shading arithmetic"},
+        "raster": {"enum": list(F.RASTERS), "description": "scanline: the classic incremental span form"},
+        "backend": {"enum": list(F.BACKENDS), "description": "graphics: lavapipe's own vertex + fragment pipeline"},
         "lighting": {"type": "string", "description": "one of " + ", ".join(models.registered())
                      + ", a .glsl file relative to the scene, or module:name"},
         "lighting_twin": {"type": "string", "description": "the numpy twin of a .glsl model"},
-        "tolerance": {"oneOf": [{"type": "number", "minimum": 0}, {"type": "string", "pattern": r"^\S+ steps?$"}]},
+        "tolerance": {"oneOf": [{"type": "number", "minimum": 0}, {"type": "string", "pattern": r"^\S+ steps?$"}],
+                      "description": "mode auto: largest error, linear or \"N steps\" of 8 bits"},
         "headlight": {"type": "boolean", "description": "a directional light along the view (the default of a "
                                                         "file without lights)"},
         "samples": {"type": "integer", "minimum": 1, "maximum": F.MAX_SAMPLES,
@@ -141,9 +142,64 @@ def schema() -> dict:
             "image": image(),
             "camera": camera(),
             "ambient": {"type": "object", "additionalProperties": False,
-                        "properties": {"intensity": dict(COLOUR, default=[1.0, 1.0, 1.0])}},
+                        "properties": {"intensity": dict(COLOUR, default=[1.0, 1.0, 1.0],
+                                                         description="I_ambient, linear RGB")}},
             "light": light(),
             "object": obj(),
             "render": render(),
         },
     }
+
+
+def _kind(p: dict) -> str:
+    if "enum" in p:
+        return " \\| ".join(f"`{json_value(v)}`" for v in p["enum"])
+    if "oneOf" in p:
+        return " or ".join(_kind(q) for q in p["oneOf"])
+    t = p.get("type")
+    if t == "array":
+        return f"[{p['items'].get('type', '')} x {p.get('minItems', '')}]"
+    return t or ""
+
+
+def _range(p: dict) -> str:
+    parts = []
+    for k, sym in (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="), ("exclusiveMaximum", "<")):
+        if k in p:
+            parts.append(f"{sym} {p[k]}")
+    if p.get("type") == "array" and "minimum" in p.get("items", {}):
+        parts.append(f"each >= {p['items']['minimum']}")
+    return ", ".join(parts)
+
+
+def json_value(v) -> str:
+    import json
+
+    return json.dumps(v)
+
+
+def markdown() -> str:
+    """Every key of the format as a Markdown table: section, key, type, default, range, meaning."""
+    s = schema()["properties"]
+    rows = []
+
+    def add(section, props):
+        for key, p in props.items():
+            if key == "material" and section == "[[object]]":
+                continue
+            default = json_value(p["default"]) if "default" in p else ""
+            meaning = p.get("description", "").replace("|", "\\|")
+            rows.append(f"| `{section}` | `{key}` | {_kind(p)} | {f'`{default}`' if default else ''} | {_range(p)} | "
+                        f"{meaning} |")
+
+    add("[image]", s["image"]["properties"])
+    add("[camera]", s["camera"]["properties"])
+    add("[ambient]", s["ambient"]["properties"])
+    for variant in s["light"]["items"]["oneOf"]:
+        kind = variant["properties"]["type"]["const"]
+        add(f"[[light]] {kind}", {k: v for k, v in variant["properties"].items() if k != "type"})
+    add("[[object]]", s["object"]["items"]["properties"])
+    add("[object.material]", s["object"]["items"]["properties"]["material"]["properties"])
+    add("[render]", s["render"]["properties"])
+    head = ["| section | key | type | default | range | meaning |", "|---|---|---|---|---|---|"]
+    return "\n".join(head + rows)
