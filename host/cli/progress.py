@@ -12,7 +12,7 @@ import time
 class Progress:
     """``with Progress(total, "check-model", quiet) as p: ... p.update()`` once per unit of work."""
 
-    PLAIN_EVERY_S = 10.0  # a plain line at most this often, and at the end
+    PLAIN_EVERY_S = 5.0  # a plain line at most this often, and at the end
 
     def __init__(self, total: int, what: str, quiet: bool = False):
         self.total, self.what, self.quiet = int(total), what, quiet

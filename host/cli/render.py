@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from polyshade.cli.output import add_define_option, check_output, number_or_text, shader_defines
+from polyshade.cli.progress import Progress
 from polyshade.errors import InputError
 from polyshade.render.images import FORMATS, quantize16, write_exr, write_png
 from polyshade.science import auto
@@ -38,6 +39,7 @@ def add_parser(sub):
     r.add_argument("--aov-format", choices=("npy", "exr"), default="npy", help="file format of --aov (default npy)")
     r.add_argument("--fit", action="store_true", help="frame the scene's bounding sphere even where the camera names "
                                                     "an eye (keeping its direction)")
+    r.add_argument("--quiet", action="store_true", help="no progress on stderr for images drawn in bands")
     r.add_argument("--strict", action="store_true", help="exit 2 where nothing, or not every object, reaches the image")
     r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
 
@@ -79,7 +81,8 @@ def run(args) -> int:
     modes = [scene.render.mode] if (args.scene or args.mode) else list(DEMO_MODES)
 
     with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r:
-        frames = [auto.render(r, scene) if m == AUTO else r.render(scene, mode=m) for m in modes]
+        frames = [auto.render(r, scene) if m == AUTO else r.render(scene, mode=m, on_band=_progress(m, args.quiet))
+                  for m in modes]
         device = r.device_name
     problems = _report(frames[0], scene)
     if problems and args.strict:
@@ -125,6 +128,20 @@ def _aov_paths(spec, out: Path, force: bool, inputs, fmt: str = "npy") -> dict:
     if bad or not names:
         raise InputError(f"--aov {spec}: unknown output {bad[0] if bad else '(none)'!r} (any of: {', '.join(AOVS)})")
     return {n: check_output(str(out.with_name(f"{out.stem}_{n}.{fmt}")), "--aov", force, inputs) for n in names}
+
+
+def _progress(mode: str, quiet: bool):
+    """A callback showing the bands of a long render (polyshade.cli.progress), made at the first band."""
+    state = {}
+
+    def on_band(done: int, total: int):
+        if "bar" not in state:
+            state["bar"] = Progress(total, f"render {mode} (bands)", quiet)
+        state["bar"].update()
+        if done == total:
+            state["bar"].__exit__(None, None, None)
+
+    return on_band
 
 
 def _report(frame, scene) -> list:

@@ -154,7 +154,7 @@ class Renderer:
             else:
                 yield y0, Frame(color=color, visibility=gs.triangle_ids(keys), **common)
 
-    def render(self, scene, mode: str | None = None, **overrides) -> Frame:
+    def render(self, scene, mode: str | None = None, *, on_band=None, **overrides) -> Frame:
         """Render ``scene`` (a Scene or Prepared); keyword overrides as on the command line.
 
         Overrides: mode, interpolation, precision, raster, backend, lighting,
@@ -173,6 +173,8 @@ class Renderer:
         ``shade_run=N`` (1, 2, 4, 8, 16) overrides the pixels a shade lane
         colours, which the plan chooses from the pixels per triangle.
         ``mode="auto"`` is chosen outside the Renderer: ``polyshade.science.auto.render``.
+        ``on_band(done, total)`` is called after each band of an image drawn
+        in several (a progress display for long renders).
         """
         t0 = time.perf_counter()
         overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}
@@ -201,6 +203,8 @@ class Renderer:
             keys = None if rgba8 else np.empty((H, W), np.uint64)
             for band, (y0, rows) in enumerate(gs.bands):
                 _, _, _, ms = gs.run_band(band, rgba[y0 : y0 + rows], None if rgba8 else keys[y0 : y0 + rows])
+                if on_band is not None:
+                    on_band(band + 1, len(gs.bands))
                 submit_ms += gs.submit_ms
                 copy_ms += gs.copy_ms
                 for name, t in ms.items():
