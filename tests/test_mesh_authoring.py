@@ -110,3 +110,21 @@ def test_inside_out_box_shows_its_far_faces(renderer):
 def test_a_misspelt_key_is_named_with_its_likely_meaning():
     with pytest.raises(InputError, match=r"object\[0\]\.primitve: unknown key; did you mean 'primitive'\?"):
         one({"primitve": "icosphere"})
+
+
+def test_gltf_base_colour_factor_becomes_the_material_colour(tmp_path):
+    """A GLB written here with one red material (base colour factor (1, 0, 0) in 8 bits: trimesh keeps
+    the factor as uint8 RGBA): the object's colour becomes (1, 0, 0) unless the scene gives one."""
+    import trimesh
+
+    mesh = trimesh.creation.box()
+    mesh.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
+        baseColorFactor=[255, 0, 0, 255]))
+    path = tmp_path / "red.glb"
+    path.write_bytes(trimesh.Scene(mesh).export(file_type="glb"))
+    p = prepare(one({"mesh": str(path)}))
+    assert np.allclose(p.color[0], [1.0, 0.0, 0.0]) and any("base colour" in n for n in p.notes)
+    own = prepare(one({"mesh": str(path), "material": {"color": [0.2, 0.3, 0.4]}}))
+    assert np.allclose(own.color[0], [0.2, 0.3, 0.4])
+    off = prepare(one({"mesh": str(path), "file_color": False}))
+    assert np.allclose(off.color[0], [0.8, 0.3, 0.2])  # the Material default

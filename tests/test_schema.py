@@ -47,7 +47,7 @@ def test_every_table_key_is_accepted_at_its_default(section):
 def test_every_object_key_is_accepted_at_its_default():
     props = S["object"]["items"]["properties"]
     for key, p in props.items():
-        if key in ("mesh", "primitive", "material", "name", "crease_angle"):
+        if key in ("mesh", "primitive", "material", "name", "crease_angle", "file_color"):  # no single default
             continue
         prim = next((name for name, spec in PRIMITIVES.items() if key in spec), "icosphere")
         scene = Scene.from_dict({"object": [{"primitive": prim, key: p["default"]}]})

@@ -111,6 +111,8 @@ class Object:
     # computed normals split at edges sharper than this (degrees); None: smooth everywhere
     crease_angle: float | None = None
     flip: bool = False  # reverse every face's winding (a mesh whose faces wind clockwise seen from outside)
+    # a glTF mesh whose material gives no color: its file's base colour (factor x texture mean) is used
+    file_color: bool = False
     material: Material = field(default_factory=Material)
     name: str | None = None
 
@@ -468,8 +470,8 @@ class _Parser:
     def object(self, d, key) -> Object:
         if not isinstance(d, dict):
             self.fail(key, f"must be a table, got {_fmt(d)}")
-        common = ("mesh", "primitive", "normals", "crease_angle", "flip", "translate", "rotate", "scale", "cull",
-                  "material", "name")
+        common = ("mesh", "primitive", "normals", "crease_angle", "flip", "file_color", "translate", "rotate", "scale",
+                  "cull", "material", "name")
         has_mesh, has_prim = "mesh" in d, "primitive" in d
         if has_mesh and has_prim:
             self.fail(f"{key}.primitive", "an object has a mesh or a primitive, not both")
@@ -544,6 +546,8 @@ class _Parser:
             cull=self.choice(d.get("cull", "back"), f"{key}.cull", CULLS),
             crease_angle=crease,
             flip=self.boolean(d.get("flip", False), f"{key}.flip"),
+            file_color=bool(d.get("file_color", mesh is not None and _mesh_extension(mesh) in ("glb", "gltf")
+                                  and "color" not in (d.get("material") or {}))),
             material=self.material(d.get("material", {}), f"{key}.material"),
             name=name,
         )

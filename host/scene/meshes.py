@@ -217,3 +217,36 @@ def primitive_mesh(name: str, params: dict | None = None, where: str = "object")
         v, f = plane(float(p["size"]))
         return _checked(v, f, None, where)
     return _checked(m.vertices, m.faces, None, where)
+
+
+def file_base_color(path: str | os.PathLike) -> np.ndarray | None:
+    """The linear RGB base colour a glTF/GLB file's materials give, or None where they give none.
+
+    Each geometry's colour is its material's base colour factor times the
+    mean of its base colour texture (sRGB-decoded: polyshade has no
+    textures); the file's is their mean weighted by face count. Geometries
+    without a factor or a texture do not count.
+    """
+    path = os.fspath(path)
+    ext = os.path.splitext(path)[1].lower().lstrip(".")
+    if ext not in ("glb", "gltf"):
+        return None
+    with open(path, "rb") as f:
+        loader = trimesh.exchange.gltf.load_glb if ext == "glb" else trimesh.exchange.gltf.load_gltf
+        kwargs = loader(f, resolver=trimesh.resolvers.FilePathResolver(path))
+    total, weight = np.zeros(3), 0
+    for geom in (kwargs.get("geometry") or {}).values():
+        material = getattr(geom.get("visual"), "material", None)
+        factor = getattr(material, "baseColorFactor", None)
+        texture = getattr(material, "baseColorTexture", None)
+        if material is None or (factor is None and texture is None) or geom.get("faces") is None:
+            continue
+        c = np.ones(3) if factor is None else np.asarray(factor, np.float64)[:3] / 255.0  # trimesh keeps 8 bits
+        if texture is not None:
+            t = np.asarray(texture.convert("RGB"), np.float64).reshape(-1, 3) / 255.0
+            linear = np.where(t <= 0.04045, t / 12.92, ((t + 0.055) / 1.055) ** 2.4)
+            c = c * linear.mean(axis=0)
+        n = len(geom["faces"])
+        total += n * c
+        weight += n
+    return total / weight if weight else None

@@ -6,6 +6,7 @@ The renderers never see files, primitives or transforms; see
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from polyshade.scene.camera import orthographic, perspective, view_matrix
 from polyshade.errors import InputError
-from polyshade.scene.meshes import load_mesh, primitive_mesh
+from polyshade.scene.meshes import file_base_color, load_mesh, primitive_mesh
 from polyshade.scene.normals import crease_normals, facet_cross, is_closed, signed_volume, unit_rows, vertex_normals
 from polyshade.scene.prepared import Prepared
 from polyshade.scene.format import Camera, Light, Object, Scene
@@ -23,6 +24,7 @@ from polyshade.shading import models
 # and the same key plus a normal method -> normals; all arrays read-only.
 _MESH_CACHE: dict = {}
 _NORMAL_CACHE: dict = {}
+_COLOR_CACHE: dict = {}  # glTF file -> its base colour (or None)
 
 
 def clear_cache() -> None:
@@ -30,6 +32,7 @@ def clear_cache() -> None:
     _MESH_CACHE.clear()
     _NORMAL_CACHE.clear()
     _INSIDE_OUT_CACHE.clear()
+    _COLOR_CACHE.clear()
 
 
 def _frozen(*arrays):
@@ -233,7 +236,17 @@ def prepare(scene: Scene) -> Prepared:
     eye = np.asarray(cam.eye, dtype=np.float64)
     view_vector = unit_rows((eye - np.asarray(cam.target, dtype=np.float64))[None])[0]
 
-    mats = [o.material for o in scene.objects]
+    mats = []
+    for i, o in enumerate(scene.objects):
+        m = o.material
+        if o.file_color and o.mesh:
+            if o.mesh not in _COLOR_CACHE:
+                _COLOR_CACHE[o.mesh] = file_base_color(o.mesh)
+            c = _COLOR_CACHE[o.mesh]
+            if c is not None:
+                m = dataclasses.replace(m, color=tuple(float(x) for x in c))
+                notes.append(f"object[{i}] ({names[i]}): the file's base colour {_vec(c)} (linear)")
+        mats.append(m)
     lights = list(scene.lights)
     if scene.render.headlight:
         # along the view: what faces the camera is lit head-on

@@ -90,6 +90,8 @@ def obj() -> dict:
         "normals": {"enum": list(F.NORMAL_METHODS), "default": "average", "description": "how vertex normals are made"},
         "crease_angle": {"type": "number", "exclusiveMinimum": 0, "maximum": 180, "description": "degrees"},
         "flip": {"type": "boolean", "default": False, "description": "reverse every face's winding"},
+        "file_color": {"type": "boolean", "description": "glTF: the file's base colour as the material colour "
+                                                          "(default: where the material gives no color)"},
         "translate": dict(VEC3, default=[0.0, 0.0, 0.0], description="world units"),
         "rotate": dict(VEC3, default=[0.0, 0.0, 0.0], description="Euler degrees, X then Y then Z"),
         "scale": {"oneOf": [{"type": "number"}, VEC3], "default": 1.0, "description": "applied first; never 0"},
