@@ -128,3 +128,47 @@ def test_gltf_base_colour_factor_becomes_the_material_colour(tmp_path):
     assert np.allclose(own.color[0], [0.2, 0.3, 0.4])
     off = prepare(one({"mesh": str(path), "file_color": False}))
     assert np.allclose(off.color[0], [0.8, 0.3, 0.2])  # the Material default
+
+
+def _glb_with_camera(tmp_path, node):
+    """trimesh's GLB of a unit box, with a perspective camera node added to its scene by hand."""
+    import json
+    import struct
+
+    import trimesh
+
+    data = trimesh.Scene(trimesh.creation.box()).export(file_type="glb")
+    n = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + n])
+    rest = data[20 + n:]
+    doc["cameras"] = [{"type": "perspective", "perspective": {"yfov": np.radians(30.0), "znear": 0.5, "zfar": 50.0}}]
+    doc["nodes"].append(dict(node, camera=0))
+    doc["scenes"][doc.get("scene", 0)]["nodes"].append(len(doc["nodes"]) - 1)
+    js = json.dumps(doc).encode()
+    js += b" " * (-len(js) % 4)
+    out = b"glTF" + struct.pack("<II", 2, 12 + 8 + len(js) + len(rest)) + struct.pack("<I", len(js)) + b"JSON" + js
+    path = tmp_path / "cam.glb"
+    path.write_bytes(out + rest)
+    return path
+
+
+def test_the_gltf_camera_by_hand(tmp_path, renderer):
+    """A camera node at (0, 0, 5) turned 90 degrees about y (quaternion (0, sin 45, 0, cos 45)) looks down
+    its -z turned to -x: from (0, 0, 5) towards -x, up +y; yfov 30 degrees, near 0.5, far 50. Scaled by 2 as
+    an object, the eye moves to (0, 0, 10) and near and far double."""
+    h = np.sqrt(0.5)
+    path = _glb_with_camera(tmp_path, {"translation": [0.0, 0.0, 5.0], "rotation": [0.0, h, 0.0, h]})
+    s = Scene.from_dict({"camera": "file", "object": [{"mesh": str(path), "scale": 2.0}]})
+    p = prepare(s)
+    assert np.allclose(p.eye, [0.0, 0.0, 10.0]) and np.allclose(p.view_vector, [1.0, 0.0, 0.0])
+    A, B = p.projection[2, 2], p.projection[2, 3]
+    assert B / (A - 1) == pytest.approx(1.0) and B / (A + 1) == pytest.approx(100.0)
+    assert p.projection[1, 1] == pytest.approx(1 / np.tan(np.radians(15.0)))
+    # the box at the origin is off to the camera's left-behind: looking along -x from (0, 0, 10) it is
+    # 10 units to the side, outside a 30-degree view
+    assert (renderer.render(s).visibility < 0).all()
+
+
+def test_no_camera_in_the_file_is_refused():
+    with pytest.raises(InputError, match=r'camera = "file": no glTF/GLB object of the scene has a perspective'):
+        prepare(Scene.from_dict({"camera": "file", "object": [{"primitive": "box"}]}))

@@ -64,6 +64,7 @@ class Camera:
     # chosen by prepare; docs/scene-format.md, "Framing"); a scene file's camera without `eye` fits
     fit: bool = False
     up_axis: str = "y"  # "y" | "z": the world's up for `up`'s default and the framing direction
+    from_file: bool = False  # camera = "file": the first camera of the scene's glTF/GLB meshes
 
 
 @dataclass
@@ -368,9 +369,13 @@ class _Parser:
         render = self.render(d.get("render", {}))
         if "headlight" not in d.get("render", {}) and not lights:
             render.headlight = True  # a file with no lights is lit from the eye unless it says otherwise
+        from_file = d.get("camera") == "file"  # camera = "file": the glTF file's own camera
+        camera = self.camera({} if from_file else d.get("camera", {}))
+        if from_file:
+            camera = dataclasses.replace(camera, fit=False, from_file=True)
         scene = Scene(
             image=self.image(d.get("image", {})),
-            camera=self.camera(d.get("camera", {})),
+            camera=camera,
             ambient=self.vec3(ambient.get("intensity", Scene.ambient), "ambient.intensity", minimum=0.0),
             lights=[self.light(x, f"light[{i}]") for i, x in enumerate(lights)],
             objects=[self.object(x, f"object[{i}]") for i, x in enumerate(objects)],
@@ -430,6 +435,7 @@ class _Parser:
             far=far,
             fit=self.boolean(d["fit"], "camera.fit"),
             up_axis=up_axis,
+            from_file=self.boolean(d["from_file"], "camera.from_file"),
         )
 
     def light(self, d, key) -> Light:

@@ -16,6 +16,7 @@ GLB and glTF by trimesh, without processing (no merging, no reordering).
 from __future__ import annotations
 
 import io
+import json
 import os
 import struct
 
@@ -250,3 +251,59 @@ def file_base_color(path: str | os.PathLike) -> np.ndarray | None:
         total += n * c
         weight += n
     return total / weight if weight else None
+
+
+def _gltf_json(path: str) -> dict:
+    """The JSON part of a .gltf or .glb file (MeshFileError where it has none)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:4] == b"glTF":
+        if len(data) < 20 or data[16:20] != b"JSON":
+            raise MeshFileError("not a GLB file: no JSON chunk first")
+        n = struct.unpack_from("<I", data, 12)[0]
+        data = data[20:20 + n]
+    try:
+        return json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as e:
+        raise MeshFileError(f"not a glTF file: {e}") from None
+
+
+def _node_matrix(node: dict) -> np.ndarray:
+    """A glTF node's local 4x4 (column-major ``matrix``, else T R S from translation, rotation, scale)."""
+    if "matrix" in node:
+        return np.asarray(node["matrix"], np.float64).reshape(4, 4).T
+    x, y, z, w = node.get("rotation", (0.0, 0.0, 0.0, 1.0))
+    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    m = np.eye(4)
+    m[:3, :3] = r * np.asarray(node.get("scale", (1.0, 1.0, 1.0)), np.float64)
+    m[:3, 3] = node.get("translation", (0.0, 0.0, 0.0))
+    return m
+
+
+def file_camera(path: str | os.PathLike):
+    """The first perspective camera of a glTF/GLB file's scene, in the file's world space, or None.
+
+    Returns (eye, forward, up, fov_y degrees, near, far or None): the camera
+    node's world transform applied to glTF's camera, which looks down its
+    -z with +y up.
+    """
+    doc = _gltf_json(os.fspath(path))
+    nodes, cameras = doc.get("nodes", []), doc.get("cameras", [])
+    scenes = doc.get("scenes", [])
+    roots = scenes[doc.get("scene", 0)].get("nodes", []) if scenes else list(range(len(nodes)))
+    stack = [(i, np.eye(4)) for i in reversed(roots)]
+    while stack:
+        i, parent = stack.pop()
+        node = nodes[i]
+        world = parent @ _node_matrix(node)
+        cam = cameras[node["camera"]] if "camera" in node and node["camera"] < len(cameras) else None
+        if cam is not None and cam.get("type") == "perspective":
+            p = cam["perspective"]
+            forward = -world[:3, 2]
+            up = world[:3, 1]
+            return (world[:3, 3], forward / np.linalg.norm(forward), up / np.linalg.norm(up),
+                    float(np.degrees(p["yfov"])), float(p.get("znear", 0.1)), p.get("zfar"))
+        stack.extend((c, world) for c in reversed(node.get("children", [])))
+    return None

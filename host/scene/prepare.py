@@ -14,7 +14,7 @@ import numpy as np
 
 from polyshade.scene.camera import orthographic, perspective, view_matrix
 from polyshade.errors import InputError
-from polyshade.scene.meshes import file_base_color, load_mesh, primitive_mesh
+from polyshade.scene.meshes import file_base_color, file_camera, load_mesh, primitive_mesh
 from polyshade.scene.normals import crease_normals, facet_cross, is_closed, signed_volume, unit_rows, vertex_normals
 from polyshade.scene.prepared import Prepared
 from polyshade.scene.format import Camera, Light, Object, Scene
@@ -223,6 +223,10 @@ def prepare(scene: Scene) -> Prepared:
         notes.append("the scene has no objects: the image is the background")
     elif not len(all_faces):
         notes.append("no object has a face of non-zero area: the image is the background")
+    elif cam.from_file:
+        cam = _file_camera(scene, cam, src)
+        notes.append(f"camera from the glTF file: eye {_vec(cam.eye)}, fov_y {cam.fov_y:.4g}, near {cam.near:.4g}, "
+                     f"far {cam.far:.4g}")
     elif cam.fit:
         cam = fit_camera(cam, all_positions[np.unique(all_faces)], aspect)
         notes.append(f"camera framed to the scene's bounding sphere: eye {_vec(cam.eye)}, target {_vec(cam.target)}, "
@@ -299,6 +303,25 @@ def prepare(scene: Scene) -> Prepared:
         object_names=names,
         notes=notes,
     )
+
+
+def _file_camera(scene: Scene, cam: Camera, src: str) -> Camera:
+    """The first camera of the scene's glTF/GLB objects, carried into world space by its object's transform."""
+    for obj in scene.objects:
+        if obj.mesh is None or os.path.splitext(obj.mesh)[1].lower() not in (".glb", ".gltf"):
+            continue
+        found = file_camera(obj.mesh)
+        if found is None:
+            continue
+        eye, forward, up, fov_y, near, far = found
+        m, t, _ = object_transform(obj)
+        eye_w = m @ eye + t
+        f, u = unit_rows((m @ forward)[None])[0], unit_rows((m @ up)[None])[0]
+        scale = float(np.cbrt(abs(np.linalg.det(m))))  # near and far scale with the object
+        return Camera(type="perspective", eye=tuple(float(x) for x in eye_w),
+                      target=tuple(float(x) for x in eye_w + f), up=tuple(float(x) for x in u), fov_y=fov_y,
+                      near=near * scale, far=(far if far is not None else cam.far / scale) * scale)
+    raise InputError(f"{src}: camera = \"file\": no glTF/GLB object of the scene has a perspective camera")
 
 
 def _vec(v) -> str:

@@ -59,6 +59,8 @@ def camera() -> dict:
         "far": {"type": "number", "description": "eye-space distance of the far plane, > near"},
         "fit": {"type": "boolean", "description": "frame the bounding sphere of what the scene draws"},
         "up_axis": {"enum": list(F.UP_AXES), "description": "the world's up: up's default and the framing view"},
+        "from_file": {"type": "boolean", "description": "the first camera of the scene's glTF/GLB meshes "
+                                                         "(also written camera = \"file\")"},
     }, "the camera (docs/scene-format.md, Geometry and camera; Framing)")
 
 
