@@ -30,6 +30,8 @@ def test_against_the_reference_averaged_here(renderer, k, mode):
     frame = renderer.render(scene, samples=k)
     big = reference.render(prepare(scene.replace(width=24 * k, height=20 * k)))
     want = big.color.reshape(20, k, 24, k, 3).mean(axis=(1, 3))
+    # the reference's own supersampling: the same average, the image drawn larger from the same Prepared
+    assert np.abs(reference.render(prepare(scene), samples=k).color - want).max() <= 1e-12
     cover = (big.triangle >= 0).reshape(20, k, 24, k).mean(axis=(1, 3))
     assert frame.color.shape == (20, 24, 3) and frame.samples == k
     # a sample on a triangle edge may round to the neighbour: a pixel holds k^2 samples, so one such

@@ -49,3 +49,43 @@ class Progress:
         if not self.quiet:
             elapsed = time.perf_counter() - self.t0
             print(f"{self.what}: {self.done}/{self.total} in {elapsed:.1f} s", file=sys.stderr, flush=True)
+
+
+class Ticker:
+    """``with Ticker("render phong", quiet): ...``: a work of unknown length that lasts past ``after``
+    seconds is shown on stderr (elapsed seconds; on a terminal one line rewritten, elsewhere a line
+    every PLAIN_EVERY_S), so that a long render is never silent."""
+
+    def __init__(self, what: str, quiet: bool = False, after: float = 2.0):
+        import threading
+
+        self.what, self.quiet, self.after = what, quiet, after
+        self.t0 = time.perf_counter()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self.shown = False
+
+    def _run(self):
+        if self._stop.wait(self.after):
+            return
+        tty = sys.stderr.isatty()
+        while True:
+            self.shown = True
+            elapsed = time.perf_counter() - self.t0
+            line = f"{self.what}: {elapsed:.0f} s"
+            print(("\r" + line) if tty else line, end="" if tty else "\n", file=sys.stderr, flush=True)
+            if self._stop.wait(1.0 if tty else Progress.PLAIN_EVERY_S):
+                return
+
+    def __enter__(self):
+        if not self.quiet:
+            self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join()
+        if self.shown:
+            end = "\n" if sys.stderr.isatty() else ""
+            print(f"{end}{self.what}: done in {time.perf_counter() - self.t0:.1f} s", file=sys.stderr, flush=True)

@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from polyshade.cli.output import add_define_option, check_output, number_or_text, shader_defines
-from polyshade.cli.progress import Progress
+from polyshade.cli.progress import Progress, Ticker
 from polyshade.errors import InputError
 from polyshade.render.images import FORMATS, quantize16, write_exr, write_png
 from polyshade.science import auto
@@ -39,7 +39,7 @@ def add_parser(sub):
     r.add_argument("--aov-format", choices=("npy", "exr"), default="npy", help="file format of --aov (default npy)")
     r.add_argument("--fit", action="store_true", help="frame the scene's bounding sphere even where the camera names "
                                                     "an eye (keeping its direction)")
-    r.add_argument("--quiet", action="store_true", help="no progress on stderr for images drawn in bands")
+    r.add_argument("--quiet", action="store_true", help="no progress on stderr for long renders")
     r.add_argument("--strict", action="store_true", help="exit 2 where nothing, or not every object, reaches the image")
     r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
 
@@ -81,8 +81,11 @@ def run(args) -> int:
     modes = [scene.render.mode] if (args.scene or args.mode) else list(DEMO_MODES)
 
     with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r:
-        frames = [auto.render(r, scene) if m == AUTO else r.render(scene, mode=m, on_band=_progress(m, args.quiet))
-                  for m in modes]
+        frames = []
+        for m in modes:
+            with Ticker(f"render {m}", args.quiet):  # a line on stderr if it takes more than 2 s
+                frames.append(auto.render(r, scene) if m == AUTO else
+                              r.render(scene, mode=m, on_band=_progress(m, args.quiet)))
         device = r.device_name
     problems = _report(frames[0], scene)
     if problems and args.strict:

@@ -16,6 +16,7 @@ fixed point (screen * 256, int64).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -482,8 +483,24 @@ def _shade(prep, mode, f, sign, b) -> np.ndarray:
 # ---------------------------------------------------------------------------
 
 
-def render(prep: Prepared, *, mode: str | None = None, interpolation: str | None = None) -> ReferenceImage:
-    """Render ``prep`` in float64 by the written rules; mode and interpolation default to prep's."""
+def render(prep: Prepared, *, mode: str | None = None, interpolation: str | None = None,
+           samples: int = 1) -> ReferenceImage:
+    """Render ``prep`` in float64 by the written rules; mode and interpolation default to prep's.
+
+    ``samples = k``: the image drawn k times larger in each direction (the
+    projection depends on the aspect only, so it is unchanged) and each
+    pixel the mean of its k x k samples; triangle, depth, fan and weights
+    are those of the pixel's central sample.
+    """
+    if samples > 1:
+        k = int(samples)
+        big = render(dataclasses.replace(prep, width=prep.width * k, height=prep.height * k), mode=mode,
+                     interpolation=interpolation)
+        H, W = prep.height, prep.width
+        centre = (slice(k // 2, None, k), slice(k // 2, None, k))
+        return ReferenceImage(color=big.color.reshape(H, k, W, k, 3).mean(axis=(1, 3)), triangle=big.triangle[centre],
+                              depth=big.depth[centre], fan=big.fan[centre], weights=big.weights[centre],
+                              srgb=big.srgb)
     mode = mode or prep.mode
     interpolation = interpolation or prep.interpolation
     if mode not in MODES:
