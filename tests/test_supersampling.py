@@ -67,3 +67,13 @@ def test_scene_key_and_limits(renderer):
         ball(samples=17)
     with pytest.raises(InputError, match="supersampling needs a Scene"):
         renderer.render(prepare(ball()), samples=2)
+
+
+def test_central_sample_outputs(renderer):
+    """visibility and depth of a supersampled frame are those of each pixel's central sample: the image
+    drawn k times larger, taken at rows and columns k // 2, k // 2 + k, ..."""
+    k = 3
+    frame = renderer.render(ball(), samples=k)
+    big = renderer.render(ball().replace(width=24 * k, height=20 * k))
+    assert np.array_equal(frame.visibility, big.visibility[1::3, 1::3])
+    assert np.array_equal(frame.depth, big.depth[1::3, 1::3])

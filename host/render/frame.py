@@ -56,10 +56,11 @@ class Frame:
     """
 
     def __init__(self, color, visibility=None, srgb=False, timings=None, wall_ms=0.0, bands=1, auto=None,
-                 *, keys=None, to_ids=None, chunks=1, image=None, compile_ms=0.0):
+                 *, keys=None, to_ids=None, chunks=1, image=None, compile_ms=0.0, depth=None):
         self.color = color
         self._visibility = visibility
         self._keys, self._to_ids = keys, to_ids
+        self._depth = depth  # given where there are no keys (a supersampled frame: its central samples')
         self.srgb = srgb
         self.timings = dict(timings or {})
         self.wall_ms = wall_ms
@@ -108,10 +109,12 @@ class Frame:
 
         The very value the GPU stored in the visibility key (float32).
         """
+        if self._depth is not None:
+            return self._depth
         if self._keys is None:
             from polyshade.errors import PolyshadeError
 
-            raise PolyshadeError("depth: not read back (this frame was rendered with output rgba8, or bands)")
+            raise PolyshadeError("depth: not read back (this frame was rendered with output rgba8)")
         bits = (self._keys >> np.uint64(32)).astype(np.uint32)
         d = bits.view(np.float32).copy()
         d[self.visibility < 0] = np.inf

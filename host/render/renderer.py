@@ -152,7 +152,7 @@ class Renderer:
             if gs.output == "rgba8":  # the band's 8-bit image only
                 yield y0, Frame(color=None, image=color, **common)
             else:
-                yield y0, Frame(color=color, visibility=gs.triangle_ids(keys), **common)
+                yield y0, Frame(color=color, keys=keys, to_ids=gs.triangle_ids, **common)
 
     def render(self, scene, mode: str | None = None, *, on_band=None, **overrides) -> Frame:
         """Render ``scene`` (a Scene or Prepared); keyword overrides as on the command line.
@@ -232,7 +232,7 @@ class Renderer:
 
         The Frame's colour is the mean of each pixel's k x k samples (in
         float64, then float32), ``coverage`` the share of them that drew,
-        and ``visibility`` the triangle at each pixel's central sample.
+        and ``visibility`` and ``depth`` those of each pixel's central sample.
         """
         if isinstance(scene, Prepared):
             raise InputError("samples: supersampling needs a Scene (it draws the image larger), not a Prepared")
@@ -245,6 +245,7 @@ class Renderer:
         color = np.empty((H, W, 3), np.float32)
         coverage = np.empty((H, W))
         ids = np.empty((H, W), np.int64)
+        depth = np.empty((H, W), np.float32)
         timings, compile_ms, prep = {}, 0.0, None
         for y0, band in self.render_bands(big, max_band_rows=rows, **overrides):
             r0, n = y0 // k, band.height // k
@@ -253,12 +254,13 @@ class Renderer:
             drawn = band.visibility >= 0
             coverage[r0:r0 + n] = drawn.reshape(n, k, W, k).mean(axis=(1, 3))
             ids[r0:r0 + n] = band.visibility[k // 2::k, k // 2::k]
+            depth[r0:r0 + n] = band.depth[k // 2::k, k // 2::k]
             for name, t in band.timings.items():
                 timings[name] = timings.get(name, 0.0) + t
             compile_ms += band.compile_ms
         prep = self.upload(big, max_band_rows=rows, **overrides).prep
         frame = Frame(color=color, visibility=ids, srgb=prep.srgb, timings=timings, compile_ms=compile_ms,
-                      wall_ms=1e3 * (time.perf_counter() - t0) - compile_ms)
+                      wall_ms=1e3 * (time.perf_counter() - t0) - compile_ms, depth=depth)
         frame.coverage, frame.samples, frame.prep = coverage, k, prep
         return frame
 
