@@ -139,3 +139,16 @@ def test_fine_tessellation_phong_converges_to_truth(renderer):
     assert both.sum() > 0.97 * t.mask.sum()
     err = np.sqrt(np.mean((f.color[both] - t.color[both]) ** 2))
     assert err < 1e-3
+
+
+def test_coverage_is_the_discs_area():
+    """A unit sphere seen from distance 3 with fov_y 45 at 64 x 64: its silhouette is a disc of radius
+    32 tan(asin(1/3)) / tan(22.5 deg) = 27.31 px, area pi r^2 = 2343 px. With 8 x 8 rays a pixel the
+    coverage sums to that within 0.3% (the sampling error of an edge pixel is under 1/64 of it) and
+    edge pixels are partly covered."""
+    scene = Scene(image=Image(width=64, height=64), camera=Camera(eye=(0.0, 0.0, 3.0)),
+                  objects=[Object(primitive="icosphere")])
+    c = truth.coverage(scene, samples=8)
+    r = 32 * math.tan(math.asin(1 / 3)) / math.tan(math.radians(22.5))
+    assert c.sum() == pytest.approx(math.pi * r * r, rel=3e-3)
+    assert ((c > 0) & (c < 1)).sum() > 100 and c.min() >= 0 and c.max() <= 1

@@ -57,6 +57,8 @@ from polyshade.shading.modes import LABELS, MODE_NAMES
 
 MODES = MODE_NAMES
 TARGET = 1.0 / 255.0  # an RMSE below one 8-bit step
+# rays a pixel side of the true coverage silhouettes are measured against (to 1/64 of a pixel)
+SILHOUETTE_SAMPLES = 8
 CENTRAL = {"precision": "fp32", "interpolation": "perspective", "raster": "barycentric", "samples": 1, "size": 256}
 MATERIAL = Material(color=(0.8, 0.3, 0.2), specular_color=(1.0, 1.0, 1.0), ka=0.1, kd=0.7, ks=0.5, shininess=32.0)
 EYE = np.array([0.0, 0.0, 3.2])
@@ -173,6 +175,13 @@ class Sweep:
         self.results: list[dict] = []
         self.failed: list[dict] = []
 
+    def coverage_of(self, surface, setup, size):
+        key = ("coverage", surface, setup, size)
+        if key not in self._truth:
+            scene = build_scene(surface, 0, setup, size, self.surfaces, lighting=self.lighting)
+            self._truth[key] = truth.coverage(scene, samples=SILHOUETTE_SAMPLES)
+        return self._truth[key]
+
     def truth_of(self, surface, setup, size, samples):
         key = (surface, setup, size, samples)
         if key not in self._truth:
@@ -224,7 +233,9 @@ class Sweep:
             "passes_ms": passes,
             "wall_ms": float(np.median([r.wall_ms for r in runs])),
             "shading": metrics.shading_error(color, t.color, both),
-            "silhouette": metrics.silhouette_error(coverage, t.coverage),
+            # against the true surface's share of each pixel (SILHOUETTE_SAMPLES^2 rays a pixel) whatever the
+            # render's own samples: one sample a pixel pays for its staircase, supersampling shows what it saves
+            "silhouette": metrics.silhouette_error(coverage, self.coverage_of(cfg["surface"], cfg["setup"], size)),
             "highlight": metrics.highlight(specular, t.specular),
             "mach": metrics.mach_banding(metrics.luminance(color), vis, metrics.luminance(t.color), valid=t.mask),
             "work": metrics.work(cfg["mode"], len(gs.prep.positions), len(gs.prep.faces), int(covered.sum())),
@@ -568,7 +579,8 @@ def report(data, pictures) -> str:
               "The truth is the analytic surface ray-cast in float64 with exact normals, same camera, lights and "
               "material (`polyshade.science.truth`). Shading error (RMSE, max, PSNR, all channels of linear colour) is taken "
               "on the pixels both images cover fully; silhouette error is the coverage one has and the other lacks, "
-              "in pixels (both box-filtered at the render's samples). The highlight is the set of pixels whose specular intensity (luminance of colour minus the "
+              "in pixels, against the true surface's share of each pixel (8 x 8 rays a pixel, whatever the render's "
+              "own samples: a render of one sample a pixel pays for its staircase). The highlight is the set of pixels whose specular intensity (luminance of colour minus the "
               "colour rendered with ks = 0) is at least half the truth's specular peak; its peak error is "
               "render peak minus truth peak, its position error the distance between the peaks (plateau centroids), "
               "area lost the fraction of the truth's highlight the render does not reach. Mach banding is the mean "

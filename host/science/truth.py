@@ -353,6 +353,26 @@ def _render_1x(scene: Scene) -> TruthImage:
     )
 
 
+def coverage(scene: Scene, samples: int = 1) -> np.ndarray:
+    """(H, W) float64 share of each pixel that the analytic surfaces cover, from samples x samples rays.
+
+    Coverage alone (no lighting), ray chunk by ray chunk, so that many rays a
+    pixel stay within memory: what silhouettes are measured against.
+    """
+    scene = scene.validate()
+    k, H, W = int(samples), scene.image.height, scene.image.width
+    big = scene.replace(width=W * k, height=H * k) if k > 1 else scene
+    surfs = surfaces(big)
+    O, D, _ = _rays(big)
+    hit = np.zeros(len(O), bool)
+    for start in range(0, len(O), CHUNK):
+        sl = slice(start, min(len(O), start + CHUNK))
+        for s in surfs:
+            t, _ = _first_hits(s, O[sl], D[sl], big.camera.near, big.camera.far)
+            hit[sl] |= np.isfinite(t)
+    return box_filter(hit.reshape(H * k, W * k).astype(np.float64), k)
+
+
 def render(scene: Scene, samples: int = 1) -> TruthImage:
     """Ray-cast the analytic surfaces of ``scene`` (float64), ``samples`` x ``samples`` rays a pixel.
 
