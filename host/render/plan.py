@@ -37,17 +37,22 @@ def piece_capacity(n_faces: int) -> int:
 GUARD_PX = 2097152.0  # glsl/include/geometry.glsl: the guard band's half-width, pixels
 
 
-def clip_candidates(p: Prepared) -> int:
-    """Triangles that may need the clip pass: a vertex outside near/far or the guard band."""
-    if not len(p.faces):
-        return 0
+def _clip_odd(p: Prepared, margin: float, guard: float) -> np.ndarray:
+    """(F,) bool: faces with a vertex closer than ``margin`` (relative) to near/far, or beyond them,
+    or past ``guard`` pixels from the image centre (margin 0: strictly outside, as the GPU's test)."""
     with np.errstate(all="ignore"):
         c = np.c_[p.positions, np.ones(len(p.positions))] @ (p.projection @ p.view).T
         x, y, z, w = c.T
+        m = margin * (np.abs(z) + np.abs(w))
         xs = (x / w * 0.5) * p.width
         ys = (y / w * 0.5) * p.height
-        odd = (z + w < 0) | (w - z < 0) | ~(np.abs(xs) <= GUARD_PX) | ~(np.abs(ys) <= GUARD_PX)
-    return int(odd[p.faces].any(axis=1).sum())
+        odd = (z + w < m) | (w - z < m) | ~(np.abs(xs) <= guard) | ~(np.abs(ys) <= guard)
+    return odd[p.faces].any(axis=1)
+
+
+def clip_candidates(p: Prepared) -> int:
+    """Triangles that may need the clip pass: a vertex outside near/far or the guard band."""
+    return int(_clip_odd(p, 0.0, GUARD_PX).sum()) if len(p.faces) else 0
 
 
 def clip_pass_needed(p: Prepared) -> bool:
@@ -58,17 +63,7 @@ def clip_pass_needed(p: Prepared) -> bool:
     past half the guard band) counts. A scene with none skips the clip pass,
     and with it a shader whose compilation costs lavapipe about 2 s cold.
     """
-    if not len(p.faces):
-        return False
-    with np.errstate(all="ignore"):
-        c = np.c_[p.positions, np.ones(len(p.positions))] @ (p.projection @ p.view).T
-        x, y, z, w = c.T
-        margin = 1e-6 * (np.abs(z) + np.abs(w))
-        xs = (x / w * 0.5) * p.width
-        ys = (y / w * 0.5) * p.height
-        odd = ((z + w <= margin) | (w - z <= margin) | ~(np.abs(xs) <= 0.5 * GUARD_PX)
-               | ~(np.abs(ys) <= 0.5 * GUARD_PX))
-    return bool(odd[p.faces].any())
+    return bool(_clip_odd(p, 1e-6, 0.5 * GUARD_PX).any()) if len(p.faces) else False
 
 
 # vertex normals this close to the face normal (1 - dot) count as faceted

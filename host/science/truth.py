@@ -284,23 +284,30 @@ def _first_hits(surf: Surface, O: np.ndarray, D: np.ndarray, near: float, far: f
     return t_best, n_best
 
 
-def _render_1x(scene: Scene) -> TruthImage:
-    img, cam = scene.image, scene.camera
-    W, H = img.width, img.height
+def _nearest_hits(scene: Scene, O: np.ndarray, D: np.ndarray):
+    """(depth (N,), unit normal (N, 3), object (N,) or -1) of the nearest surface along each ray, CHUNK rays at once."""
+    n_rays, near, far = len(O), scene.camera.near, scene.camera.far
     surfs = surfaces(scene)
-    O, D, R = _rays(scene)
-    n_rays = W * H
     depth = np.full(n_rays, np.inf)
     normal = np.full((n_rays, 3), np.nan)
     obj = np.full(n_rays, -1, dtype=np.int64)
     for start in range(0, n_rays, CHUNK):
         sl = slice(start, min(n_rays, start + CHUNK))
         for s in surfs:
-            t, n = _first_hits(s, O[sl], D[sl], cam.near, cam.far)
+            t, n = _first_hits(s, O[sl], D[sl], near, far)
             closer = t < depth[sl]
             depth[sl][closer] = t[closer]
             normal[sl][closer] = n[closer]
             obj[sl][closer] = s.index
+    return depth, normal, obj
+
+
+def _render_1x(scene: Scene) -> TruthImage:
+    img, cam = scene.image, scene.camera
+    W, H = img.width, img.height
+    O, D, R = _rays(scene)
+    n_rays = W * H
+    depth, normal, obj = _nearest_hits(scene, O, D)
     hit = obj >= 0
     color = np.broadcast_to(np.asarray(img.background, np.float64), (n_rays, 3)).copy()
     specular = np.zeros((n_rays, 3))
@@ -362,14 +369,8 @@ def coverage(scene: Scene, samples: int = 1) -> np.ndarray:
     scene = scene.validate()
     k, H, W = int(samples), scene.image.height, scene.image.width
     big = scene.replace(width=W * k, height=H * k) if k > 1 else scene
-    surfs = surfaces(big)
     O, D, _ = _rays(big)
-    hit = np.zeros(len(O), bool)
-    for start in range(0, len(O), CHUNK):
-        sl = slice(start, min(len(O), start + CHUNK))
-        for s in surfs:
-            t, _ = _first_hits(s, O[sl], D[sl], big.camera.near, big.camera.far)
-            hit[sl] |= np.isfinite(t)
+    hit = _nearest_hits(big, O, D)[2] >= 0
     return box_filter(hit.reshape(H * k, W * k).astype(np.float64), k)
 
 
