@@ -82,10 +82,14 @@ class Ticker:
             self._thread.start()
         return self
 
-    def __exit__(self, *exc):
+    def stop(self):
+        """No more elapsed-time lines (something else reports the progress now)."""
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join()
+
+    def __exit__(self, *exc):
+        self.stop()
         if self.shown:
             end = "\n" if sys.stderr.isatty() else ""
             print(f"{end}{self.what}: done in {time.perf_counter() - self.t0:.1f} s", file=sys.stderr, flush=True)

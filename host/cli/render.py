@@ -83,9 +83,9 @@ def run(args) -> int:
     with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r:
         frames = []
         for m in modes:
-            with Ticker(f"render {m}", args.quiet):  # a line on stderr if it takes more than 2 s
+            with Ticker(f"render {m}", args.quiet) as ticker:  # a line on stderr if it takes more than 2 s
                 frames.append(auto.render(r, scene) if m == AUTO else
-                              r.render(scene, mode=m, on_band=_progress(m, args.quiet)))
+                              r.render(scene, mode=m, on_band=_progress(m, args.quiet, ticker)))
         device = r.device_name
     problems = _report(frames[0], scene)
     if problems and args.strict:
@@ -133,12 +133,14 @@ def _aov_paths(spec, out: Path, force: bool, inputs, fmt: str = "npy") -> dict:
     return {n: check_output(str(out.with_name(f"{out.stem}_{n}.{fmt}")), "--aov", force, inputs) for n in names}
 
 
-def _progress(mode: str, quiet: bool):
-    """A callback showing the bands of a long render (polyshade.cli.progress), made at the first band."""
+def _progress(mode: str, quiet: bool, ticker: Ticker):
+    """A callback showing the bands of a long render (polyshade.cli.progress), made at the first band;
+    the bar then takes over from the ticker's elapsed time."""
     state = {}
 
     def on_band(done: int, total: int):
         if "bar" not in state:
+            ticker.stop()
             state["bar"] = Progress(total, f"render {mode} (bands)", quiet)
         state["bar"].update()
         if done == total:
