@@ -1,9 +1,10 @@
 """The floor plan holds: layers import only downward, no import cycles, and the
 package carries no test machinery.
 
-Layers, lowest first (README, "Design"): errors; shading (the lighting models
-and shading modes as data); gpu and scene (side by side: neither imports the
-other); render; science; cli. A module may import its own layer and those
+Layers, lowest first (README, "Design"): errors and files (atomic writes);
+shading (the lighting models and shading modes as data); gpu and scene (side
+by side: neither imports the other); render; science; batch and serve (many
+frames, on Dask; the web page); cli. A module may import its own layer and those
 below. Imports inside functions count too.
 """
 
@@ -16,7 +17,8 @@ from pathlib import Path
 import pytest
 
 HOST = Path(__file__).resolve().parent.parent / "host"
-LAYER = {"errors": 0, "shading": 1, "gpu": 2, "scene": 2, "render": 3, "science": 4, "cli": 5}
+LAYER = {"errors": 0, "files": 0, "shading": 1, "gpu": 2, "scene": 2, "render": 3, "science": 4,
+         "batch": 5, "serve": 5, "cli": 6}
 SIBLINGS_APART = {("gpu", "scene"), ("scene", "gpu")}
 
 
