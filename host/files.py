@@ -48,8 +48,54 @@ def publish(path, content: Content, *, force: bool = False, flag: str = "", mode
     replaced, even one created after the caller last looked. ``flag`` (the
     option that named the path, e.g. ``-o``) prefixes the error messages.
     """
-    target = Path(path)
-    label = f"{flag} {target}" if flag else str(target)
+    return publish_all([(path, content, flag)], force=force, mode=mode)[0]
+
+
+def publish_all(items, *, force: bool = False, mode: int = 0o644) -> list[Path]:
+    """Write several files as one: every temporary is written first, then each takes its name.
+
+    ``items``: ``(path, content, flag)`` triples as for :func:`publish`. A
+    failure at any point (writing a temporary, or a name taken meanwhile)
+    removes the temporaries and the names this call already took, and puts
+    back any file ``force`` had replaced, so the folder is as it was.
+    """
+    staged = []  # (tmp, target, label)
+    try:
+        for path, content, flag in items:
+            target = Path(path)
+            label = f"{flag} {target}" if flag else str(target)
+            if any(target == t for _, t, _ in staged):
+                raise OutputError(f"{label}: named twice among the outputs")
+            staged.append((_stage(target, content, label, force, mode), target, label))
+    except BaseException:
+        for tmp, _, _ in staged:
+            _remove(tmp)
+        raise
+    done = []  # (target, backup or None: the file force replaced, kept until every name is taken)
+    try:
+        for i, (tmp, target, label) in enumerate(staged):
+            done.append((target, _take_name(tmp, target, force, label)))
+            staged[i] = (None, target, label)
+    except BaseException as exc:
+        for tmp, _, _ in staged:
+            if tmp is not None:
+                _remove(tmp)
+        for target, backup in reversed(done):
+            if backup is not None:
+                os.replace(backup, target)
+            else:
+                _remove(str(target))
+        if isinstance(exc, OSError):
+            raise OutputError(f"{staged[len(done)][2]}: cannot write: {cause(exc)}") from None
+        raise
+    for _, backup in done:
+        if backup is not None:
+            _remove(backup)
+    return [t for t, _ in done]
+
+
+def _stage(target: Path, content: Content, label: str, force: bool, mode: int) -> str:
+    """Checks, then ``content`` written and flushed to a temporary beside ``target``; its path."""
     folder = target.parent if str(target.parent) else Path(".")
     if target.is_dir():
         raise OutputError(f"{label}: is a directory")
@@ -74,28 +120,32 @@ def publish(path, content: Content, *, force: bool = False, flag: str = "", mode
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, mode & ~_UMASK)
-        _take_name(tmp, target, force)
-    except OutputError:
-        _remove(tmp)
-        raise
     except OSError as exc:
         _remove(tmp)
         raise OutputError(f"{label}: cannot write: {cause(exc)}") from None
     except BaseException:
         _remove(tmp)
         raise
-    return target
+    return tmp
 
 
-def _take_name(tmp: str, target: Path, force: bool) -> None:
+def _take_name(tmp: str, target: Path, force: bool, label: str):
+    """Give ``tmp`` the name ``target``; returns the path of a backup of the file ``force`` replaced, or None."""
+    exists = OutputExists(f"{label}: file exists (it appeared while polyshade worked); pass --force to overwrite it")
     if force:
+        backup = None
+        if os.path.lexists(target):
+            backup = f"{tmp[:-len('.part')]}.old"
+            try:
+                os.link(target, backup)
+            except OSError:
+                backup = None  # no hard links here: the replaced file cannot be put back
         os.replace(tmp, target)
-        return
+        return backup
     try:
         os.link(tmp, target)  # fails if the name exists: the existence check is made here
     except FileExistsError:
-        raise OutputExists(f"{target}: file exists (it appeared while polyshade worked); "
-                           "pass --force to overwrite it") from None
+        raise exists from None
     except OSError as exc:
         if exc.errno not in (errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK):
             raise
@@ -103,11 +153,11 @@ def _take_name(tmp: str, target: Path, force: bool) -> None:
         try:
             os.close(os.open(target, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
         except FileExistsError:
-            raise OutputExists(f"{target}: file exists (it appeared while polyshade worked); "
-                               "pass --force to overwrite it") from None
+            raise exists from None
         os.replace(tmp, target)
-        return
+        return None
     _remove(tmp)
+    return None
 
 
 def _remove(tmp: str) -> None:

@@ -39,6 +39,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from polyshade.files import publish
 from polyshade.shading.modes import LABELS, MODE_NAMES
 from polyshade.cli.progress import Progress
 
@@ -74,9 +76,8 @@ def _write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray):
     import trimesh
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.ply")
-    trimesh.Trimesh(vertices, faces, process=False).export(tmp)
-    os.replace(tmp, path)  # a concurrent run never reads half a file
+    data = trimesh.Trimesh(vertices, faces, process=False).export(file_type="ply")
+    publish(path, data, force=True)  # a concurrent run never reads half a file; the same mesh either way
 
 
 def soup_mesh(path: Path, count: int = 2000, seed: int = 6) -> Path:
@@ -377,8 +378,10 @@ def plot(results, out_dir: Path, size_for_triangles: int) -> list[Path]:
     ax.legend(fontsize=7)
     path = out_dir / "benchmarks_triangles.png"
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:  # the plots are the command's own, replaced on each run
+        publish(path, lambda f: fig.savefig(f, format="png", dpi=110), force=True)
+    finally:
+        plt.close(fig)
     written.append(path)
 
     scenes = list(dict.fromkeys(r["scene"] for r in results))
@@ -401,8 +404,10 @@ def plot(results, out_dir: Path, size_for_triangles: int) -> list[Path]:
     ax.legend(fontsize=7, ncol=2)
     path = out_dir / "benchmarks_pixels.png"
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:  # the plots are the command's own, replaced on each run
+        publish(path, lambda f: fig.savefig(f, format="png", dpi=110), force=True)
+    finally:
+        plt.close(fig)
     written.append(path)
     return written
 

@@ -50,7 +50,7 @@ def run(args) -> int:
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
                           interpolation=args.interpolation, lighting=args.lighting)
     with Renderer(device=args.device) as r:
-        numbers = compare_figure(r, scene, out)
+        numbers = compare_figure(r, scene, out, force=args.force)
     for name, n in numbers.items():
         if n.get("rmse") is not None:
             print(f"{name}: RMSE {n['rmse']:.5f} against {n['against']}")
@@ -65,7 +65,7 @@ def _srgb8(color: np.ndarray) -> np.ndarray:
     return quantize(color, True)
 
 
-def compare_figure(renderer, scene: Scene, path, title: str | None = None, dpi: int = 64) -> dict:
+def compare_figure(renderer, scene: Scene, path, title: str | None = None, dpi: int = 64, force: bool = False) -> dict:
     """Render ``scene`` in every mode (and the truth), write the comparison PNG; returns the errors shown.
 
     The returned dict maps "flat", "gouraud", "phong" to {"rmse", "against"}
@@ -156,6 +156,10 @@ def compare_figure(renderer, scene: Scene, path, title: str | None = None, dpi: 
         ax_i.set_xlim(cols[0] - 1, cols[-1] + 2)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    from polyshade.files import publish
+
+    try:  # written whole or not at all; an existing file kept unless force
+        publish(path, lambda f: fig.savefig(f, format="png", dpi=dpi), force=force, flag="-o")
+    finally:
+        plt.close(fig)
     return numbers

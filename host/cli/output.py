@@ -1,7 +1,10 @@
 """Where the commands write: output paths checked before anything is written.
 
 An existing file is never overwritten without ``--force``, and an output
-path that is one of the command's inputs is refused (exit status 2).
+path that is one of the command's inputs is refused (exit status 2). These
+checks are a fast first answer, before the work; the binding ones are made
+again by polyshade.files.publish when the file takes its name, so a file
+that appears while a command works is not overwritten either.
 """
 
 from __future__ import annotations
@@ -16,11 +19,13 @@ def check_output(path: str, flag: str, force: bool, inputs: list[Path] = ()) -> 
     out = Path(path)
     if any(out.resolve() == Path(i).resolve() for i in inputs):
         raise InputError(f"{flag} {path}: that is an input file; refusing to overwrite it")
-    if out.exists() and not force:
-        raise InputError(f"{flag} {path}: file exists; pass --force to overwrite it")
     if out.is_dir():
         raise InputError(f"{flag} {path}: is a directory")
-    if not out.parent.exists():
+    if out.exists() and not force:
+        raise InputError(f"{flag} {path}: file exists; pass --force to overwrite it")
+    if out.exists() and not out.is_file():
+        raise InputError(f"{flag} {path}: not a regular file (a device or pipe); name a file")
+    if not out.parent.is_dir():
         raise InputError(f"{flag} {path}: directory {out.parent} does not exist")
     return out
 

@@ -8,7 +8,8 @@ from pathlib import Path
 from polyshade.cli.output import add_define_option, check_output, number_or_text, shader_defines
 from polyshade.cli.progress import Progress, Ticker
 from polyshade.errors import InputError
-from polyshade.render.images import FORMATS, quantize16, write_exr, write_png
+from polyshade.files import publish_all
+from polyshade.render.images import FORMATS, exr_bytes, npy_bytes, png_bytes, quantize16
 from polyshade.science import auto
 from polyshade.shading.modes import AUTO
 
@@ -91,18 +92,20 @@ def run(args) -> int:
     if problems and args.strict:
         raise InputError(f"--strict: {problems[0]}; nothing written")
     color = np.concatenate([f.color for f in frames], axis=1)
+    # every file made in memory first, then written together (polyshade.files.publish_all): a failure
+    # leaves none of them, and the existence check is made again as each takes its name
     if out.suffix.lower() == ".exr":
-        write_exr(out, {"RGB": color})  # linear float32, as rendered
+        items = [(out, exr_bytes({"RGB": color}), "-o")]  # linear float32, as rendered
     else:
-        write_png(out, quantize16(color, scene.image.srgb) if args.png16 else quantize(color, scene.image.srgb))
+        items = [(out, png_bytes(quantize16(color, scene.image.srgb) if args.png16
+                                 else quantize(color, scene.image.srgb)), "-o")]
     if raw is not None:
-        np.save(raw, color.astype(np.float32))
+        items.append((raw, npy_bytes(color.astype(np.float32)), "--raw"))
     for name, path in aovs.items():  # the first frame's (the demo's: flat)
         value = np.ascontiguousarray(getattr(frames[0], AOVS[name]))
-        if path.suffix == ".exr":
-            write_exr(path, {AOV_CHANNELS[name]: value})
-        else:
-            np.save(path, value)
+        data = exr_bytes({AOV_CHANNELS[name]: value}) if path.suffix == ".exr" else npy_bytes(value)
+        items.append((path, data, "--aov"))
+    written = publish_all(items, force=args.force)
     for m, f in zip(modes, frames):
         if f.auto is not None:
             print(f.auto.summary())
@@ -110,8 +113,7 @@ def run(args) -> int:
         passes = ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())
         compiled = f", {f.compile_ms:.0f} ms compiling first" if f.compile_ms else ""
         print(f"{m}: {f.width}x{f.height}, {f.gpu_ms:.2f} ms GPU ({passes}), {f.wall_ms:.1f} ms wall{compiled}")
-    written = [str(out)] + ([str(raw)] if raw else []) + [str(p) for p in aovs.values()]
-    print(f"wrote {', '.join(written)} on {device}")
+    print(f"wrote {', '.join(str(p) for p in written)} on {device}")
     return 0
 
 

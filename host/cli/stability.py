@@ -17,7 +17,8 @@ import json
 import sys
 from pathlib import Path
 
-from polyshade.cli.output import add_define_option, shader_defines
+from polyshade.cli.output import add_define_option, check_output, shader_defines
+from polyshade.files import publish
 from polyshade.cli.progress import Progress
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "stability.md"
@@ -32,7 +33,9 @@ def add_parser(subparsers):
     p.add_argument("--quick", action="store_true", help="a few cases per group at 16x16 (for CI)")
     p.add_argument("--size", type=int, help="image size of each case (default 32, quick 16)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
-    p.add_argument("--output", help="Markdown file to write (default docs/stability.md on full runs)")
+    p.add_argument("--output", help="Markdown file to write (default docs/stability.md on full runs, replaced); "
+                                    "an existing one is kept unless --force")
+    p.add_argument("-f", "--force", action="store_true", help="overwrite an existing --output file")
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable)")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -76,6 +79,8 @@ def run(args) -> int:
     from polyshade.science import extremes as X
     from polyshade.render.renderer import Renderer
 
+    if args.output:  # the fast first answer, before the work (publish checks again as the file takes its name)
+        check_output(args.output, "--output", args.force)
     size = args.size or (16 if args.quick else 32)
     cases = [c for c in X.CASES if (not args.quick or c.name in QUICK)
              and (not args.case or any(s in c.name for s in args.case))]
@@ -100,7 +105,8 @@ def run(args) -> int:
     bad = [r for r in results if not r.ok]
     out = args.output or (None if args.quick or args.case else str(DOC))
     if out:
-        Path(out).write_text(_document(results, info, size, depth))
+        # --output keeps an existing file unless --force; the default document is this command's own, replaced
+        publish(out, _document(results, info, size, depth), force=args.force or not args.output, flag="--output")
     if not args.json:
         print(f"{len(results)} runs, {len(bad)} failed" + (f"; wrote {out}" if out else ""), file=sys.stderr)
     return 1 if bad else 0

@@ -364,7 +364,7 @@ def run(args) -> int:
             surface, level, setup = shots[name]
             compare_figure(r, build_scene(surface, level, setup, size, surfaces if surface in surfaces else SURFACES,
                                           lighting=lighting),
-                           paths[name], title=f"{surface}, level {level}, light {setup}")
+                           paths[name], title=f"{surface}, level {level}, light {setup}", force=args.force)
         info = r.ctx.info
         meta = {"machine": _machine(info), "lighting": lighting, "device": info.name, "driver": info.driver, "quick": bool(args.quick),
                 "frames": frames, "raster_scanline": scan or "available", "target_rmse": TARGET,
@@ -373,9 +373,11 @@ def run(args) -> int:
                 "setups": {s: [dataclasses.asdict(lt) for lt in lights(s)] for s in SETUPS},
                 "material": dataclasses.asdict(MATERIAL), "eye": EYE.tolist()}
     data = {"meta": meta, "results": sweep.results, "failed": sweep.failed}
-    paths["tradeoff.json"].write_text(json.dumps(_finite(data), indent=1))
-    pareto_plot(data, paths["tradeoff_pareto.png"])
-    paths["tradeoff.md"].write_text(report(data, [n for n in pictures]))
+    from polyshade.files import publish
+
+    publish(paths["tradeoff.json"], json.dumps(_finite(data), indent=1), force=args.force, flag="-o")
+    pareto_plot(data, paths["tradeoff_pareto.png"], force=args.force)
+    publish(paths["tradeoff.md"], report(data, [n for n in pictures]), force=args.force, flag="-o")
     print(f"{len(sweep.results)} configurations in {meta['sweep_seconds']:.0f} s; wrote "
           + ", ".join(str(p) for p in paths.values()))
     return 0
@@ -657,7 +659,7 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
     return front
 
 
-def pareto_plot(data, path, dpi: int = 72):
+def pareto_plot(data, path, dpi: int = 72, force: bool = False):
     """GPU ms against RMSE, one curve per mode (tessellation rising along it), one panel per surface."""
     import matplotlib
 
@@ -693,5 +695,9 @@ def pareto_plot(data, path, dpi: int = 72):
     for ax in axes.ravel()[n:]:
         ax.set_axis_off()
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    from polyshade.files import publish
+
+    try:
+        publish(path, lambda f: fig.savefig(f, format="png", dpi=dpi), force=force, flag="-o")
+    finally:
+        plt.close(fig)

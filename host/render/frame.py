@@ -188,17 +188,27 @@ class Frame:
     def __repr__(self):
         return f"Frame({self.width}x{self.height}, {self.gpu_ms:.2f} ms GPU, {self.wall_ms:.2f} ms wall)"
 
-    def save(self, path, raw=None):
-        """Write the 8-bit RGB PNG to ``path`` (and the float32 colours to ``raw`` .npy)."""
-        from PIL import Image
+    def save(self, path, raw=None, *, force: bool = False) -> list:
+        """Write the 8-bit RGB PNG to ``path`` (and the float32 colours to ``raw`` .npy); the paths written.
 
-        Image.fromarray(np.ascontiguousarray(self.image), "RGB").save(path)
+        Both go through polyshade.files.publish_all: written whole or not at
+        all, and an existing file is kept (OutputError) unless ``force``.
+        """
+        from polyshade.files import publish_all
+        from polyshade.render.images import npy_bytes, png_bytes
+
+        items = [(path, png_bytes(self.image), "")]
         if raw is not None:
             if self.color is None:
                 from polyshade.errors import PolyshadeError
 
                 raise PolyshadeError("raw: no float colours (this frame was rendered with output rgba8)")
-            np.save(raw, np.ascontiguousarray(self.color, dtype=np.float32))
+            if not str(raw).lower().endswith(".npy"):
+                from polyshade.errors import InputError
+
+                raise InputError(f"raw {raw}: name the file .npy (the path written is the path given)")
+            items.append((raw, npy_bytes(np.ascontiguousarray(self.color, dtype=np.float32)), ""))
+        return publish_all(items, force=force)
 
 
 def surface_at_pixels(prep, ids: np.ndarray):

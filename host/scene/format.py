@@ -516,8 +516,12 @@ class _Parser:
             ext = _mesh_extension(mesh)
             if ext not in MESH_FORMATS:
                 self.fail(f"{key}.mesh", f"unsupported format {ext or '(none)'!r} (one of: {', '.join(MESH_FORMATS)})")
-            if not os.path.isfile(mesh):
+            if os.path.isdir(mesh):
+                self.fail(f"{key}.mesh", f"is a directory, not a mesh file: {d['mesh']}")
+            if not os.path.exists(mesh):
                 self.fail(f"{key}.mesh", f"file not found: {d['mesh']}")
+            if not os.path.isfile(mesh):
+                self.fail(f"{key}.mesh", f"not a regular file (a device or pipe): {d['mesh']}")
 
         normals = self.choice(d.get("normals", "average"), f"{key}.normals", NORMAL_METHODS)
         if normals == "file" and primitive is not None:
@@ -592,8 +596,10 @@ class _Parser:
         path = Path(value)
         if not path.is_absolute() and self.base_dir is not None:
             path = Path(self.base_dir) / path
+        if path.is_dir():
+            self.fail(key, f"is a directory, not a file: {path}")
         if not path.is_file():
-            self.fail(key, f"file not found: {path}")
+            self.fail(key, f"file not found: {path}" if not path.exists() else f"not a regular file: {path}")
         return str(path.resolve())
 
 

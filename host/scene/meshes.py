@@ -75,8 +75,11 @@ def load_mesh(path: str | os.PathLike, where: str = "object") -> Mesh:
     ext = os.path.splitext(path)[1].lower().lstrip(".")
     if ext not in MESH_FORMATS:
         raise InputError(f"{where}.mesh: unsupported format {ext or '(none)'!r} (one of: {', '.join(MESH_FORMATS)})")
+    if os.path.isdir(path):
+        raise InputError(f"{where}.mesh: is a directory, not a mesh file: {path}")
     if not os.path.isfile(path):
-        raise InputError(f"{where}.mesh: file not found: {path}")
+        raise InputError(f"{where}.mesh: file not found: {path}" if not os.path.exists(path)
+                         else f"{where}.mesh: not a regular file (a device or pipe): {path}")
     if ext in READERS:
         try:
             with open(path, "rb") as f:

@@ -46,4 +46,6 @@ def write_section(path: Path, name: str, body: str, title: str = "# polyshade be
     pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
     text = pattern.sub(lambda _m: block, text) if pattern.search(text) else text.rstrip() + "\n\n" + block + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text)
+    from polyshade.files import publish
+
+    publish(path, text, force=True)  # the document's other sections kept; written whole or not at all
