@@ -9,6 +9,7 @@ from polyshade.cli.output import add_define_option, check_output, number_or_text
 from polyshade.cli.progress import Progress, Ticker
 from polyshade.errors import InputError
 from polyshade.files import publish_all
+from polyshade.scene import limits
 from polyshade.render.images import FORMATS, exr_bytes, npy_bytes, png_bytes, quantize16
 from polyshade.science import auto
 from polyshade.shading.modes import AUTO
@@ -42,6 +43,8 @@ def add_parser(sub):
                                                     "an eye (keeping its direction)")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr for long renders")
     r.add_argument("--strict", action="store_true", help="exit 2 where nothing, or not every object, reaches the image")
+    r.add_argument("--max-memory", metavar="SIZE", help="refuse a scene estimated to need more memory than this "
+                                                        "(e.g. 2G; default: the memory available)")
     r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
 
 
@@ -53,6 +56,7 @@ def run(args) -> int:
     from polyshade.render.renderer import Renderer
     from polyshade.scene.format import Scene
 
+    limits.set_max_memory(args.max_memory)
     inputs = []
     if args.scene:
         scene = Scene.load(args.scene)

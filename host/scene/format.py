@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from polyshade.errors import InputError
+from polyshade.scene import limits
 from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
 from polyshade.shading import models
 from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERS
@@ -155,18 +156,25 @@ class Scene:
     def load(cls, path: str | os.PathLike) -> Scene:
         """Read and validate a TOML scene file; mesh paths are relative to it."""
         source = os.fspath(path)
+        # a regular file of at most limits.MAX_SCENE_BYTES (a device such as /dev/zero is refused at once)
+        raw = limits.read_limited(path, source, limits.MAX_SCENE_BYTES, "scene file")
+        if raw.startswith(b"\xef\xbb\xbf"):
+            raw = raw[3:]  # a UTF-8 byte-order mark, as some editors write
         try:
-            with open(path, "rb") as f:
-                data = tomllib.load(f)
-        except FileNotFoundError:
-            raise InputError(f"{source}: scene file not found") from None
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise InputError(f"{source}: not UTF-8 text: {e}") from None
+        depth, line = limits.toml_depth(text)
+        if depth:
+            raise InputError(f"{source}: line {line}: arrays or inline tables nested more than "
+                             f"{limits.MAX_TOML_DEPTH} deep")
+        try:
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             # the message already says "(at line L, column C)"
             raise InputError(f"{source}: TOML syntax error: {e}") from None
-        except UnicodeDecodeError as e:
-            raise InputError(f"{source}: not UTF-8 text: {e}") from None
-        except OSError as e:
-            raise InputError(f"{source}: cannot read: {e.strerror or e}") from None
+        except RecursionError:  # the scan above should have refused it first
+            raise InputError(f"{source}: arrays or inline tables nested too deeply") from None
         return cls.from_dict(data, Path(path).resolve().parent, source=source)
 
     @classmethod
@@ -242,7 +250,7 @@ class Scene:
             elif key == "samples":
                 render[key] = p.integer(value, opt, 1, MAX_SAMPLES)
             elif key == "background":
-                image[key] = p.vec3(value, opt, minimum=0.0)
+                image[key] = p.vec3(value, opt, minimum=0.0, photometric=True)
             elif key in {f.name for f in dataclasses.fields(self)}:
                 top[key] = value
             else:
@@ -283,8 +291,9 @@ class _Parser:
 
     # -- scalars ---------------------------------------------------------------
 
-    def number(self, v, key, minimum=None, above=None, below=None) -> float:
-        """A finite float (ints accepted, bools not) within the given bounds."""
+    def number(self, v, key, minimum=None, above=None, below=None, photometric=False) -> float:
+        """A finite float (ints accepted, bools not) within the given bounds and limits.number_problem's range
+        (``photometric``: a colour, intensity or coefficient)."""
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             self.fail(key, f"must be a number, got {_fmt(v)}")
         if isinstance(v, int):
@@ -296,6 +305,9 @@ class _Parser:
             x = v
         if not math.isfinite(x):
             self.fail(key, f"must be a finite number, got {v!r}")
+        problem = limits.number_problem(x, photometric)
+        if problem:
+            self.fail(key, problem)
         if minimum is not None and x < minimum:
             self.fail(key, f"must be >= {minimum:g}, got {v!r}")
         if above is not None and x <= above:
@@ -335,10 +347,10 @@ class _Parser:
             self.fail(key, f"must be one of {', '.join(choices)}; got {v!r}")
         return v
 
-    def vec3(self, v, key, minimum=None, nonzero=False) -> Vec3:
+    def vec3(self, v, key, minimum=None, nonzero=False, photometric=False) -> Vec3:
         if not isinstance(v, (list, tuple)) or len(v) != 3:
             self.fail(key, f"must be a list of 3 numbers, got {_fmt(v)}")
-        out = tuple(self.number(x, f"{key}[{i}]", minimum=minimum) for i, x in enumerate(v))
+        out = tuple(self.number(x, f"{key}[{i}]", minimum=minimum, photometric=photometric) for i, x in enumerate(v))
         if nonzero and not any(out):
             self.fail(key, f"must not be all zero, got {list(v)!r}")
         return out
@@ -376,7 +388,8 @@ class _Parser:
         scene = Scene(
             image=self.image(d.get("image", {})),
             camera=camera,
-            ambient=self.vec3(ambient.get("intensity", Scene.ambient), "ambient.intensity", minimum=0.0),
+            ambient=self.vec3(ambient.get("intensity", Scene.ambient), "ambient.intensity", minimum=0.0,
+                              photometric=True),
             lights=[self.light(x, f"light[{i}]") for i, x in enumerate(lights)],
             objects=[self.object(x, f"object[{i}]") for i, x in enumerate(objects)],
             render=render,
@@ -392,7 +405,7 @@ class _Parser:
         return Image(
             width=self.integer(d["width"], "image.width", 1, MAX_IMAGE_SIZE),
             height=self.integer(d["height"], "image.height", 1, MAX_IMAGE_SIZE),
-            background=self.vec3(d["background"], "image.background", minimum=0.0),
+            background=self.vec3(d["background"], "image.background", minimum=0.0, photometric=True),
             srgb=self.boolean(d["srgb"], "image.srgb"),
         )
 
@@ -452,12 +465,12 @@ class _Parser:
             return Light(
                 type=kind,
                 direction=self.vec3(d.get("direction", base.direction), f"{key}.direction", nonzero=True),
-                intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0),
+                intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0, photometric=True),
             )
         return Light(
             type=kind,
             position=self.vec3(d.get("position", base.position), f"{key}.position"),
-            intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0),
+            intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0, photometric=True),
             attenuation=self.vec3(d.get("attenuation", base.attenuation), f"{key}.attenuation", minimum=0.0, nonzero=True),
         )
 
@@ -465,11 +478,11 @@ class _Parser:
         keys = [f.name for f in dataclasses.fields(Material)]
         d = {**dataclasses.asdict(Material()), **self.table(d, key, keys)}
         return Material(
-            color=self.vec3(d["color"], f"{key}.color", minimum=0.0),
-            specular_color=self.vec3(d["specular_color"], f"{key}.specular_color", minimum=0.0),
-            ka=self.number(d["ka"], f"{key}.ka", minimum=0.0),
-            kd=self.number(d["kd"], f"{key}.kd", minimum=0.0),
-            ks=self.number(d["ks"], f"{key}.ks", minimum=0.0),
+            color=self.vec3(d["color"], f"{key}.color", minimum=0.0, photometric=True),
+            specular_color=self.vec3(d["specular_color"], f"{key}.specular_color", minimum=0.0, photometric=True),
+            ka=self.number(d["ka"], f"{key}.ka", minimum=0.0, photometric=True),
+            kd=self.number(d["kd"], f"{key}.kd", minimum=0.0, photometric=True),
+            ks=self.number(d["ks"], f"{key}.ks", minimum=0.0, photometric=True),
             shininess=self.number(d["shininess"], f"{key}.shininess", minimum=0.0),
         )
 

@@ -27,6 +27,7 @@ import trimesh.resolvers
 import trimesh.scene.transforms
 
 from polyshade.errors import InputError
+from polyshade.scene import limits
 from polyshade.scene.mesh_files import READERS, MeshFileError, fan_triangulate
 from polyshade.scene.normals import unit_rows
 
@@ -81,16 +82,16 @@ def load_mesh(path: str | os.PathLike, where: str = "object") -> Mesh:
         raise InputError(f"{where}.mesh: file not found: {path}" if not os.path.exists(path)
                          else f"{where}.mesh: not a regular file (a device or pipe): {path}")
     if ext in READERS:
-        try:
-            with open(path, "rb") as f:
-                data = f.read()
-        except OSError as e:
-            raise InputError(f"{where}.mesh: cannot read {path}: {e.strerror or e}") from None
+        data = limits.read_limited(path, f"{where}.mesh: {path}", limits.MAX_MESH_BYTES)
         try:
             vertices, faces, normals = READERS[ext](data)
         except MeshFileError as e:
             raise InputError(f"{where}.mesh: cannot read {path}: {e}".replace("\n", " ")) from None
         return _checked(vertices, faces, normals, where)
+    size = os.path.getsize(path)
+    if size > limits.MAX_MESH_BYTES:
+        raise InputError(f"{where}.mesh: {path}: {limits.gib(size)}, more than the limit of "
+                         f"{limits.gib(limits.MAX_MESH_BYTES)}")
     try:
         parts = _trimesh_parts(path, ext)
     except MeshFileError as e:
@@ -166,9 +167,15 @@ def _checked(vertices, faces, normals, where) -> Mesh:
     faces = np.ascontiguousarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(faces) == 0:
         raise InputError(f"{where}.mesh: the mesh has no faces")
+    if len(faces) > limits.MAX_FACES:
+        raise InputError(f"{where}.mesh: {len(faces):,} triangles, more than the limit of {limits.MAX_FACES:,}")
     bad = np.nonzero(~np.isfinite(vertices).all(axis=1))[0]
     if len(bad):
         raise InputError(f"{where}.mesh: vertex {bad[0]} is not finite: {vertices[bad[0]].tolist()}")
+    bad = np.nonzero(np.abs(vertices).max(axis=1) > limits.NUMBER_MAX)[0] if len(vertices) else []
+    if len(bad):
+        raise InputError(f"{where}.mesh: vertex {bad[0]} {vertices[bad[0]].tolist()} is past the limit of "
+                         f"{limits.NUMBER_MAX:g} per coordinate (float32 range on the GPU)")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise InputError(f"{where}.mesh: a face refers to a vertex that does not exist")
     if normals is not None:

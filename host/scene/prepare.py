@@ -14,6 +14,7 @@ import numpy as np
 
 from polyshade.scene.camera import orthographic, perspective, view_matrix
 from polyshade.errors import InputError
+from polyshade.scene import limits
 from polyshade.scene.meshes import file_base_color, file_camera, load_mesh, primitive_mesh
 from polyshade.scene.normals import crease_normals, facet_cross, is_closed, signed_volume, unit_rows, vertex_normals
 from polyshade.scene.prepared import Prepared
@@ -156,6 +157,11 @@ def prepare(scene: Scene) -> Prepared:
     aspect = img.width / img.height
     notes = []
 
+    # the memory the scene needs, estimated before anything is made (limits.check_memory)
+    prim_faces = sum(limits.primitive_faces(o.primitive, o.params) for o in scene.objects if o.primitive)
+    file_bytes = sum(os.path.getsize(m) for m in {o.mesh for o in scene.objects if o.mesh} if os.path.isfile(m))
+    limits.check_memory(src, prim_faces, file_bytes, img.width * img.height)
+
     positions, normals, faces, face_ids, face_object, vertex_object, names = [], [], [], [], [], [], []
     n_vertices = n_faces = 0
     for i, obj in enumerate(scene.objects):
@@ -197,6 +203,11 @@ def prepare(scene: Scene) -> Prepared:
             i = int(np.argmax(bad))
             raise InputError(f"{where}: vertex {i} {tuple(float(x) for x in v[i])}: the transform "
                              f"(scale, rotate, translate) makes it non-finite in world space")
+        far = np.abs(world).max(axis=1) > limits.WORLD_MAX
+        if far.any():  # its square would pass float32's range where the GPU computes distances
+            i = int(np.argmax(far))
+            raise InputError(f"{where}: vertex {i} is at {_vec(world[i])} in world space, past the limit of "
+                             f"{limits.WORLD_MAX:g} per coordinate (check scale and translate)")
 
         keep = np.nonzero(np.any(facet_cross(v, f) != 0.0, axis=1))[0]
         kept = f[keep]
