@@ -9,7 +9,7 @@ from polyshade.cli.output import add_define_option, check_output, number_or_text
 from polyshade.cli.progress import Progress, Ticker
 from polyshade.errors import InputError
 from polyshade.files import publish_all
-from polyshade.scene import limits
+import polyshade.scene.limits as limits
 from polyshade.render.images import FORMATS, exr_bytes, npy_bytes, png_bytes, quantize16
 from polyshade.science import auto
 from polyshade.shading.modes import AUTO

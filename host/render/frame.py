@@ -194,10 +194,11 @@ class Frame:
         Both go through polyshade.files.publish_all: written whole or not at
         all, and an existing file is kept (OutputError) unless ``force``.
         """
-        from polyshade.files import publish_all
-        from polyshade.render.images import npy_bytes, png_bytes
+        import io
 
-        items = [(path, png_bytes(self.image), "")]
+        from polyshade.files import publish_all
+
+        items = [(path, self._repr_png_(), "")]
         if raw is not None:
             if self.color is None:
                 from polyshade.errors import PolyshadeError
@@ -207,7 +208,9 @@ class Frame:
                 from polyshade.errors import InputError
 
                 raise InputError(f"raw {raw}: name the file .npy (the path written is the path given)")
-            items.append((raw, npy_bytes(np.ascontiguousarray(self.color, dtype=np.float32)), ""))
+            buf = io.BytesIO()
+            np.save(buf, np.ascontiguousarray(self.color, dtype=np.float32), allow_pickle=False)
+            items.append((raw, buf.getvalue(), ""))
         return publish_all(items, force=force)
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from polyshade.errors import InputError
-from polyshade.scene import limits
+import polyshade.scene.limits as limits
 from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
 from polyshade.shading import models
 from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERS

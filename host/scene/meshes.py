@@ -27,7 +27,7 @@ import trimesh.resolvers
 import trimesh.scene.transforms
 
 from polyshade.errors import InputError
-from polyshade.scene import limits
+import polyshade.scene.limits as limits
 from polyshade.scene.mesh_files import READERS, MeshFileError, fan_triangulate
 from polyshade.scene.normals import unit_rows
 

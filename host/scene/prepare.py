@@ -14,7 +14,7 @@ import numpy as np
 
 from polyshade.scene.camera import orthographic, perspective, view_matrix
 from polyshade.errors import InputError
-from polyshade.scene import limits
+import polyshade.scene.limits as limits
 from polyshade.scene.meshes import file_base_color, file_camera, load_mesh, primitive_mesh
 from polyshade.scene.normals import crease_normals, facet_cross, is_closed, signed_volume, unit_rows, vertex_normals
 from polyshade.scene.prepared import Prepared
