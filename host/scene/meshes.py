@@ -209,25 +209,37 @@ def primitive_mesh(name: str, params: dict | None = None, where: str = "object")
             raise InputError(f"{where}.{key}: not a parameter of {name} (expected one of: {', '.join(spec)})")
     p = {key: params.get(key, default) for key, (_, default, _, _) in spec.items()}
     c = trimesh.creation
+    # trimesh's own arithmetic (normalising, merging vertices by rounding them to its tolerance of 1e-8)
+    # overflows past about 1e10 and divides by zero near 1e-18: a primitive whose largest size is
+    # outside [1e-3, 1e6] is made at unit size and scaled here (the others as they always were)
+    sizes = {"icosphere": ("radius",), "uv_sphere": ("radius",), "cylinder": ("radius", "height"),
+             "torus": ("major", "minor"), "box": ("extents",)}.get(name, ())
+    largest = max((float(np.max(p[k])) for k in sizes), default=1.0)
+    size = 1.0 if 1e-3 <= largest <= 1e6 else largest
+    q = {k: (np.asarray(v, np.float64) / size if k in sizes else v) for k, v in p.items()}
     if name == "icosphere":
-        m = c.icosphere(subdivisions=int(p["subdivisions"]), radius=float(p["radius"]))
+        m = c.icosphere(subdivisions=int(q["subdivisions"]), radius=float(q["radius"]))
     elif name == "uv_sphere":
-        m = c.uv_sphere(radius=float(p["radius"]), count=[int(p["rings"]), int(p["segments"])])
+        m = c.uv_sphere(radius=float(q["radius"]), count=[int(q["rings"]), int(q["segments"])])
     elif name == "box":
-        m = c.box(extents=np.asarray(p["extents"], dtype=np.float64))
+        m = c.box(extents=q["extents"])
     elif name == "cylinder":
-        m = c.cylinder(radius=float(p["radius"]), height=float(p["height"]), sections=int(p["sections"]))
+        m = c.cylinder(radius=float(q["radius"]), height=float(q["height"]), sections=int(q["sections"]))
     elif name == "torus":
         m = c.torus(
-            major_radius=float(p["major"]),
-            minor_radius=float(p["minor"]),
-            major_sections=int(p["major_sections"]),
-            minor_sections=int(p["minor_sections"]),
+            major_radius=float(q["major"]),
+            minor_radius=float(q["minor"]),
+            major_sections=int(q["major_sections"]),
+            minor_sections=int(q["minor_sections"]),
         )
     else:
         v, f = plane(float(p["size"]))
         return _checked(v, f, None, where)
-    return _checked(m.vertices, m.faces, None, where)
+    if len(m.faces) == 0:  # trimesh merged every face away: sizes too far apart for its tolerance
+        raise InputError(f"{where}: this {name} has no faces left once trimesh merges its close vertices "
+                         f"(parameters {', '.join(f'{k} {p[k]}' for k in spec)}); make its sizes less far apart")
+    vertices = np.asarray(m.vertices, dtype=np.float64)
+    return _checked(vertices * size if size != 1.0 else vertices, m.faces, None, where)
 
 
 def file_base_color(path: str | os.PathLike) -> np.ndarray | None:

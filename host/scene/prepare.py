@@ -244,10 +244,16 @@ def prepare(scene: Scene) -> Prepared:
                      f"near {cam.near:.4g}, far {cam.far:.4g}")
     view = view_matrix(cam.eye, cam.target, cam.up, where=f"{src}: camera")
     orthographic_camera = cam.type == "orthographic"
+    if not cam.far - cam.near > 0:  # e.g. a framing at a tiny fov_y: near and far round to one number
+        raise InputError(f"{src}: camera: near {cam.near:.17g} and far {cam.far:.17g} are the same number in "
+                         f"floating point; nothing has a depth between them")
     if orthographic_camera:
         projection = orthographic(cam.height, aspect, cam.near, cam.far)
     else:
         projection = perspective(cam.fov_y, aspect, cam.near, cam.far)
+    if not np.abs(projection).max() <= limits.NUMBER_MAX:
+        raise InputError(f"{src}: camera: the projection has entries past {limits.NUMBER_MAX:g} (float32 range on the "
+                         f"GPU): fov_y {cam.fov_y:g}, height {cam.height:g}, near {cam.near:g}, far {cam.far:g}")
     eye = np.asarray(cam.eye, dtype=np.float64)
     view_vector = unit_rows((eye - np.asarray(cam.target, dtype=np.float64))[None])[0]
 
