@@ -168,7 +168,7 @@ def test_nan_or_inf_scene_value_is_an_error_naming_the_key(tmp_path, value):
 
 
 def test_overflowing_transform_is_an_error_naming_the_object(tmp_path):
-    (tmp_path / "s.toml").write_text('[[object]]\nprimitive = "box"\nscale = 1e308\ntranslate = [1.5e308, 0, 0]\n')
+    (tmp_path / "s.toml").write_text('[[object]]\nprimitive = "box"\nscale = 1e18\ntranslate = [1e18, 0, 0]\n')
     proc = subprocess.run([sys.executable, "-m", "polyshade", "render", str(tmp_path / "s.toml"),
                            "-o", str(tmp_path / "o.png")], capture_output=True, text=True)
     assert proc.returncode == 2
@@ -176,12 +176,12 @@ def test_overflowing_transform_is_an_error_naming_the_object(tmp_path):
 
 
 def test_overflowing_transform_names_the_vertex(tmp_path):
-    (tmp_path / "s.toml").write_text('[[object]]\nprimitive = "box"\nscale = 1e308\ntranslate = [1.5e308, 0, 0]\n')
+    (tmp_path / "s.toml").write_text('[[object]]\nprimitive = "box"\nscale = 1e18\ntranslate = [1e18, 0, 0]\n')
     proc = subprocess.run([sys.executable, "-m", "polyshade", "render", str(tmp_path / "s.toml"),
                            "-o", str(tmp_path / "o.png")], capture_output=True, text=True)
     assert proc.returncode == 2
-    # trimesh's unit box starts at corner (-0.5, -0.5, -0.5): x = -0.5e308 + 1.5e308 is finite, but
-    # a corner at x = +0.5 gives 0.5e308 + 1.5e308 = 2e308 = Inf; the message names one such vertex
+    # each number is within the limit of 1e18 (docs/limits.md), but trimesh's unit box has corners at
+    # x = +-0.5: 0.5e18 + 1e18 = 1.5e18 passes the world-space limit of 1e18; the message names that vertex
     assert "object[0]" in proc.stderr and "vertex" in proc.stderr and "Traceback" not in proc.stderr
 
 

@@ -13,11 +13,15 @@ from __future__ import annotations
 import dataclasses
 
 from polyshade.scene import format as F
+from polyshade.scene.limits import PHOTOMETRIC_MAX
 from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
 from polyshade.shading import models
 
 VEC3 = {"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}
 COLOUR = {"type": "array", "items": {"type": "number", "minimum": 0}, "minItems": 3, "maxItems": 3}
+# colours and intensities: at most limits.PHOTOMETRIC_MAX (their products must stay in float32 range)
+PHOTO = {"type": "array", "items": {"type": "number", "minimum": 0, "maximum": PHOTOMETRIC_MAX},
+         "minItems": 3, "maxItems": 3}
 
 
 def _default(cls, name):
@@ -42,7 +46,7 @@ def _table(cls, props: dict, description: str) -> dict:
 def image() -> dict:
     size = {"type": "integer", "minimum": 1, "maximum": F.MAX_IMAGE_SIZE}
     return _table(F.Image, {"width": dict(size, description="pixels"), "height": dict(size, description="pixels"),
-                            "background": dict(COLOUR, description="linear RGB"),
+                            "background": dict(PHOTO, description="linear RGB"),
                             "srgb": {"type": "boolean", "description": "encode linear -> sRGB before quantizing"}},
                   "the image")
 
@@ -70,7 +74,7 @@ def light() -> dict:
                       "attenuation": dict(COLOUR, description="constant, linear, quadratic")}}
     variants = []
     for kind, extra in base.items():
-        props = {"type": {"const": kind}, "intensity": dict(COLOUR, description="linear RGB"), **extra}
+        props = {"type": {"const": kind}, "intensity": dict(PHOTO, description="linear RGB"), **extra}
         for k, p in props.items():
             if k != "type":
                 p["default"] = _default(F.Light, k)
@@ -80,8 +84,9 @@ def light() -> dict:
 
 def material() -> dict:
     num = {"type": "number", "minimum": 0}
-    return _table(F.Material, {"color": dict(COLOUR, description="Cd"), "specular_color": dict(COLOUR, description="Cs"),
-                               "ka": dict(num), "kd": dict(num), "ks": dict(num),
+    photo = dict(num, maximum=PHOTOMETRIC_MAX)
+    return _table(F.Material, {"color": dict(PHOTO, description="Cd"), "specular_color": dict(PHOTO, description="Cs"),
+                               "ka": dict(photo), "kd": dict(photo), "ks": dict(photo),
                                "shininess": dict(num, description="n")}, "the object's material")
 
 
@@ -146,7 +151,7 @@ def schema() -> dict:
             "image": image(),
             "camera": camera(),
             "ambient": {"type": "object", "additionalProperties": False,
-                        "properties": {"intensity": dict(COLOUR, default=[1.0, 1.0, 1.0],
+                        "properties": {"intensity": dict(PHOTO, default=[1.0, 1.0, 1.0],
                                                          description="I_ambient, linear RGB")}},
             "light": light(),
             "object": obj(),
@@ -170,9 +175,11 @@ def _range(p: dict) -> str:
     parts = []
     for k, sym in (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="), ("exclusiveMaximum", "<")):
         if k in p:
-            parts.append(f"{sym} {p[k]}")
+            parts.append(f"{sym} {p[k]:g}" if isinstance(p[k], float) else f"{sym} {p[k]}")
     if p.get("type") == "array" and "minimum" in p.get("items", {}):
         parts.append(f"each >= {p['items']['minimum']}")
+    if p.get("type") == "array" and "maximum" in p.get("items", {}):
+        parts.append(f"each <= {p['items']['maximum']:g}")
     return ", ".join(parts)
 
 
