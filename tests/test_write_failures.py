@@ -22,7 +22,8 @@ from pathlib import Path
 import pytest
 
 from polyshade.cli.main import main
-from polyshade.files import OutputError, publish, publish_all
+import polyshade.files as files
+from polyshade.files import OutputError, publish
 
 # 128 x 128: the --raw array is 196,736 bytes, the 8-bit PNG a few kB
 SCENE = ('[image]\nwidth = 128\nheight = 128\n[camera]\neye = [0.0, 0.0, 3.0]\n[[light]]\ntype = "directional"\n'
@@ -154,12 +155,10 @@ def test_publish_all_puts_back_what_it_replaced(tmp_path, monkeypatch):
     (tmp_path / "a.txt").write_text("old a\n")
     (tmp_path / "b").mkdir()  # b cannot be written: it is a folder
     with pytest.raises(OutputError, match="is a directory"):
-        publish_all([(tmp_path / "a.txt", "new a\n", ""), (tmp_path / "b", "new b\n", "")], force=True)
+        files.publish_all([(tmp_path / "a.txt", "new a\n", ""), (tmp_path / "b", "new b\n", "")], force=True)
     assert (tmp_path / "a.txt").read_text() == "old a\n"
 
     # the second name appears between the temporaries and the names: the first is undone too
-    import polyshade.files as files
-
     real_stage = files._stage
 
     def stage_then_race(target, *a):
@@ -170,7 +169,7 @@ def test_publish_all_puts_back_what_it_replaced(tmp_path, monkeypatch):
 
     monkeypatch.setattr(files, "_stage", stage_then_race)
     with pytest.raises(OutputError, match="appeared while polyshade worked"):
-        publish_all([(tmp_path / "c.txt", "c\n", ""), (tmp_path / "d.txt", "d\n", "")])
+        files.publish_all([(tmp_path / "c.txt", "c\n", ""), (tmp_path / "d.txt", "d\n", "")])
     assert not (tmp_path / "c.txt").exists() and (tmp_path / "d.txt").read_text() == "someone else's d\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b", "d.txt"]
 
