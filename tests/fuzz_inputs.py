@@ -290,10 +290,12 @@ def kind_of(message: str) -> str:
     return "other message"
 
 
-def run_case(folder: Path, scene: str, mesh: tuple[str, bytes] | None = None, extra=()) -> tuple[str, str]:
+def run_case(folder: Path, scene: str, mesh: tuple[str, bytes] | None = None, extra=(),
+             max_memory: str | None = "300M") -> tuple[str, str]:
     """Render one input in this process; (outcome class, detail). The class is "image", "exit 2: KIND" or
     something else, which is a failure: another exit status, an exception, a Python warning, more or other
-    lines on stderr than one ``polyshade:`` line."""
+    lines on stderr than one ``polyshade:`` line. ``max_memory`` bounds what one input may take (None:
+    the machine's available memory)."""
     from polyshade.cli.main import main
 
     for p in folder.iterdir():
@@ -308,7 +310,7 @@ def run_case(folder: Path, scene: str, mesh: tuple[str, bytes] | None = None, ex
     out = folder / "o.png"
     err, outs = io.StringIO(), io.StringIO()
     argv = ["render", str(folder / "s.toml"), "-o", str(out), "--raw", str(folder / "o.npy"), "--quiet",
-            "--max-memory", "300M", *extra]
+            *(("--max-memory", max_memory) if max_memory else ()), *extra]
     with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stderr(err), \
             contextlib.redirect_stdout(outs):
         warnings.simplefilter("always")

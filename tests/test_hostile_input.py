@@ -146,7 +146,7 @@ WARNED = [
 
 @pytest.mark.parametrize("scene", WARNED)
 def test_no_python_warning_reaches_the_user(folder, scene):
-    outcome, detail = run_case(folder, SMALL + scene + "\n")
+    outcome, detail = run_case(folder, SMALL + scene + "\n", max_memory=None)
     assert outcome == "image" or outcome.startswith("exit 2: "), (outcome, detail)
 
 
