@@ -70,7 +70,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     hashes = compute()
     if args.write:
-        TABLE.write_text(json.dumps({"mesa": _mesa(), "hashes": hashes}, indent=1, sort_keys=True) + "\n")
+        from polyshade.files import publish
+
+        publish(TABLE, json.dumps({"mesa": _mesa(), "hashes": hashes}, indent=1, sort_keys=True) + "\n", force=True)
         print(f"{len(hashes)} image hashes written to {TABLE.relative_to(ROOT)}")
         return 0
     table = json.loads(TABLE.read_text())

@@ -85,10 +85,12 @@ def test_big_primitives_are_refused_before_allocation(folder, prim):
 
 
 def test_memory_estimate_against_max_memory(folder):
-    # 2 x 300 x 300 = 180,000 triangles at 450 bytes each, 81 MB, plus 200 MiB for the process: over 250M
-    scene = SMALL + '[[object]]\nprimitive = "torus"\nmajor_sections = 300\nminor_sections = 300\n'
-    line = refused(folder, scene, "needs about", "180,000 triangles", "--max-memory", extra=("--max-memory", "250M"))
-    assert "more than the 250 MiB" in line
+    # 2 x 150 x 150 = 45,000 triangles at 450 bytes each, 20.25 MB, plus 200 MiB for the process and
+    # 576 pixels at 200 bytes: 229.8 MB = 219.2 MiB, over 210 MiB
+    scene = SMALL + '[[object]]\nprimitive = "torus"\nmajor_sections = 150\nminor_sections = 150\n'
+    line = refused(folder, scene, "needs about 219 MiB", "45,000 triangles", "--max-memory",
+                   extra=("--max-memory", "210M"))
+    assert "more than the 210 MiB" in line
     outcome, detail = run_case(folder, scene, extra=("--max-memory", "1G"))
     assert outcome == "image", detail
 
