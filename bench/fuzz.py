@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import re
 import sys
 import tempfile
 import time
@@ -34,7 +35,18 @@ class Budget(Exception):
     pass
 
 
-def campaign(name, strategy, make, seconds, examples, counts, failures):
+def _shape(line: str) -> str:
+    """A message with its file names and numbers taken out, so that messages of one kind count together."""
+    text = line.removeprefix("polyshade: ")
+    text = re.sub(r"^\S*s\.toml: ", "", text)
+    text = re.sub(r"(?<![\w/])/(?:[^\s:,/]+/)*[^\s:,/]+", "PATH", text)
+    text = re.sub(r"'[^']*'|\"[^\"]*\"", "'…'", text)
+    text = re.sub(r"\[[^\]]*\]", "[…]", text)
+    text = re.sub(r"[-+]?\d[\d,.]*(e[-+]?\d+)?", "N", text)
+    return text[:90]
+
+
+def campaign(name, strategy, make, seconds, examples, counts, failures, messages):
     """Run inputs drawn from ``strategy`` until ``seconds`` or ``examples`` run out."""
     folder = Path(tempfile.mkdtemp(prefix=f"polyshade-fuzz-{name}-"))
     end = time.monotonic() + seconds
@@ -49,10 +61,18 @@ def campaign(name, strategy, make, seconds, examples, counts, failures):
         outcome, detail = run_case(folder, scene, mesh, extra)
         tried[0] += 1
         counts[(name, outcome)] += 1
+        if outcome.startswith("exit 2: "):
+            messages[(name, _shape(detail))] += 1
         ok = outcome == "image" or outcome.startswith("exit 2: ")
         if not ok and len(failures[(name, outcome)]) < 3:
             failures[(name, outcome)].append((detail, scene, mesh))
-            print(f"{name}: {outcome}: {detail}\n{scene[:300]}", file=sys.stderr)
+            keep = Path(tempfile.gettempdir()) / "polyshade-fuzz-failures"
+            keep.mkdir(exist_ok=True)
+            stem = keep / f"{name}-{sum(len(v) for v in failures.values())}"
+            stem.with_suffix(".toml").write_text(scene)
+            if mesh is not None:
+                stem.with_suffix(f".{mesh[0]}").write_bytes(mesh[1])
+            print(f"{name}: {outcome}: {detail} (input kept as {stem}.*)", file=sys.stderr)
 
     try:
         one()
@@ -67,23 +87,27 @@ def main():
     ap.add_argument("--examples", type=int, default=1_000_000, help="at most this many inputs of each kind")
     ap.add_argument("--out", default=str(ROOT / "docs" / "limits.md"))
     ap.add_argument("--no-write", action="store_true")
+    ap.add_argument("--only", choices=("scene", "mesh"), help="one kind of input, all the time")
     args = ap.parse_args()
 
-    counts, failures = collections.Counter(), collections.defaultdict(list)
+    counts, failures, messages = collections.Counter(), collections.defaultdict(list), collections.Counter()
     t0 = time.monotonic()
-    half = args.minutes * 30.0
-    tried = {
-        "scene": campaign("scene", scene_texts(), lambda text: (text, None, ()), half, args.examples, counts, failures),
-        "mesh": campaign("mesh", mesh_files(),
-                         lambda m: ('[[object]]\nmesh = "m.%s"\ncull = "none"\n' % m[0], m, ("--width", "24",
-                                                                                          "--height", "24")),
-                         half, args.examples, counts, failures),
+    half = args.minutes * (60.0 if args.only else 30.0)
+    kinds = {
+        "scene": (scene_texts(), lambda text: (text, None, ())),
+        "mesh": (mesh_files(), lambda m: ('[[object]]\nmesh = "m.%s"\ncull = "none"\n' % m[0], m,
+                                          ("--width", "24", "--height", "24"))),
     }
+    tried = {name: campaign(name, strategy, make, half, args.examples, counts, failures, messages)
+             for name, (strategy, make) in kinds.items() if args.only in (None, name)}
     seconds = time.monotonic() - t0
     rows = [[kind, outcome, n, f"{100.0 * n / max(1, tried[kind]):.1f}%"]
             for (kind, outcome), n in sorted(counts.items(), key=lambda kv: (kv[0][0], -kv[1]))]
     table = report.markdown_table(["inputs", "outcome", "count", "share"], rows)
     print(table)
+    common = report.markdown_table(["inputs", "message (names and numbers left out)", "count"],
+                                   [[k, f"`{m}`", n] for (k, m), n in messages.most_common(20)])
+    print(common)
     bad = sum(n for (_, o), n in counts.items() if not (o == "image" or o.startswith("exit 2: ")))
     print(f"{sum(tried.values())} inputs in {seconds:.0f} s, {bad} outside the accepted outcomes")
     if args.no_write:
@@ -97,13 +121,17 @@ def main():
 
 Machine: {machine}.
 
-{tried['scene']:,} scene files and {tried['mesh']:,} mesh files (tests/fuzz_inputs.py, drawn at random) in
+{tried.get('scene', 0):,} scene files and {tried.get('mesh', 0):,} mesh files (tests/fuzz_inputs.py, drawn at random) in
 {seconds:.0f} s, each rendered through `polyshade.cli.main.main` with `--max-memory 300M`. Accepted
 outcomes: an image (exit 0, finite `--raw`, stderr only `polyshade:` lines) or exit 2 with one line;
 the kind of an exit 2 is the first pattern of `fuzz_inputs._KINDS` its message matches.
 **{bad} input(s) outside the accepted outcomes.**{failed}
 
 {table}
+
+The twenty most common exit-2 messages, with file names and numbers left out:
+
+{common}
 """
     report.write_section(Path(args.out), "fuzz", body, title="# Limits\n")
     print(f"wrote {args.out}")
