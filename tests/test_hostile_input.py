@@ -165,6 +165,18 @@ def test_mesh_vertex_past_float32(folder):
     refused(folder, SMALL + '[[object]]\nmesh = "m.obj"\n', "vertex 1", "float32", mesh=("obj", obj))
 
 
+@pytest.mark.parametrize("fmt", ["binary_little_endian", "ascii"])
+def test_ply_counts_past_the_file_are_refused_before_allocation(folder, fmt):
+    # found by bench/fuzz.py: in a binary PLY, a face count of 2e21 raised numpy's "Maximum allowed
+    # dimension exceeded", 1.2e11 "Unable to allocate 926 GiB", before the data was looked at (the
+    # ASCII reader counted its lines first already)
+    for count in ("1999999999999999999992", "124294967296"):
+        ply = (f"ply\nformat {fmt} 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+               f"element face {count}\nproperty list uchar int vertex_indices\nend_header\n").encode()
+        ply += b"\0" * 48 if fmt != "ascii" else b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"
+        refused(folder, SMALL + '[[object]]\nmesh = "m.ply"\n', "declares", "rows", mesh=("ply", ply))
+
+
 def test_mesh_path_that_is_a_folder(folder):
     (folder / "d.obj").mkdir()
     refused(folder, SMALL + '[[object]]\nmesh = "d.obj"\n', "object[0].mesh: is a directory")
