@@ -484,15 +484,13 @@ def _ply_header(data: bytes):
             raise MeshFileError(f"line {n}: unknown header line {line.strip()!r}")
     if fmt is None:
         raise MeshFileError("the header has no 'format' line")
-    # every row takes at least one byte a property (binary: its type's size, or a list's count;
-    # ASCII: a digit and a separator): a count the rest of the file cannot hold is refused here,
-    # before arrays of that many rows are made
+    # every row takes at least one byte: a count past the bytes after the header is refused here,
+    # before arrays of that many rows are made (the readers name a smaller shortfall themselves)
     body = len(data) - m.end()
-    for name, count, props in elements:
-        least = max(1, sum(int((p.count or p.value)[1]) for p in props) if fmt != "ascii" else 2 * len(props))
-        if count * least > body + 1:  # + 1: an ASCII file's last row may end without a newline
-            raise MeshFileError(f"element {name} declares {count:,} rows, more than the {body:,} bytes "
-                                f"after the header can hold")
+    for name, count, _ in elements:
+        if count > body + 1:  # + 1: an ASCII file's last row may end without a newline
+            raise MeshFileError(f"element {name} declares {count:,} rows, more than the {body:,} bytes after "
+                                f"the header could hold (the file is truncated or its header is wrong)")
     return fmt, elements, m.end(), len(lines) + 1
 
 
