@@ -8,6 +8,10 @@ the check that a file does not exist yet is made at the moment the name is
 taken (a hard link, which fails if the name exists), so a file that
 appeared while polyshade was rendering is not overwritten either.
 
+:func:`publish_all` writes several files as one (an image and its raw
+array): every temporary first, then the names, and on any failure none of
+them is left and a file replaced with ``force`` is put back.
+
 A failure is an :class:`OutputError` (exit 2) naming the path and the cause.
 """
 
