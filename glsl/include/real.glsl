@@ -2,6 +2,8 @@
 //   real, real2, real3, real4   arithmetic types of lighting and interpolation
 //   sreal4                      storage type of shading data in buffers
 //   R(x)                        a literal or value converted to real
+//   ireal, ireal3               arithmetic types of interpolation (screen-space weights and
+//                               the interpolated values): real, but float32 for fp16
 // Geometry (clip space, coverage, depth) never uses these: it is always
 // float64 / int64, so precision changes shading and nothing else.
 #ifndef REAL_GLSL
@@ -28,6 +30,22 @@
 #define real3 vec3
 #define real4 vec4
 #define sreal4 vec4
+#endif
+
+// fp16 interpolates in float32: a weight is a ratio of plane equations
+// evaluated hundreds of pixels from the triangle's origin, and a position is
+// p0 + b1 (p1 - p0) + b2 (p2 - p0) with corners far larger than the point
+// (a floor's corners lie far from the eye, its pixels near it); in float16
+// both lose bits before the lighting starts, so that the error depended on
+// the triangle's size and the pixel's place in it. In float32 every
+// interpolated value reaches the fp16 lighting within half an fp16 ulp of
+// the true value (docs/stability.md, "fp16 interpolation").
+#if PRECISION == 16
+#define ireal float
+#define ireal3 vec3
+#else
+#define ireal real
+#define ireal3 real3
 #endif
 
 #define R(x) real(x)

@@ -6,6 +6,9 @@
 //                                     for any finite v (scaled by max |v_i| first)
 //   real3 face_normal(real3 p0, real3 p1, real3 p2)   normalize(cross(p1-p0, p2-p0)),
 //                                     zero for a triangle degenerate in `real`
+//   real3 stored_face_normal(ireal3 p0, ireal3 p1, ireal3 p2)   the face normal of corners as
+//                                     stored (float32 for fp16): for fp16 in float64, so that a
+//                                     sliver keeps a normal that float16 edges would lose
 #ifndef VECTORS_GLSL
 #define VECTORS_GLSL
 
@@ -59,6 +62,21 @@ real3 face_normal(real3 p0, real3 p1, real3 p2) {
     return safe_normalize(cross(e1 / s, e2 / s));
 #else
     return safe_normalize(cross(e1, e2));
+#endif
+}
+
+// fp16: the corners are float32 (ireal, real.glsl), so in float64 their
+// differences are exact and their cross product can neither overflow nor
+// underflow; a sliver 0.003 px wide at 48 px has edges whose float16 cross
+// product is zero, and it would get the ambient term only. fp32 / fp64:
+// face_normal in real, unchanged.
+real3 stored_face_normal(ireal3 p0, ireal3 p1, ireal3 p2) {
+#if PRECISION == 16
+    dvec3 n = cross(dvec3(p1) - dvec3(p0), dvec3(p2) - dvec3(p0));
+    double len = length(n);
+    return len > 0.0lf ? real3(n / len) : R3(0);
+#else
+    return face_normal(p0, p1, p2);
 #endif
 }
 

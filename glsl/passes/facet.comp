@@ -241,7 +241,9 @@ void finish_triangle(uint t, uvec4 f, bool back, uint fan_base) {
 #if LIT
     real3 p0 = TO_REAL3(shade_positions[f.x].xyz), p1 = TO_REAL3(shade_positions[f.y].xyz), p2 = TO_REAL3(shade_positions[f.z].xyz);
     real3 center = CENTROID(p0, p1, p2);
-    real3 N = face_normal(p0, p1, p2);
+    // from the stored corners (fp16: in float64, vectors.glsl), not from their float16 roundings
+    real3 N = stored_face_normal(ireal3(shade_positions[f.x].xyz), ireal3(shade_positions[f.y].xyz),
+                                 ireal3(shade_positions[f.z].xyz));
     if (back) N = -N;
     real3 V = view_vector(-center, dvec4(frame.view_vector));
     real3 c = shade_point(center, N, V, object, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));

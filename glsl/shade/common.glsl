@@ -3,7 +3,7 @@
 //   bool visible_triangle(ivec2 pixel_band, out uint tri, out uint fan)
 //        false: the background (written here by the first chunk) or another chunk's triangle
 //   WeightRows weight_rows(uint tri, uint fan)                a triangle's weights, read once
-//   real3 weights_at(WeightRows w, ivec2 pixel)               b0 + b1 + b2 = 1
+//   ireal3 weights_at(WeightRows w, ivec2 pixel)              b0 + b1 + b2 = 1 (ireal: real.glsl)
 //   void write_pixel(ivec2 pixel_band, real3 color)
 //   void write_background(ivec2 pixel_band)
 // Requires real.glsl, layouts.glsl, raster.glsl.
@@ -90,11 +90,11 @@ WeightRows weight_rows(uint tri, uint fan) {
     return w;
 }
 
-real3 weights_at(WeightRows w, ivec2 pixel) {
+ireal3 weights_at(WeightRows w, ivec2 pixel) {
     // offsets from the stored origin are small integers + 0.5: exact in float32
     vec2 d = vec2(pixel) + 0.5 - vec2(float(w.r0.w), float(w.r1.w));
-    real3 q = real3(real(d.x), real(d.y), R(1));
-    real3 e = real3(dot(real3(w.r0.xyz), q), dot(real3(w.r1.xyz), q), dot(real3(w.r2.xyz), q));
+    ireal3 q = ireal3(ireal(d.x), ireal(d.y), ireal(1));
+    ireal3 e = ireal3(dot(ireal3(w.r0.xyz), q), dot(ireal3(w.r1.xyz), q), dot(ireal3(w.r2.xyz), q));
     return e / (e.x + e.y + e.z);
 }
 

@@ -10,24 +10,24 @@
 layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
 layout(std430, binding = 6) readonly buffer Colors { sreal4 colors[]; };
 
-real3 vertex_color(uint v, uint side) {
-    return real3(colors[TWO_SIDED != 0 ? 2u * v + side : v].xyz);
+ireal3 vertex_color(uint v, uint side) {
+    return ireal3(colors[TWO_SIDED != 0 ? 2u * v + side : v].xyz);
 }
 
-// C0 and the differences C1 - C0, C2 - C0, with the weights' rows
-struct TriangleData { WeightRows w; real3 c0, d1, d2; };
+// C0 and the differences C1 - C0, C2 - C0, with the weights' rows (ireal: real.glsl)
+struct TriangleData { WeightRows w; ireal3 c0, d1, d2; };
 
 TriangleData load_triangle(uint tri, uint fan) {
     uvec4 f = faces[tri];
     uint side = (tri_flags[tri] >> 1) & 1u;
-    real3 c0 = vertex_color(f.x, side);
+    ireal3 c0 = vertex_color(f.x, side);
     return TriangleData(weight_rows(tri, fan), c0, vertex_color(f.y, side) - c0, vertex_color(f.z, side) - c0);
 }
 
 real3 shade_pixel(TriangleData d, ivec2 pixel) {
-    real3 b = weights_at(d.w, pixel);
+    ireal3 b = weights_at(d.w, pixel);
     // C0 + b1 (C1 - C0) + b2 (C2 - C0): equal vertex colours give exactly that colour
-    return d.c0 + b.y * d.d1 + b.z * d.d2;
+    return real3(d.c0 + b.y * d.d1 + b.z * d.d2);
 }
 
 #include "run.glsl"

@@ -16,10 +16,11 @@ layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
 layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
 
-// positions and normals as A0 and the halved / plain differences to A1, A2
+// positions and normals as A0 and the halved / plain differences to A1, A2,
+// in the interpolation type (ireal: float32 for fp16, real.glsl)
 struct TriangleData {
     WeightRows w;
-    real3 p0, p1, p2, h1, h2, n0, m1, m2;
+    ireal3 p0, p1, p2, h1, h2, n0, m1, m2;
     uint object;
     bool back;
 };
@@ -28,25 +29,32 @@ TriangleData load_triangle(uint tri, uint fan) {
     uvec4 f = faces[tri];
     TriangleData d;
     d.w = weight_rows(tri, fan);
+#if PRECISION == 16
+    d.p0 = shade_positions[f.x].xyz; d.p1 = shade_positions[f.y].xyz; d.p2 = shade_positions[f.z].xyz;
+    d.h1 = 0.5 * d.p1 - 0.5 * d.p0; d.h2 = 0.5 * d.p2 - 0.5 * d.p0;  // halves: never Inf
+#else
     d.p0 = TO_REAL3(shade_positions[f.x].xyz); d.p1 = TO_REAL3(shade_positions[f.y].xyz);
     d.p2 = TO_REAL3(shade_positions[f.z].xyz);
     // in halves, guards.glsl HALF_SUB3: huge coordinates must not overflow
     d.h1 = HALF_SUB3(d.p1, d.p0); d.h2 = HALF_SUB3(d.p2, d.p0);
-    d.n0 = real3(normals[f.x].xyz);
-    d.m1 = real3(normals[f.y].xyz) - d.n0; d.m2 = real3(normals[f.z].xyz) - d.n0;
+#endif
+    d.n0 = ireal3(normals[f.x].xyz);
+    d.m1 = ireal3(normals[f.y].xyz) - d.n0; d.m2 = ireal3(normals[f.z].xyz) - d.n0;
     d.object = f.w & 0x7FFFFFFFu;
     d.back = ((tri_flags[tri] >> 1) & 1u) != 0u;
     return d;
 }
 
 real3 shade_pixel(TriangleData d, ivec2 pixel) {
-    real3 b = weights_at(d.w, pixel);
+    ireal3 b = weights_at(d.w, pixel);
     // A0 + b1 (A1 - A0) + b2 (A2 - A0): equal vertex values interpolate to exactly that value
-    real3 P = R(2) * (R(0.5) * d.p0 + b.y * d.h1 + b.z * d.h2);
-    real3 N = d.n0 + b.y * d.m1 + b.z * d.m2;
-    real len = length(N);
-    N = (GUARD_SHORT_NORMAL != 0 && len < SHORT_NORMAL) ? face_normal(d.p0, d.p1, d.p2) : N / len;
+    ireal3 Pi = ireal(2) * (ireal(0.5) * d.p0 + b.y * d.h1 + b.z * d.h2);
+    ireal3 Ni = d.n0 + b.y * d.m1 + b.z * d.m2;
+    ireal len = length(Ni);
+    real3 N = (GUARD_SHORT_NORMAL != 0 && len < ireal(SHORT_NORMAL)) ? stored_face_normal(d.p0, d.p1, d.p2)
+                                                                     : real3(Ni / len);
     if (d.back) N = -N;
+    real3 P = TO_REAL3(Pi);
     real3 V = view_vector(-P, dvec4(frame.view_vector));
     return shade_point(P, N, V, d.object, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));
 }

@@ -1,0 +1,137 @@
+"""Shade-pass GPU milliseconds at 1024², this checkout against another, side by side in one run.
+
+    python bench/shade_passes.py [--also DIR] [--rounds 3] [--frames 5] [--size 1024] [--no-write]
+
+Scenes: an icosphere of 81,920 triangles, 2,000 separate triangles of about
+500 px (the soup of `polyshade bench`), and two triangles covering the screen
+under four point lights; every mode. Each checkout renders in a process of
+its own (its host/ as the package polyshade), the checkouts alternating
+round by round, since this machine's speed swings by up to 2x for minutes
+at a time: compare within one run only. The figure is the median over
+rounds of each round's median shade-pass time (timestamp queries). Writes
+the "shade passes" section of docs/benchmarks.md unless --no-write.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
+
+SCENES = ("ico6", "soup2k", "fullscreen4")
+MODES = ("flat", "gouraud", "phong")
+
+
+def worker(size: int, frames: int, data: str) -> None:
+    """Run inside a checkout's process: print {scene/mode: [shade ms of each frame]} as JSON."""
+    from polyshade import Renderer
+    from polyshade.cli.bench import bench_scene
+    from polyshade.scene.prepare import prepare
+
+    out = {}
+    with Renderer() as r:
+        for name in SCENES:
+            base = prepare(bench_scene(name, Path(data), quick=False))
+            for mode in MODES:
+                prep = dataclasses.replace(base, mode=mode, width=size, height=size)
+                for _ in range(2):
+                    r.render(prep)
+                out[f"{name}/{mode}"] = [r.render(prep).timings.get("shade", 0.0) for _ in range(frames)]
+        out["_machine"] = __import__("polyshade.science.report", fromlist=["machine"]).machine(r.ctx.info)
+    print(json.dumps(out))
+
+
+def run_checkout(root: Path | None, args, tmp: str) -> dict:
+    env = dict(os.environ)
+    env.pop("POLYSHADE_VALIDATION", None)
+    if root is not None:
+        link = Path(tmp) / f"pp-{abs(hash(str(root)))}"
+        link.mkdir(exist_ok=True)
+        if not (link / "polyshade").exists():
+            (link / "polyshade").symlink_to(root / "host")
+        env["PYTHONPATH"] = str(link)
+        env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{abs(hash(str(root)))}")
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", str(args.size),
+           "--frames", str(args.frames), "--data", os.path.join(tmp, "data")]
+    res = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tmp)
+    if res.returncode != 0:
+        raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def label(d: Path) -> str:
+    rev = subprocess.run(["git", "-C", str(d), "log", "-1", "--format=%h"], capture_output=True, text=True)
+    return rev.stdout.strip() if rev.returncode == 0 and rev.stdout.strip() else Path(d).name
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--also", help="another checkout (e.g. the code before a change) to time beside this one")
+    ap.add_argument("--also-label", default=None, help="its name in the table (default: its commit or folder)")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--no-write", action="store_true")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--data", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        worker(args.size, args.frames, args.data)
+        return 0
+
+    import report  # bench/report.py: the machine line and the Markdown section
+
+    checkouts = {}
+    if args.also:
+        checkouts[args.also_label or label(Path(args.also))] = Path(args.also).resolve()
+    checkouts[f"{label(ROOT)} (this)"] = None
+    per = {k: {} for k in checkouts}
+    machine = ""
+    with tempfile.TemporaryDirectory() as tmp:
+        for rnd in range(args.rounds):
+            for name, root in checkouts.items():
+                res = run_checkout(root, args, tmp)
+                machine = res.pop("_machine")
+                for key, times in res.items():
+                    per[name].setdefault(key, []).append(statistics.median(times))
+                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    names = list(checkouts)
+    header = ["scene", "mode"] + [f"{n} shade ms" for n in names]
+    if len(names) == 2:
+        header.append("before / after")
+    rows = []
+    for scene in SCENES:
+        for mode in MODES:
+            key = f"{scene}/{mode}"
+            ms = [statistics.median(per[n][key]) for n in names]
+            row = [scene, mode] + [f"{m:.2f}" for m in ms]
+            if len(names) == 2:
+                row.append(f"{ms[0] / ms[1]:.2f}")
+            rows.append(row)
+    table = report.markdown_table(header, rows)
+    print(table)
+    if not args.no_write:
+        body = (f"## Shade passes\n\n"
+                f"`python bench/shade_passes.py --also OTHER_CHECKOUT` at {args.size}x{args.size}. "
+                f"Machine: {machine}. GPU milliseconds of the shade pass alone (timestamp queries): "
+                f"median over {args.rounds} rounds of each round's median of {args.frames} frames after 2 "
+                f"warm-up frames, the checkouts alternating round by round in one run. `ico6` is an icosphere "
+                f"of 81,920 triangles, `soup2k` 2,000 separate triangles of about 500 px, `fullscreen4` two "
+                f"triangles covering the screen (orthographic) under four point lights.\n\n{table}\n")
+        out = ROOT / "docs" / "benchmarks.md"
+        report.write_section(out, "shade-passes", body)
+        print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
