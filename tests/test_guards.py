@@ -94,12 +94,14 @@ def _huge_with_far_light():
                    near=d / 100, far=d * 10, points=(((X3, X3, d), (0.7, 0.7, 0.7), (1.0, 0.0, 0.0)),))
 
 
-def _fp16_collapsed_triangle():
-    # 0.01 wide at 1000 from the eye: in fp16 (ulp 0.5 there) its corners coincide
-    # (every eye-relative coordinate near 600, so that all of them round together)
+def _collapsed_triangle():
+    # 2e-5 wide at 1000 from the eye: in float32 (ulp 6e-5 there), the type the
+    # corners are stored in, they coincide (every eye-relative coordinate near
+    # 600, so that all of them round together); in float64 they do not, so the
+    # triangle is drawn
     c = np.array([600.0, 600.0, 600.0])
-    v = [tuple(c + d) for d in ((-0.005, 0.003, 0.002), (0.005, -0.003, 0.0), (0.0, 0.005, -0.005))]
-    return X.build(v, [(0, 1, 2)], size=(16, 16), eye=(0, 0, 0), target=tuple(c), fov_y=0.001,
+    v = [tuple(c + d) for d in ((-1e-5, 6e-6, 4e-6), (1e-5, -6e-6, 0.0), (0.0, 1e-5, -1e-5))]
+    return X.build(v, [(0, 1, 2)], size=(16, 16), eye=(0, 0, 0), target=tuple(c), fov_y=2e-6,
                    near=900.0, far=1200.0, two_sided=True)
 
 
@@ -122,8 +124,8 @@ def _near_edge_with_wall():
 
 GUARD_TESTS = {
     "SCALED_NORMALIZE": lambda: (_tiny(), "phong", "fp32", 1e-4, nonfinite_or_wrong(0.01)),
-    # fp16 cannot tell the corners apart: no face normal, ambient only, 0.1 * Cd
-    "ZERO_VECTOR": lambda: (_fp16_collapsed_triangle(), "flat", "fp16", 1.0, nonfinite_or_wrong(0.02),
+    # float32 cannot tell the corners apart: no face normal, ambient only, 0.1 * Cd
+    "ZERO_VECTOR": lambda: (_collapsed_triangle(), "flat", "fp32", 1.0, nonfinite_or_wrong(0.02),
                             (0.08, 0.03, 0.02)),
     "FACE_EDGE_SCALE": lambda: (_tiny(), "flat", "fp32", 1e-4, nonfinite_or_wrong(0.01)),
     "SHORT_NORMAL": lambda: (_zero_normals(), "phong", "fp32", 1e-4, nonfinite_or_wrong(0.01)),

@@ -42,11 +42,20 @@ double exp2_d(double y) {
 #define POW_REAL(x, n) pow(x, n)
 #endif
 
+// SUBGROUP_EARLY_OUT (a pass that may use subgroup votes): where the gate
+// x <= 0 is closed at every active lane of the SIMD group, the group skips
+// the pow; exact, since each lane would return 0 anyway.
+#ifndef SUBGROUP_EARLY_OUT
+#define SUBGROUP_EARLY_OUT 0
+#endif
 real specular_power(real x, real n) {
 #if GUARD_SHININESS_ZERO
     if (n == R(0)) return R(1);
 #endif
 #if GUARD_SPECULAR_BASE_NONPOSITIVE
+#if SUBGROUP_EARLY_OUT
+    if (subgroupAll(x <= R(0))) return R(0);
+#endif
     if (x <= R(0)) return R(0);
 #endif
 #if GUARD_SPECULAR_BASE_CAP

@@ -4,6 +4,10 @@
 // The specular term is 0 where L + V = 0 (no half vector), n = 0 included.
 // Interface and spaces: docs/lighting-models.md. Twin: polyshade/shading/blinn_phong.py.
 
+// model_light is zero wherever N.L <= 0: a SIMD group none of whose lanes a
+// light reaches may skip it (glsl/shade/lights.glsl)
+#define MODEL_DARK_WHEN_NL_NONPOSITIVE 1
+
 real3 model_ambient(real3 Ia, Material m) {
     return m.ka * Ia * m.Cd;
 }

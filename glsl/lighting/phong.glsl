@@ -3,6 +3,10 @@
 //   model_light   = I (kd max(0, N.L) Cd + ks max(0, R.V)^n Cs [N.L > 0]),  R = 2 (N.L) N - L
 // Interface and spaces: docs/lighting-models.md. Twin: polyshade/shading/phong.py.
 
+// model_light is zero wherever N.L <= 0: a SIMD group none of whose lanes a
+// light reaches may skip it (glsl/shade/lights.glsl)
+#define MODEL_DARK_WHEN_NL_NONPOSITIVE 1
+
 real3 model_ambient(real3 Ia, Material m) {
     return m.ka * Ia * m.Cd;
 }

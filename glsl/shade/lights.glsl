@@ -74,11 +74,25 @@ real3 ambient_term(uint object, real3 ambient) {
 }
 
 #if LIT
+// SUBGROUP_EARLY_OUT (set by a pass that may use subgroup votes): a light
+// whose N.L <= 0 at every active lane of the SIMD group is skipped for the
+// whole group, attenuation and model included. Exact, and only where the
+// model declares MODEL_DARK_WHEN_NL_NONPOSITIVE (its model_light returns
+// zero for N.L <= 0, as Phong's and Blinn-Phong's do): the skipped term is
+// that zero, and c + 0 == c.
+#if SUBGROUP_EARLY_OUT && defined(MODEL_DARK_WHEN_NL_NONPOSITIVE)
+bool any_lane_lit(real3 N, real3 L) { return subgroupAny(!(dot(N, L) <= R(0))); }
+#else
+bool any_lane_lit(real3 N, real3 L) { return true; }
+#endif
+
 real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient, ivec2 counts) {
     Material m = material(object);
     real3 c = model_ambient(ambient, m);
     for (int i = 0; i < counts.x; ++i) {
-        c += model_light(N, real3(lights[3 * i].xyz), V, TO_REAL3(lights[3 * i + 1].xyz), m);
+        real3 L = real3(lights[3 * i].xyz);
+        if (!any_lane_lit(N, L)) continue;
+        c += model_light(N, L, V, TO_REAL3(lights[3 * i + 1].xyz), m);
     }
     for (int i = 0; i < counts.y; ++i) {
         int j = 3 * (counts.x + i);
@@ -89,6 +103,7 @@ real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient, ivec2 c
 #else
         real3 L = half_to_light / (R(0.5) * d);
 #endif
+        if (!any_lane_lit(N, L)) continue;
         real3 I = attenuated(TO_REAL3(lights[j + 1].xyz), TO_REAL3(lights[j + 2].xyz), d);
         c += model_light(N, L, V, I, m);
     }

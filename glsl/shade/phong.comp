@@ -3,6 +3,14 @@
 // renormalized, the lighting model evaluated at every pixel.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#extension GL_KHR_shader_subgroup_vote : require
+// exact SIMD-group early-outs: unlit lights and closed specular gates (lights.glsl, lighting.glsl)
+// (-D POLYSHADE_NO_EARLY_OUT=1 compiles them out, to measure what they save)
+#ifdef POLYSHADE_NO_EARLY_OUT
+#define SUBGROUP_EARLY_OUT 0
+#else
+#define SUBGROUP_EARLY_OUT 1
+#endif
 #include "real.glsl"
 #include "layouts.glsl"
 #include "raster.glsl"
