@@ -15,8 +15,30 @@
 layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
-layout(std430, binding = 9) readonly buffer TriShade { sreal4 tri_shade[]; };
-layout(std430, binding = 10) readonly buffer TriFlags { uint tri_flags[]; };
+
+// TEXEL_READS 1 (the host's choice, polyshade/render/compute.py TEXEL_READ):
+// what a lane gathers per triangle or vertex is read through uniform texel
+// buffers, since on lavapipe a texelFetch whose index differs between lanes
+// is one vector gather where a storage-buffer read is a loop of scalar
+// loads. TEXEL_F4 / TEXEL_U4 / TEXEL_U1 declare such a binding, FETCH(name,
+// i) reads element i (a vec4, uvec4, or a uint as .x), the same in both forms.
+#ifndef TEXEL_READS
+#define TEXEL_READS 0
+#endif
+#if TEXEL_READS
+#define TEXEL_F4(b, Block, name) layout(binding = b) uniform samplerBuffer name
+#define TEXEL_U4(b, Block, name) layout(binding = b) uniform usamplerBuffer name
+#define TEXEL_U1(b, Block, name) layout(binding = b) uniform usamplerBuffer name
+#define FETCH(name, i) texelFetch(name, int(i))
+#else
+#define TEXEL_F4(b, Block, name) layout(std430, binding = b) readonly buffer Block { sreal4 name[]; }
+#define TEXEL_U4(b, Block, name) layout(std430, binding = b) readonly buffer Block { uvec4 name[]; }
+#define TEXEL_U1(b, Block, name) layout(std430, binding = b) readonly buffer Block { uint name[]; }
+#define FETCH(name, i) name[i]
+#endif
+
+TEXEL_F4(9, TriShade, tri_shade);
+TEXEL_U1(10, TriFlags, tri_flags);
 #if SCREEN_INTERPOLATION
 layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
 #endif
@@ -81,12 +103,13 @@ WeightRows weight_rows(uint tri, uint fan) {
     WeightRows w;
 #if SCREEN_INTERPOLATION
     if (fan != 0u) {
-        uint slot = 3u * ((tri_flags[tri] >> 2) - 1u + fan - 1u);
+        uint slot = 3u * ((FETCH(tri_flags, tri).x >> 2) - 1u + fan - 1u);
         w.r0 = fan_shade[slot]; w.r1 = fan_shade[slot + 1u]; w.r2 = fan_shade[slot + 2u];
         return w;
     }
 #endif
-    w.r0 = tri_shade[3u * tri]; w.r1 = tri_shade[3u * tri + 1u]; w.r2 = tri_shade[3u * tri + 2u];
+    w.r0 = sreal4(FETCH(tri_shade, 3u * tri)); w.r1 = sreal4(FETCH(tri_shade, 3u * tri + 1u));
+    w.r2 = sreal4(FETCH(tri_shade, 3u * tri + 2u));
     return w;
 }
 

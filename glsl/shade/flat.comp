@@ -8,12 +8,12 @@
 #include "raster.glsl"
 #include "common.glsl"
 
-layout(std430, binding = 12) readonly buffer FacetColors { sreal4 facet_colors[]; };
+TEXEL_F4(12, FacetColors, facet_colors);
 
 struct TriangleData { real3 color; };
 
 TriangleData load_triangle(uint tri, uint fan) {
-    return TriangleData(real3(facet_colors[tri].xyz));
+    return TriangleData(real3(FETCH(facet_colors, tri).xyz));
 }
 
 real3 shade_pixel(TriangleData d, ivec2 pixel) {

@@ -7,19 +7,19 @@
 #include "raster.glsl"
 #include "common.glsl"
 
-layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
-layout(std430, binding = 6) readonly buffer Colors { sreal4 colors[]; };
+TEXEL_U4(1, Faces, faces);
+TEXEL_F4(6, Colors, colors);
 
 ireal3 vertex_color(uint v, uint side) {
-    return ireal3(colors[TWO_SIDED != 0 ? 2u * v + side : v].xyz);
+    return ireal3(FETCH(colors, TWO_SIDED != 0 ? 2u * v + side : v).xyz);
 }
 
 // C0 and the differences C1 - C0, C2 - C0, with the weights' rows (ireal: real.glsl)
 struct TriangleData { WeightRows w; ireal3 c0, d1, d2; };
 
 TriangleData load_triangle(uint tri, uint fan) {
-    uvec4 f = faces[tri];
-    uint side = (tri_flags[tri] >> 1) & 1u;
+    uvec4 f = FETCH(faces, tri);
+    uint side = (FETCH(tri_flags, tri).x >> 1) & 1u;
     ireal3 c0 = vertex_color(f.x, side);
     return TriangleData(weight_rows(tri, fan), c0, vertex_color(f.y, side) - c0, vertex_color(f.z, side) - c0);
 }

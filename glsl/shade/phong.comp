@@ -19,10 +19,10 @@
 #include "common.glsl"
 #include "lights.glsl"
 
-layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
+TEXEL_U4(1, Faces, faces);
 #if LIT
-layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
-layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
+TEXEL_F4(4, ShadePositions, shade_positions);
+TEXEL_F4(5, Normals, normals);
 
 // positions and normals as A0 and the halved / plain differences to A1, A2,
 // in the interpolation type (ireal: float32 for fp16, real.glsl)
@@ -34,22 +34,22 @@ struct TriangleData {
 };
 
 TriangleData load_triangle(uint tri, uint fan) {
-    uvec4 f = faces[tri];
+    uvec4 f = FETCH(faces, tri);
     TriangleData d;
     d.w = weight_rows(tri, fan);
 #if PRECISION == 16
-    d.p0 = shade_positions[f.x].xyz; d.p1 = shade_positions[f.y].xyz; d.p2 = shade_positions[f.z].xyz;
+    d.p0 = FETCH(shade_positions, f.x).xyz; d.p1 = FETCH(shade_positions, f.y).xyz; d.p2 = FETCH(shade_positions, f.z).xyz;
     d.h1 = 0.5 * d.p1 - 0.5 * d.p0; d.h2 = 0.5 * d.p2 - 0.5 * d.p0;  // halves: never Inf
 #else
-    d.p0 = TO_REAL3(shade_positions[f.x].xyz); d.p1 = TO_REAL3(shade_positions[f.y].xyz);
-    d.p2 = TO_REAL3(shade_positions[f.z].xyz);
+    d.p0 = TO_REAL3(FETCH(shade_positions, f.x).xyz); d.p1 = TO_REAL3(FETCH(shade_positions, f.y).xyz);
+    d.p2 = TO_REAL3(FETCH(shade_positions, f.z).xyz);
     // in halves, guards.glsl HALF_SUB3: huge coordinates must not overflow
     d.h1 = HALF_SUB3(d.p1, d.p0); d.h2 = HALF_SUB3(d.p2, d.p0);
 #endif
-    d.n0 = ireal3(normals[f.x].xyz);
-    d.m1 = ireal3(normals[f.y].xyz) - d.n0; d.m2 = ireal3(normals[f.z].xyz) - d.n0;
+    d.n0 = ireal3(FETCH(normals, f.x).xyz);
+    d.m1 = ireal3(FETCH(normals, f.y).xyz) - d.n0; d.m2 = ireal3(FETCH(normals, f.z).xyz) - d.n0;
     d.object = f.w & 0x7FFFFFFFu;
-    d.back = ((tri_flags[tri] >> 1) & 1u) != 0u;
+    d.back = ((FETCH(tri_flags, tri).x >> 1) & 1u) != 0u;
     return d;
 }
 
@@ -71,7 +71,7 @@ real3 shade_pixel(TriangleData d, ivec2 pixel) {
 struct TriangleData { uint object; };
 
 TriangleData load_triangle(uint tri, uint fan) {
-    return TriangleData(faces[tri].w & 0x7FFFFFFFu);
+    return TriangleData(FETCH(faces, tri).w & 0x7FFFFFFFu);
 }
 
 real3 shade_pixel(TriangleData d, ivec2 pixel) {

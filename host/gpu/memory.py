@@ -12,7 +12,7 @@ import numpy as np
 STORAGE = "storage"
 UNIFORM = "uniform"
 INDIRECT = "indirect"
-TEXEL = "texel"  # storage texel buffer (GLSL imageBuffer / uimageBuffer)
+TEXEL = "texel"  # texel buffer, storage or uniform (GLSL imageBuffer / samplerBuffer)
 
 
 class Buffer:
@@ -28,7 +28,8 @@ class Buffer:
                 STORAGE: vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                 UNIFORM: vk.VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
                 INDIRECT: vk.VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                TEXEL: vk.VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT | vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                TEXEL: vk.VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT | vk.VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT
+                | vk.VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
             }[u]
         self.handle = vk.vkCreateBuffer(
             ctx.device,

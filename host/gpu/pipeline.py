@@ -1,7 +1,8 @@
 """A compute pass: one shader variant, its descriptor set and its pipeline.
 
 A pass declares its bindings as ``{binding: kind}`` with kind ``"storage"``,
-``"uniform"`` or ``"image"``; ``bind()`` points them at buffers and images.
+``"uniform"``, ``"image"``, ``"texel"`` (storage texel buffer) or
+``"sampled"`` (uniform texel buffer, read with texelFetch); ``bind()`` points them at buffers and images.
 Per-scene counts enter as specialization constants (``spec``), the shape of
 the code as ``#define``s, per-dispatch values as push constants.
 """
@@ -27,6 +28,7 @@ class ComputePass:
             "uniform": vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
             "image": vk.VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
             "texel": vk.VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER,
+            "sampled": vk.VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
         }
         self._types = {b: kinds[k] for b, k in self.bindings.items()}
         layout_bindings = [
@@ -95,7 +97,7 @@ class ComputePass:
         dst = self.sets[index]
         for b, res in sorted(resources.items()):
             t = self._types[b]
-            if t == vk.VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER:
+            if t in (vk.VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, vk.VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER):
                 view = res.texel_view(res.texel_format or vk.VK_FORMAT_R32G32B32A32_SFLOAT)
                 keep.append(view)
                 writes.append(vk.VkWriteDescriptorSet(dstSet=dst, dstBinding=b, descriptorType=t,

@@ -20,7 +20,7 @@ import numpy as np
 from polyshade.errors import DeviceError, InputError
 from polyshade.gpu import layouts as L
 from polyshade.gpu.commands import Recording, groups_1d
-from polyshade.gpu.memory import INDIRECT, STORAGE, UNIFORM, Buffer, StorageImage
+from polyshade.gpu.memory import INDIRECT, STORAGE, TEXEL, UNIFORM, Buffer, StorageImage
 from polyshade.gpu.pipeline import ComputePass
 from polyshade.gpu.shaders import compile_many
 from polyshade.render.backend import UPLOADED
@@ -31,6 +31,20 @@ from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import MODES
 
 SHADE_GROUP = (8, 8)  # lanes per workgroup of the shade passes (x, y)
+
+
+# What the shade pass gathers per triangle or vertex, read as uniform texel
+# buffers where the device allows (ComputeBackend._texel_reads_fit): Vulkan
+# format of the view, bytes a texel. glsl/shade/common.glsl declares them.
+TEXEL_READ = {
+    "faces": ("VK_FORMAT_R32G32B32A32_UINT", 16),
+    "tri_flags": ("VK_FORMAT_R32_UINT", 4),
+    "tri_shade": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "shade_positions": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "normals": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "facet_colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+}
 
 
 class _Chunk:
@@ -156,6 +170,7 @@ class ComputeScene:
         self.buffers = dict(shared, **self.chunk_list[0].buffers)
 
         # --- passes
+        self.texel_reads = self._texel_reads_fit()
         defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image))
         spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
         self.defines = defines
@@ -199,13 +214,33 @@ class ComputeScene:
             self._owned.append(self.scanline)
         self._record()
 
+    def _texel_reads_fit(self) -> bool:
+        """Whether the shade pass reads its gathered data through uniform texel buffers.
+
+        On lavapipe a texelFetch whose index differs between lanes is one
+        vector gather, where a storage-buffer read is a loop of scalar loads
+        (docs/benchmarks.md, "Shade passes"). Not for fp64 (no 64-bit texel
+        format), nor where a buffer holds more texels than the device allows;
+        ``shader_defines={"POLYSHADE_NO_TEXEL_READS": 1}`` turns it off.
+        """
+        if self.prep.precision == "fp64" or int(self.shader_defines.get("POLYSHADE_NO_TEXEL_READS", 0)):
+            return False
+        limit = self.ctx.info.max_texel_buffer_elements
+        for ch in self.chunk_list:
+            for k, (_, texel_bytes) in TEXEL_READ.items():
+                b = ch.buffers.get(k)
+                if b is not None and b.size // texel_bytes > limit:
+                    return False
+        return True
+
     def _variant(self, name: str) -> dict:
         """The defines of pass ``name``: the plan's, the pass's own, then the caller's shader_defines."""
         variant = dict(self.defines, CLIP_PASS=int(name == "clip"))
         if name == "shade":
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
-                           SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run)
+                           SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run,
+                           TEXEL_READS=int(self.texel_reads))
         variant.update(self.shader_defines)
         return variant
 
@@ -214,6 +249,10 @@ class ComputeScene:
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize}
         kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
+        if name == "shade" and self.texel_reads:
+            for k in TEXEL_READ:
+                if B[k] in kinds:
+                    kinds[B[k]] = "sampled"
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
         cp = ComputePass(self.ctx, shader, bindings=kinds, defines=self._variant(name), push_size=push.get(name, 0),
@@ -249,20 +288,23 @@ class ComputeScene:
         # only the buffers the plan names are made (plan.py decides, for
         # `polyshade plan` to report exactly what a render uploads)
         b["frame"] = self._upload(frame, ch.name("frame"), (UNIFORM,))
-        b["faces"] = self._upload(faces, ch.name("faces"))
+        b["faces"] = self._upload(faces, ch.name("faces"), (TEXEL,))
         b["positions"] = self._upload(pos, ch.name("positions"))
         b["clip"] = self._buffer(max(nv, 1) * 32, name=ch.name("clip"))
         if "shade_positions" in need:
-            b["shade_positions"] = self._upload(pos.astype(real), ch.name("shade_positions"))
+            b["shade_positions"] = self._upload(pos.astype(real), ch.name("shade_positions"), (TEXEL,))
         elif self.plan.defines["LIT"]:
             b["shade_positions"] = b["positions"]  # fp64: the float64 positions serve shading as they are
         if "normals" in need:
             nrm = np.zeros((max(nv, 1), 4), real)
             nrm[:nv, :3] = sub.normals
-            b["normals"] = self._upload(nrm, ch.name("normals"))
+            b["normals"] = self._upload(nrm, ch.name("normals"), (TEXEL,))
         for name in ("colors", "tri_shade", "tri_flags", "facet_colors"):
             if name in need:
-                b[name] = self._buffer(need[name], name=ch.name(name))
+                b[name] = self._buffer(need[name], (TEXEL,), name=ch.name(name))
+        for name, (fmt, _) in TEXEL_READ.items():  # the view's format, where the shade pass reads it as texels
+            if name in b:
+                b[name].texel_format = getattr(self.ctx.vk, fmt)
         b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name=ch.name("counters"))
         ch.overflow = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["overflow"][1])
         ch.clip_count = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["clip_count"][1])
