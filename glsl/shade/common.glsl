@@ -42,7 +42,14 @@ TEXEL_U1(10, TriFlags, tri_flags);
 #if SCREEN_INTERPOLATION
 layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
 #endif
+#if TEXEL_READS
+// the visibility keys as (low, high) words: one gather a lane, not a loop of 64-bit loads
+layout(binding = 13) uniform usamplerBuffer vis;
+uint64_t vis_key(uint i) { uvec2 w = texelFetch(vis, int(i)).xy; return (uint64_t(w.y) << 32) | uint64_t(w.x); }
+#else
 layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
+uint64_t vis_key(uint i) { return vis[i]; }
+#endif
 #if COLOR_IMAGE
 layout(binding = 16, rgba32f) uniform writeonly image2D color_out;
 #elif COLOR_RGBA8
@@ -84,7 +91,7 @@ DECLARE_PUSH_CONSTANTS;
 void write_background(ivec2 pb);
 
 bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
-    uint64_t k = vis[uint(pb.y) * uint(frame.size.x) + uint(pb.x)];
+    uint64_t k = vis_key(uint(pb.y) * uint(frame.size.x) + uint(pb.x));
     if (k == VIS_EMPTY) {
         if (chunk_writes_background(frame)) write_background(pb);
         return false;

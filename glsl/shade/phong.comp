@@ -4,12 +4,13 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_KHR_shader_subgroup_vote : require
-// exact SIMD-group early-outs: unlit lights and closed specular gates (lights.glsl, lighting.glsl)
-// (-D POLYSHADE_NO_EARLY_OUT=1 compiles them out, to measure what they save)
-#ifdef POLYSHADE_NO_EARLY_OUT
+// SUBGROUP_EARLY_OUT 1: exact SIMD-group early-outs, unlit lights and closed
+// specular gates (lights.glsl, lighting.glsl). The host sets it where they
+// can pay (compute.py: not on a CPU device, whose compiled code runs both
+// sides of every branch under a lane mask, so a vote only adds work;
+// shader_defines POLYSHADE_EARLY_OUT=1 forces them on there).
+#ifndef SUBGROUP_EARLY_OUT
 #define SUBGROUP_EARLY_OUT 0
-#else
-#define SUBGROUP_EARLY_OUT 1
 #endif
 #include "real.glsl"
 #include "layouts.glsl"

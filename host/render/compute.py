@@ -44,6 +44,7 @@ TEXEL_READ = {
     "normals": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
     "colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
     "facet_colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "visibility": ("VK_FORMAT_R32G32_UINT", 8),
 }
 
 
@@ -149,7 +150,8 @@ class ComputeScene:
         shared["materials"] = self._upload(L.material_rows(p, real), "materials")
         if "lights" in need:
             shared["lights"] = self._upload(L.light_rows(p, real), "lights")
-        shared["visibility"] = self._buffer(need["visibility"], name="visibility")
+        shared["visibility"] = self._buffer(need["visibility"], (TEXEL,), name="visibility")
+        shared["visibility"].texel_format = ctx.vk.VK_FORMAT_R32G32_UINT
         if self.quantize_table:
             shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize")
         self.readback = self._buffer(need["readback"], name="readback")
@@ -171,6 +173,11 @@ class ComputeScene:
 
         # --- passes
         self.texel_reads = self._texel_reads_fit()
+        # exact SIMD-group early-outs in the Phong pass (glsl/shade/lights.glsl): lavapipe's
+        # compiled code runs both sides of every branch under a lane mask, so there the votes
+        # only cost (10% of the Phong pass under four point lights, measured); other devices
+        # branch. shader_defines={"POLYSHADE_EARLY_OUT": 1} forces them on, 0 off.
+        self.early_out = bool(int(self.shader_defines.get("POLYSHADE_EARLY_OUT", self.ctx.info.type != "cpu")))
         defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image))
         spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
         self.defines = defines
@@ -228,7 +235,7 @@ class ComputeScene:
         limit = self.ctx.info.max_texel_buffer_elements
         for ch in self.chunk_list:
             for k, (_, texel_bytes) in TEXEL_READ.items():
-                b = ch.buffers.get(k)
+                b = ch.buffers.get(k, self.shared.get(k))
                 if b is not None and b.size // texel_bytes > limit:
                     return False
         return True
@@ -240,7 +247,7 @@ class ComputeScene:
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
                            SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run,
-                           TEXEL_READS=int(self.texel_reads))
+                           TEXEL_READS=int(self.texel_reads), SUBGROUP_EARLY_OUT=int(self.early_out))
         variant.update(self.shader_defines)
         return variant
 
