@@ -1,6 +1,6 @@
 """``polyshade stability``: the catalogue of extreme cases against the float64 reference.
 
-    polyshade stability [--quick] [--size N] [--json] [--output docs/stability.md] [--case NAME ...]
+    polyshade stability [--quick] [--size N ...] [--json] [--output docs/stability.md] [--case NAME ...]
 
 Runs every case of ``polyshade.science.extremes`` in every mode and precision it
 applies to, prints one row per (case, mode, precision) -- max and 99.9th
@@ -30,7 +30,8 @@ QUICK = ("zero_area", "subpixel", "huge_3e38", "tiny_1e-20", "near_plane_crossin
 def add_parser(subparsers):
     p = subparsers.add_parser("stability", help="run the catalogue of extreme cases against the float64 reference")
     p.add_argument("--quick", action="store_true", help="a few cases per group at 16x16 (for CI)")
-    p.add_argument("--size", type=int, help="image size of each case (default 32, quick 16)")
+    p.add_argument("--size", type=int, action="append",
+                   help="image size of each case, repeatable (default 32 and 48, quick 16)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
     p.add_argument("--output", help="Markdown file to write (default docs/stability.md on full runs)")
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable)")
@@ -45,12 +46,31 @@ def _fmt(x: float) -> str:
 
 
 def table(results) -> list[str]:
-    lines = ["| case | mode | precision | max error | 99.9% error | bound | NaN/Inf | coverage | ms | ok |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| case | size | mode | precision | max error | 99.9% error | bound | NaN/Inf | coverage | ms | ok |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         ok = "yes" if r.ok else ("**CRASH** " + r.error if r.error else "**NO**")
-        lines.append(f"| {r.case} | {r.mode} | {r.precision} | {_fmt(r.max_error)} | {_fmt(r.p999_error)} | "
-                     f"{r.bound:g} | {r.nonfinite} | {r.coverage_mismatches} | {r.ms:.0f} | {ok} |")
+        lines.append(f"| {r.case} | {getattr(r, 'size', '-')} | {r.mode} | {r.precision} | {_fmt(r.max_error)} | "
+                     f"{_fmt(r.p999_error)} | {r.bound:g} | {r.nonfinite} | {r.coverage_mismatches} | {r.ms:.0f} | "
+                     f"{ok} |")
+    return lines
+
+
+def bounds(results) -> list[str]:
+    """Per precision: the bound the tests hold ordinary cases to, and the worst measured at each size."""
+    from polyshade.science.extremes import BOUNDS, PRECISIONS
+
+    sizes = sorted({getattr(r, "size", 0) for r in results})
+    lines = ["| precision | bound | " + " | ".join(f"measured worst at {s} px" for s in sizes) + " |",
+             "|---|---|" + "---|" * len(sizes)]
+    for p in PRECISIONS:
+        cells = []
+        for s in sizes:
+            rs = [r for r in results if r.precision == p and getattr(r, "size", 0) == s and not r.error
+                  and r.bound == BOUNDS[p]]
+            w = max(rs, key=lambda r: r.max_error, default=None)
+            cells.append(f"{_fmt(w.max_error)} ({w.case}, {w.mode})" if w else "-")
+        lines.append(f"| {p} | {BOUNDS[p]:g} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -76,37 +96,39 @@ def run(args) -> int:
     from polyshade.science import extremes as X
     from polyshade.render.renderer import Renderer
 
-    size = args.size or (16 if args.quick else 32)
+    sizes = args.size or ([16] if args.quick else [32, 48])
     cases = [c for c in X.CASES if (not args.quick or c.name in QUICK)
              and (not args.case or any(s in c.name for s in args.case))]
     results, refs = [], {}
-    total = sum(len(c.modes) * len(c.precisions) for c in cases)
+    total = sum(len(c.modes) * len(c.precisions) for c in cases) * len(sizes)
     with Renderer(device=args.device, shader_defines=shader_defines(args.define)) as r, \
             Progress(total, "stability", args.quiet or args.json) as progress:
         info = r.ctx.info
         depth = [] if args.quick or args.case else [
             (n, f, *X.depth_separation(r, n, f)) for n, f in ((1e-3, 1e3), (1e-2, 1e4), (0.1, 100.0))]
-        for c in cases:
-            for m in c.modes:
-                for p in c.precisions:
-                    results.append(X.measure(r, c, m, p, size, refs))
-                    progress.update()
-                    if not args.json:
-                        print(table(results[-1:])[-1], flush=True) if len(results) > 1 else print(
-                            "\n".join(table(results)), flush=True)
+        for size in sizes:
+            for c in cases:
+                for m in c.modes:
+                    for p in c.precisions:
+                        results.append(X.measure(r, c, m, p, size, refs))
+                        results[-1].size = size
+                        progress.update()
+                        if not args.json:
+                            print(table(results[-1:])[-1], flush=True) if len(results) > 1 else print(
+                                "\n".join(table(results)), flush=True)
     if args.json:
         json.dump([dict(r.__dict__, ok=r.ok) for r in results], _sys.stdout, indent=1)
         print()
     bad = [r for r in results if not r.ok]
     out = args.output or (None if args.quick or args.case else str(DOC))
     if out:
-        Path(out).write_text(_document(results, info, size, depth))
+        Path(out).write_text(_document(results, info, sizes, depth))
     if not args.json:
         print(f"{len(results)} runs, {len(bad)} failed" + (f"; wrote {out}" if out else ""), file=sys.stderr)
     return 1 if bad else 0
 
 
-def _document(results, info, size, depth=()) -> str:
+def _document(results, info, sizes, depth=()) -> str:
     from polyshade.science.report import machine as describe
 
     machine = describe(info)
@@ -114,7 +136,8 @@ def _document(results, info, size, depth=()) -> str:
         "# Numerical stability at the extremes",
         "",
         "Generated by `polyshade stability` (do not edit by hand; rerun it). Every case of",
-        "`polyshade/science/extremes.py` is rendered at " + f"{size}x{size}" + " (the shininess cases at twice the width",
+        "`polyshade/science/extremes.py` is rendered at "
+        + " and ".join(f"{s}x{s}" for s in sizes) + " (the shininess cases at twice the width",
         "and half the height) in every mode and precision, and held against the float64 reference",
         "(`polyshade/science/reference.py`):",
         "",
@@ -128,10 +151,18 @@ def _document(results, info, size, depth=()) -> str:
         "",
         "## Error bounds per precision",
         "",
-        "On ordinary scenes (the demo and test scenes, the non-extreme cases below) the bounds are",
-        "fp64 1e-6 (the image is stored as float32: one float32 ulp of a value <= 1 is 6e-8),",
-        "fp32 1e-4 (float32 lighting measures ~1e-5 at worst) and fp16 0.08 (an 11-bit",
-        "significand; pow(x, n) multiplies the relative error of x by n). Exceptions, each with its reason:",
+        "The bound each precision is held to on ordinary scenes (the demo and test scenes, the",
+        "non-extreme cases below; `tests/test_extremes.py`, `tests/test_precision.py`), and the worst",
+        "error measured here over the cases held to it, at each image size:",
+        "",
+        *bounds(results),
+        "",
+        "fp64: the image is stored as float32 (one float32 ulp of a value <= 1 is 6e-8). fp32: float32",
+        "lighting. fp16: an 11-bit significand, and pow(x, n) multiplies the relative error of x by n;",
+        "the interpolation (weights, positions, normals, colours) runs in float32 and face normals",
+        "come from the float32 corners in float64, so a pixel's fp16 error is that of its lighting,",
+        "wherever it sits in the image and however large its triangle (a 1000 x 1000 floor:",
+        "`tests/test_fp16_origin.py`). Exceptions, each with its reason:",
         "",
         "- at N.L = 0 (the [N.L > 0] gate) and at R.V = 0 with n -> 0 the lighting model itself jumps by",
         "  ks Cs I; any rounding lands on either side, so the bound there is the jump (0.8) plus the",
