@@ -1,13 +1,16 @@
 """Shade-pass GPU milliseconds at 1024², this checkout against another, side by side in one run.
 
-    python bench/shade_passes.py [--also DIR] [--rounds 3] [--frames 5] [--size 1024] [--no-write]
+    python bench/shade_passes.py [--also DIR] [--variant NAME=VALUE ...] [--rounds 3] [--frames 5]
+                                 [--size 1024] [--no-write]
 
 Scenes: an icosphere of 81,920 triangles, 2,000 separate triangles of about
 500 px (the soup of `polyshade bench`), and two triangles covering the screen
 under four point lights; every mode. Each checkout renders in a process of
 its own (its host/ as the package polyshade), the checkouts alternating
 round by round, since this machine's speed swings by up to 2x for minutes
-at a time: compare within one run only. The figure is the median over
+at a time: compare within one run only. ``--variant NAME=VALUE`` adds a
+column: this checkout compiled with that shader define (e.g.
+POLYSHADE_EARLY_OUT=1, POLYSHADE_NO_TEXEL_READS=1). The figure is the median over
 rounds of each round's median shade-pass time (timestamp queries). Writes
 the "shade passes" section of docs/benchmarks.md unless --no-write.
 """
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import resource
 import json
 import os
 import statistics
@@ -31,26 +35,32 @@ SCENES = ("ico6", "soup2k", "fullscreen4")
 MODES = ("flat", "gouraud", "phong")
 
 
-def worker(size: int, frames: int, data: str) -> None:
+def worker(size: int, frames: int, data: str, defines: dict) -> None:
     """Run inside a checkout's process: print {scene/mode: [shade ms of each frame]} as JSON."""
     from polyshade import Renderer
     from polyshade.cli.bench import bench_scene
     from polyshade.scene.prepare import prepare
 
     out = {}
-    with Renderer() as r:
+    with Renderer(shader_defines=defines) as r:
         for name in SCENES:
             base = prepare(bench_scene(name, Path(data), quick=False))
             for mode in MODES:
                 prep = dataclasses.replace(base, mode=mode, width=size, height=size)
                 for _ in range(2):
                     r.render(prep)
+                t0 = resource.getrusage(resource.RUSAGE_SELF)
                 out[f"{name}/{mode}"] = [r.render(prep).timings.get("shade", 0.0) for _ in range(frames)]
+                t1 = resource.getrusage(resource.RUSAGE_SELF)
+                # CPU time of the whole frame (every pass, every lavapipe thread): unlike the
+                # timestamps, it does not count the time other processes held the cores
+                out[f"{name}/{mode}/cpu"] = [1e3 * ((t1.ru_utime - t0.ru_utime) + (t1.ru_stime - t0.ru_stime))
+                                             / frames]
         out["_machine"] = __import__("polyshade.science.report", fromlist=["machine"]).machine(r.ctx.info)
     print(json.dumps(out))
 
 
-def run_checkout(root: Path | None, args, tmp: str) -> dict:
+def run_checkout(root: Path | None, args, tmp: str, defines: dict) -> dict:
     env = dict(os.environ)
     env.pop("POLYSHADE_VALIDATION", None)
     if root is not None:
@@ -61,7 +71,7 @@ def run_checkout(root: Path | None, args, tmp: str) -> dict:
         env["PYTHONPATH"] = str(link)
         env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{abs(hash(str(root)))}")
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", str(args.size),
-           "--frames", str(args.frames), "--data", os.path.join(tmp, "data")]
+           "--frames", str(args.frames), "--data", os.path.join(tmp, "data"), "--defines", json.dumps(defines)]
     res = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tmp)
     if res.returncode != 0:
         raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
@@ -83,39 +93,52 @@ def main(argv=None) -> int:
     ap.add_argument("--no-write", action="store_true")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--data", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--defines", default="{}", help=argparse.SUPPRESS)
+    ap.add_argument("--variant", action="append", default=[], help="NAME=VALUE: a column of this checkout with that define")
     args = ap.parse_args(argv)
     if args.worker:
-        worker(args.size, args.frames, args.data)
+        worker(args.size, args.frames, args.data, json.loads(args.defines))
         return 0
 
     import report  # bench/report.py: the machine line and the Markdown section
 
     checkouts = {}
     if args.also:
-        checkouts[args.also_label or label(Path(args.also))] = Path(args.also).resolve()
-    checkouts[f"{label(ROOT)} (this)"] = None
+        checkouts[args.also_label or label(Path(args.also))] = (Path(args.also).resolve(), {})
+    checkouts[f"{label(ROOT)} (this)"] = (None, {})
+    for v in args.variant:
+        k, _, value = v.partition("=")
+        checkouts[f"{label(ROOT)} {k}={value}"] = (None, {k: value})
     per = {k: {} for k in checkouts}
     machine = ""
     with tempfile.TemporaryDirectory() as tmp:
         for rnd in range(args.rounds):
-            for name, root in checkouts.items():
-                res = run_checkout(root, args, tmp)
+            for name, (root, defines) in checkouts.items():
+                res = run_checkout(root, args, tmp, defines)
                 machine = res.pop("_machine")
                 for key, times in res.items():
                     per[name].setdefault(key, []).append(statistics.median(times))
                 print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
     names = list(checkouts)
-    header = ["scene", "mode"] + [f"{n} shade ms" for n in names]
-    if len(names) == 2:
-        header.append("before / after")
+    header = ["scene", "mode"] + [f"{n}: shade ms" for n in names]
+    if len(names) >= 2:
+        header.append("first / second (median of rounds)")
+    header += [f"{n}: frame CPU ms" for n in names]
+    if len(names) >= 2:
+        header.append("first / second")
     rows = []
     for scene in SCENES:
         for mode in MODES:
             key = f"{scene}/{mode}"
             ms = [statistics.median(per[n][key]) for n in names]
+            cpu = [statistics.median(per[n][key + "/cpu"]) for n in names]
             row = [scene, mode] + [f"{m:.2f}" for m in ms]
-            if len(names) == 2:
-                row.append(f"{ms[0] / ms[1]:.2f}")
+            if len(names) >= 2:
+                # each round's ratio first: the rounds share the machine's state of the moment
+                row.append(f"{statistics.median(a / b for a, b in zip(per[names[0]][key], per[names[1]][key])):.2f}")
+            row += [f"{c:.1f}" for c in cpu]
+            if len(names) >= 2:
+                row.append(f"{cpu[0] / cpu[1]:.2f}")
             rows.append(row)
     table = report.markdown_table(header, rows)
     print(table)
@@ -124,7 +147,10 @@ def main(argv=None) -> int:
                 f"`python bench/shade_passes.py --also OTHER_CHECKOUT` at {args.size}x{args.size}. "
                 f"Machine: {machine}. GPU milliseconds of the shade pass alone (timestamp queries): "
                 f"median over {args.rounds} rounds of each round's median of {args.frames} frames after 2 "
-                f"warm-up frames, the checkouts alternating round by round in one run. `ico6` is an icosphere "
+                f"warm-up frames, the checkouts alternating round by round in one run; the ratio is the median of "
+                f"the rounds' ratios. Frame CPU ms: the process's CPU time per frame (every pass, every "
+                f"lavapipe thread), which unlike the timestamps does not count the time other processes held "
+                f"the cores. `ico6` is an icosphere "
                 f"of 81,920 triangles, `soup2k` 2,000 separate triangles of about 500 px, `fullscreen4` two "
                 f"triangles covering the screen (orthographic) under four point lights.\n\n{table}\n")
         out = ROOT / "docs" / "benchmarks.md"
