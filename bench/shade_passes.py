@@ -32,6 +32,28 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
 
 SCENES = ("ico6", "soup2k", "fullscreen4")
+
+NOTES = """\
+What the shade passes do now: they read what a lane gathers per triangle and per vertex (faces,
+flags, weight rows, positions, normals, vertex and facet colours) and the visibility key through
+uniform texel buffers (`texelFetch`) where the device allows it (not fp64: there is no 64-bit
+texel format). lavapipe turns a texel fetch whose index differs between lanes into one vector
+gather, and a storage-buffer read into a loop of scalar loads over the lanes. The images are
+the same bit for bit (`tests/test_shade_reads.py`). The gain is where lanes gather most: small
+triangles, one pixel a lane (`ico6`). Two triangles covering the screen read their data once
+every 8 pixels already; there the Phong pass under four point lights is arithmetic (per light a
+normalization, a distance, an attenuation divide and a `pow`) and is unchanged.
+
+The SIMD-group early-outs of the Phong pass (a light whose N.L <= 0 at every active lane of
+the group is skipped; `pow` is skipped where every lane's specular gate is closed) are exact
+and tested, but lavapipe compiles a branch as both of its sides under a lane mask (gallivm's
+`if` pushes a mask, it never jumps), so there a vote can only add work: the
+`POLYSHADE_EARLY_OUT=1` column forces them on. They are compiled in on devices other than CPUs.
+
+Not done: per-triangle plane equations of the interpolants set up once. The facet pass would
+write them; at 8 pixels a lane the interpolation is a small part of the Phong pass, and the
+gathers they would save are the ones texel reads already make cheap.
+"""
 MODES = ("flat", "gouraud", "phong")
 
 
@@ -150,9 +172,10 @@ def main(argv=None) -> int:
                 f"warm-up frames, the checkouts alternating round by round in one run; the ratio is the median of "
                 f"the rounds' ratios. Frame CPU ms: the process's CPU time per frame (every pass, every "
                 f"lavapipe thread), which unlike the timestamps does not count the time other processes held "
-                f"the cores. `ico6` is an icosphere "
+                f"the cores; only the shade pass differs between the columns, so the difference is the shade "
+                f"pass's. Ratios: first column over second. `ico6` is an icosphere "
                 f"of 81,920 triangles, `soup2k` 2,000 separate triangles of about 500 px, `fullscreen4` two "
-                f"triangles covering the screen (orthographic) under four point lights.\n\n{table}\n")
+                f"triangles covering the screen (orthographic) under four point lights.\n\n{table}\n\n{NOTES}\n")
         out = ROOT / "docs" / "benchmarks.md"
         report.write_section(out, "shade-passes", body)
         print(f"wrote {out}")
