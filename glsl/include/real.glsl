@@ -39,7 +39,7 @@
 // both lose bits before the lighting starts, so that the error depended on
 // the triangle's size and the pixel's place in it. In float32 every
 // interpolated value reaches the fp16 lighting within half an fp16 ulp of
-// the true value (docs/stability.md, "fp16 interpolation").
+// the true value (tests/test_fp16_origin.py, docs/stability.md).
 #if PRECISION == 16
 #define ireal float
 #define ireal3 vec3
