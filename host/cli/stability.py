@@ -46,11 +46,11 @@ def _fmt(x: float) -> str:
 
 
 def table(results) -> list[str]:
-    lines = ["| case | size | mode | precision | max error | 99.9% error | bound | NaN/Inf | coverage | ms | ok |",
+    lines = ["| case | mode | precision | size | max error | 99.9% error | bound | NaN/Inf | coverage | ms | ok |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         ok = "yes" if r.ok else ("**CRASH** " + r.error if r.error else "**NO**")
-        lines.append(f"| {r.case} | {getattr(r, 'size', '-')} | {r.mode} | {r.precision} | {_fmt(r.max_error)} | "
+        lines.append(f"| {r.case} | {r.mode} | {r.precision} | {getattr(r, 'size', '-')} | {_fmt(r.max_error)} | "
                      f"{_fmt(r.p999_error)} | {r.bound:g} | {r.nonfinite} | {r.coverage_mismatches} | {r.ms:.0f} | "
                      f"{ok} |")
     return lines
