@@ -5,7 +5,8 @@
 # into it with its test extras. Safe to run again.
 set -euo pipefail
 cd "$(dirname "$0")"
-packages=(python3 python3-venv python3-pip mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers)
+packages=(python3 python3-venv python3-pip mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers
+          chromium chromium-driver)  # chromium: the serve page's browser tests
 missing=()
 for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
