@@ -62,8 +62,7 @@ class Server:
         self.folder = states.SceneFolder(folder)
         if default_scene not in self.folder.names():
             raise InputError(f"{default_scene}: not a scene file of {self.folder.folder}")
-        self.default = states.State(scene=default_scene, light="directional" if default_scene == states.LECTURE
-                                    else "scene")
+        self.default = states.State(scene=default_scene)
         if make_renderer is None:
             from polyshade.render.renderer import Renderer
 

@@ -9,7 +9,8 @@ Every key is optional; ``parse`` checks each one and raises ``InputError``
 with one line naming the key (``size: must be in 32..1024, got 5000``).
 
 The light: ``light`` is ``scene`` (the scene's own lights), ``directional``
-or ``point``. The last two replace the scene's lights by one light placed
+or ``point``, or ``auto`` (the default: ``directional`` for the lecture
+scene, ``scene`` for a scene file). The last two replace the scene's lights by one light placed
 from a point (``lu``, ``lv``) of the picture, both in -1..1 across the
 picture (x right, y up): the point n of the sphere around the objects
 (centred on their bounding box, radius their farthest vertex) seen there,
@@ -45,7 +46,7 @@ MIN_SIZE, MAX_SIZE = 32, 1024  # pixels, the picture's longer side
 MAX_SAMPLES = 4  # supersampling per axis
 MAX_SAMPLED = 2048  # size x samples: the largest image drawn
 MAX_LEVEL = {"icosphere": 7, "uv_sphere": 6, "torus": 6, "cylinder": 8}
-LIGHTS = ("scene", "directional", "point")
+LIGHTS = ("auto", "scene", "directional", "point")
 AGAINST = ("auto", "truth", "reference")
 _NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*\.toml$")
 
@@ -55,13 +56,13 @@ class State:
     scene: str = LECTURE
     size: int = 256
     mode: str = "gouraud"  # the mode whose error map is shown
-    model: str = "phong"  # lighting model (a registered name)
+    model: str | None = None  # lighting model (a registered name); None: the scene's own
     precision: str = "fp32"
     interp: str = "perspective"
     raster: str = "barycentric"
     backend: str = "compute"
     samples: int = 1
-    light: str = "directional"
+    light: str = "auto"  # the lecture: directional from (lu, lv); a scene file: its own lights
     lu: float = 0.3
     lv: float = 0.3
     ld: float = 3.0  # point light: distance from the surface point, in radii of the objects' sphere
@@ -128,7 +129,7 @@ def parse(values: dict) -> State:
     for key, v in values.items():
         if key not in FIELDS:
             raise InputError(f"{str(key)[:40]}: unknown setting (one of {', '.join(FIELDS)})")
-        if v is None or (isinstance(v, str) and v == "" and key in ("level", "ka", "kd", "ks", "shin")):
+        if v is None or (isinstance(v, str) and v == "" and key in ("level", "ka", "kd", "ks", "shin", "model")):
             continue  # the scene's own
         if key in _FLOATS:
             out[key] = _number(key, v)
@@ -278,10 +279,14 @@ def build(state: State, folder: SceneFolder, prepare_geometry) -> Scene:
     scene = dataclasses.replace(scene, objects=objects)
     scene = scene.replace(width=w, height=h, srgb=state.srgb, precision=state.precision,
                           interpolation=state.interp, raster=state.raster, backend=state.backend,
-                          lighting=state.model, samples=state.samples, mode="phong")
-    if state.light != "scene":
+                          lighting=state.model, samples=state.samples, mode="phong")  # None: the scene's own
+    light = state.light
+    if light == "auto":
+        light = "directional" if state.scene == LECTURE else "scene"
+    if light != "scene":
         prep, centre, radius = prepare_geometry(scene)
-        scene = dataclasses.replace(scene, lights=[place_light(state, prep, centre, radius)])
+        scene = dataclasses.replace(scene, lights=[place_light(dataclasses.replace(state, light=light), prep,
+                                                                centre, radius)])
     return scene.validate()
 
 

@@ -69,7 +69,7 @@ function buildControls() {
   const choices = {
     scene: info.scenes, light: info.lights, against: info.against,
     mode: info.modes.map(m => ({ value: m.name, label: m.label })),
-    model: info.models.map(m => m.name), precision: info.precisions, interp: info.interpolations,
+    model: [{ value: "", label: "the scene's own" }].concat(info.models.map(m => m.name)), precision: info.precisions, interp: info.interpolations,
     raster: info.rasters, backend: info.backends,
     size: [64, 128, 256, 384, 512, 768, 1024].filter(s => s >= info.bounds.size[0] && s <= info.bounds.size[1]),
     samples: [1, 2, 3, 4].filter(s => s <= info.bounds.samples[1]),
@@ -77,15 +77,16 @@ function buildControls() {
   for (const el of document.querySelectorAll("[data-key]")) {
     const key = el.dataset.key;
     if (el.tagName === "SELECT") fill(el, choices[key] || []);
-    el.addEventListener("input", () => {
+    el.addEventListener(el.type === "range" ? "input" : "change", () => {
       let v;
       if (el.type === "checkbox") v = el.checked;
       else if (NUMERIC.has(key)) v = Number(el.value);
+      else if (key === "model" && el.value === "") v = null;
       else v = el.value;
       page.state[key] = v;
       if (key === "scene") {  // another scene: its own lights and materials, unless moved again
         for (const k of ["ka", "kd", "ks", "shin", "level"]) delete page.state[k];
-        page.state.light = v === "lecture" ? "directional" : "scene";
+        page.state.light = "auto";
       }
       changed();
     });
@@ -98,10 +99,10 @@ function buildControls() {
     o.textContent = p.name;
     presets.appendChild(o);
   });
-  presets.addEventListener("input", () => {
+  presets.addEventListener("change", () => {
     if (presets.value === "") return;
     const p = info.presets[Number(presets.value)];
-    page.state = Object.assign({ size: page.state.size || info.default.size }, p.state);
+    page.state = Object.assign({}, info.default, { size: page.state.size || info.default.size }, p.state);
     $("#preset-why").textContent = p.why;
     changed();
   });
@@ -124,7 +125,7 @@ function attachDrag(el) {
     page.state.lv = Math.round((1 - 2 * y) * 1e4) / 1e4;
     page.state.lu = Math.max(-1.5, Math.min(1.5, page.state.lu));
     page.state.lv = Math.max(-1.5, Math.min(1.5, page.state.lv));
-    if (!page.state.light || page.state.light === "scene") page.state.light = "directional";
+    if (!page.state.light || page.state.light === "scene" || page.state.light === "auto") page.state.light = "directional";
     changed();
   };
   el.addEventListener("pointerdown", (ev) => { down = true; el.setPointerCapture(ev.pointerId); move(ev); ev.preventDefault(); });
@@ -140,6 +141,7 @@ function syncControls() {
     const out = el.parentElement.querySelector("output");
     if (el.type === "checkbox") el.checked = !!s[key];
     else if (s[key] !== undefined && s[key] !== null) el.value = String(s[key]);
+    else if (el.tagName === "SELECT" && key === "model") el.value = "";
     if (out) out.textContent = (s[key] === undefined || s[key] === null) ? "scene's" : String(s[key]);
   }
   $("#lu").textContent = s.lu === undefined ? "–" : String(s.lu);
