@@ -204,7 +204,7 @@ class SceneFolder:
         self.folder = Path(folder).resolve()
         if not self.folder.is_dir():
             raise InputError(f"{folder}: not a folder")
-        self._cache: dict = {}
+        self._scenes: dict = {}
 
     def names(self) -> list[str]:
         return [LECTURE] + sorted(p.name for p in self.folder.glob("*.toml") if p.is_file() and _NAME.match(p.name))
@@ -216,10 +216,10 @@ class SceneFolder:
         if not _NAME.match(name) or path.parent != self.folder or not path.is_file():
             raise InputError(f"scene: no scene file {name!r} in the scene folder")
         stamp = path.stat().st_mtime_ns
-        hit = self._cache.get(name)
+        hit = self._scenes.get(name)
         if hit is None or hit[0] != stamp:
             hit = (stamp, Scene.load(path))
-            self._cache[name] = hit
+            self._scenes[name] = hit
         scene = hit[1]
         # messages name the file, never the folder it lies in
         return dataclasses.replace(scene, source=name)
