@@ -117,8 +117,7 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None) -> dict
         raise InputError(f"against: truth needs analytic surfaces: {truth.supported(scene)}")
     tr = None
     if analytic:
-        key = repr(scene.replace(mode="phong", precision="fp32", interpolation="perspective", raster="barycentric",
-                                 backend="compute"))
+        key = _truth_key(scene)
         tr = truth_cache.get(key) if truth_cache is not None else None
         if tr is None:
             tr = truth.render(scene, samples=scene.render.samples)
@@ -178,6 +177,20 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None) -> dict
         "error_max": vmax,
         "stages_ms": stages,
     })
+
+
+def _truth_key(scene) -> str:
+    """What the truth depends on: not the render settings, nor how finely the primitives are tessellated."""
+    import dataclasses
+
+    from polyshade.scene.meshes import PRIMITIVES
+
+    shape = {"radius", "major", "minor"}
+    objs = [dataclasses.replace(o, params={k: v for k, v in o.params.items() if k in shape or
+                                           PRIMITIVES.get(o.primitive, {}).get(k, ("int",))[0] != "int"})
+            for o in scene.objects]
+    return repr((scene.image, scene.camera, scene.ambient, scene.lights, objs, scene.render.samples,
+                 scene.render.lighting))
 
 
 def _without_specular(scene):

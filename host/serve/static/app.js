@@ -168,6 +168,8 @@ function send() {
   page.waiting = false;
   page.sentAt[id] = performance.now();
   page.socket.send(JSON.stringify({ id: id, state: page.state }));
+  // a new setting's first frame compiles its shaders: say so when a frame is slow to come
+  setTimeout(() => { if (page.inFlight === id) $("#busy").hidden = false; }, 400);
 }
 
 function connect() {
@@ -188,6 +190,7 @@ async function received(msg) {
   const rtt = performance.now() - (page.sentAt[msg.id] || performance.now());
   delete page.sentAt[msg.id];
   if (msg.id === page.inFlight) page.inFlight = null;
+  if (page.inFlight === null) $("#busy").hidden = true;
   if (msg.ok) {
     showError(null);
     page.last = msg;
@@ -225,7 +228,7 @@ function put(canvas, bitmap, width) {
 const LABEL = { flat: "flat", gouraud: "Gouraud", phong: "Phong", truth: "truth (ray cast)", error: "error" };
 
 async function draw(msg) {
-  const shown = Math.min(msg.width, 256);
+  const shown = Math.min(msg.width, 248);
   const edges = msg.images.edges ? await decode(msg.images.edges) : null;
   for (const name of PICTURES) {
     const fig = document.getElementById("fig-" + name);
