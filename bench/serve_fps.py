@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import os
 import statistics
 import sys
 import time
@@ -118,6 +119,7 @@ def main(argv=None):
 
     with Renderer() as r:
         machine = report.machine(r.device_info)
+    load = os.getloadavg()[0]
     modes = per_mode(args.frames, args.sizes)
     page = asyncio.run(_page(args.frames, args.sizes))
     t1 = report.markdown_table(
@@ -126,7 +128,9 @@ def main(argv=None):
     t2 = report.markdown_table(
         ["size", "page frame ms (websocket round trip)", "frames/s", "render ms (6 renders)", "truth ms",
          "metrics ms", "PNG ms"], page)
-    body = (f"Machine: {machine}\n\n"
+    load_end = os.getloadavg()[0]
+    body = (f"Machine: {machine}; load average (1 min) {load:.1f} at the start, {load_end:.1f} at the end "
+            f"(other work shared the cores)\n\n"
             f"The lecture scene at tessellation level {LEVEL} (1,280 faces), median of {args.frames} frames after "
             f"two warm-up frames, `python bench/serve_fps.py`.\n\n"
             f"Each mode alone, in the render thread:\n\n{t1}\n\n"

@@ -267,8 +267,11 @@ def test_many_pages_at_once_and_closed_ones(server):
         assert last["state"]["lu"] == pytest.approx(0.1 * i) and last["state"]["lv"] == pytest.approx(0.15)
         # every earlier one was drawn or replaced by a newer one, never failed
         assert all(r["ok"] or r.get("superseded") for r in replies)
-    # the server still answers after pages closed with frames waiting
+    # the server still answers after pages closed with frames waiting, and has forgotten them
     assert get(server, "/api/frame?" + q(size=64))[0] == 200
+    stats = json.loads(get(server, "/api/info")[2])["server"]
+    assert stats["pages"] == 0 and stats["waiting"] == 0
+    assert stats["superseded"] > 0  # states sent faster than frames came were replaced, not queued
 
 
 def test_bad_websocket_messages(server):

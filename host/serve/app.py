@@ -137,6 +137,9 @@ class Server:
             "bounds": {"size": [states.MIN_SIZE, states.MAX_SIZE], "samples": [1, states.MAX_SAMPLES],
                        "level": [0, max(states.MAX_LEVEL.values())], "sampled": states.MAX_SAMPLED},
             "default": self.default.to_dict(),
+            # pages open now, frames waiting, frames rendered and replaced by a newer state before they ran
+            "server": {"pages": self.pages, "waiting": self.worker.waiting(), "rendered": self.worker.rendered,
+                       "superseded": self.worker.superseded},
         }
 
     def _state(self, query) -> states.State:

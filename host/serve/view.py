@@ -20,6 +20,10 @@ The numbers (``polyshade.science.metrics``), for each mode against the base:
 
 The error map is |I_mode - I_base| of the selected mode (luminance), on
 pixels either covers, scaled to its own maximum (shown beside it).
+
+The ray-cast truth runs in a thread of its own while the render thread
+renders (it needs no Renderer); the "truth" stage is the time the render
+thread then still waits for it.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from __future__ import annotations
 import base64
 import io
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -35,6 +40,7 @@ from polyshade.scene.prepare import prepare
 from polyshade.shading.modes import MODE_NAMES
 
 EDGE_RGBA = (255, 255, 255, 150)
+_TRUTH_POOL = ThreadPoolExecutor(max_workers=1, thread_name_prefix="polyshade-truth")
 
 
 def png(image: np.ndarray) -> bytes:
@@ -107,24 +113,28 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None) -> dict
         stages[name] = stages.get(name, 0.0) + 1e3 * (now - t)
         t = now
 
-    frames = {m: renderer.render(scene, mode=m) for m in MODE_NAMES}
-    lap("render")
     analytic = truth.supported(scene) is None
     base = "truth" if state.against == "truth" or (state.against == "auto" and analytic) else "reference"
     if base == "truth" and not analytic:
         from polyshade.errors import InputError
 
         raise InputError(f"against: truth needs analytic surfaces: {truth.supported(scene)}")
-    tr = None
+    tr = pending = None
     if analytic:
         key = _truth_key(scene)
         tr = truth_cache.get(key) if truth_cache is not None else None
         if tr is None:
-            tr = truth.render(scene, samples=scene.render.samples)
-            if truth_cache is not None:
-                truth_cache[key] = tr
-                while len(truth_cache) > 8:
-                    truth_cache.pop(next(iter(truth_cache)))
+            # the ray cast (numpy, no Renderer) runs beside the renders: making a scene's pipelines ready is
+            # mostly one core's shader compilation
+            pending = _TRUTH_POOL.submit(truth.render, scene, samples=scene.render.samples)
+    frames = {m: renderer.render(scene, mode=m) for m in MODE_NAMES}
+    lap("render")
+    if pending is not None:
+        tr = pending.result()
+        if truth_cache is not None:
+            truth_cache[key] = tr
+            while len(truth_cache) > 8:
+                truth_cache.pop(next(iter(truth_cache)))
         lap("truth")
     lum = {m: metrics.luminance(f.color) for m, f in frames.items()}
     numbers, base_color, base_cov = {}, {}, {}
