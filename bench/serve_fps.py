@@ -10,10 +10,11 @@ Three measures, side by side in one run (the machine's speed swings):
   when a page drags the light; and the same state rendered again (a
   submit and a readback);
 - the page's whole frame while the light moves, through the websocket of a
-  server running here: flat, Gouraud and Phong, their ks = 0 twins for the
-  highlight, the ray-cast truth, the metrics and the PNGs, from the
-  message sent to the reply received (the browser's decoding and drawing
-  not counted), with the median time of each stage.
+  server running here: flat, Gouraud and Phong, the ray-cast truth, the
+  metrics and the PNGs (a full frame also the ks = 0 twins for the
+  highlight; a frame sent while dragging not), from the message sent to
+  the reply received (the browser's decoding and drawing not counted), with
+  the median time of each stage.
 
 Writes the tables, with the machine, to docs/serve.md.
 """
@@ -85,12 +86,12 @@ async def _page(frames: int, sizes) -> list[list]:
     rows = []
     try:
         async with ClientSession() as s, s.ws_connect(f"http://127.0.0.1:{port}/ws", max_msg_size=0) as ws:
-            for size in sizes:
+            for size, quick in ((s, q) for s in sizes for q in (True, False)):
                 times, stages = [], {}
                 for k in range(frames + 2):
                     st = {"size": size, "level": LEVEL, "lu": -0.4 + 0.05 * (k % 16), "lv": 0.2, "mode": "gouraud"}
                     t0 = time.perf_counter()
-                    await ws.send_str(json.dumps({"id": k, "state": st}))
+                    await ws.send_str(json.dumps({"id": k, "state": st, "quick": quick}))
                     reply = json.loads((await ws.receive(timeout=600)).data)
                     if not reply.get("ok"):
                         raise SystemExit(f"serve_fps: the server answered {reply}")
@@ -100,7 +101,7 @@ async def _page(frames: int, sizes) -> list[list]:
                             stages.setdefault(name, []).append(ms)
                 m = statistics.median(times)
                 med = {k: statistics.median(v) for k, v in stages.items()}
-                rows.append([f"{size}²", m, 1e3 / m, med.get("render", 0.0), med.get("truth", 0.0),
+                rows.append([f"{size}²", "dragging (no highlight numbers)" if quick else "full", m, 1e3 / m, med.get("render", 0.0), med.get("truth", 0.0),
                              med.get("metrics", 0.0), med.get("encode", 0.0)])
                 print(*rows[-1], flush=True)
     finally:
@@ -126,7 +127,7 @@ def main(argv=None):
         ["size", "mode", "GPU ms", "moving light: ms a frame", "frames/s", "same state: ms a frame", "frames/s"],
         modes)
     t2 = report.markdown_table(
-        ["size", "page frame ms (websocket round trip)", "frames/s", "render ms (6 renders)", "truth ms",
+        ["size", "frame", "ms a frame (websocket round trip)", "frames/s", "render ms", "truth ms (waited for)",
          "metrics ms", "PNG ms"], page)
     load_end = os.getloadavg()[0]
     body = (f"Machine: {machine}; load average (1 min) {load:.1f} at the start, {load_end:.1f} at the end "
@@ -134,8 +135,10 @@ def main(argv=None):
             f"The lecture scene at tessellation level {LEVEL} (1,280 faces), median of {args.frames} frames after "
             f"two warm-up frames, `python bench/serve_fps.py`.\n\n"
             f"Each mode alone, in the render thread:\n\n{t1}\n\n"
-            f"The page's whole frame (every mode, the ks = 0 renders for the highlight, the truth, the metrics, "
-            f"the PNGs), the light moving every frame:\n\n{t2}\n")
+            f"The page's whole frame, the light moving every frame: every mode, the ray-cast truth (beside the "
+            f"renders, in a thread of its own), the metrics and the PNGs; a full frame also renders each mode "
+            f"again with ks = 0 for the highlight numbers, which frames sent while the light is dragged leave "
+            f"out:\n\n{t2}\n")
     print(body)
     if not args.no_write:
         report.write_section(Path(args.out), "serve_fps", body, title="# polyshade serve\n")

@@ -294,6 +294,32 @@ def test_bad_websocket_messages(server):
     assert c["id"] == 7 and c["status"] == 400 and c["error"] == "size: must be an integer, got 'big'"
 
 
+def test_frames_while_dragging_leave_the_highlight_out(server, renderer):
+    import aiohttp
+
+    ws_url = server.replace("http://", "ws://").rstrip("/") + "/ws"
+    state = {"size": 64, "level": 1, "lu": 0.2, "lv": 0.1}
+
+    async def main():
+        async with aiohttp.ClientSession() as s:
+            async with s.ws_connect(ws_url, max_msg_size=0) as ws:
+                out = []
+                for quick in (True, False):
+                    await ws.send_str(json.dumps({"id": 1, "state": state, "quick": quick}))
+                    out.append(json.loads((await ws.receive(timeout=120)).data))
+                return out
+
+    quick, full = asyncio.run(main())
+    assert quick["ok"] and full["ok"] and quick["quick"] and not full["quick"]
+    assert all(quick["numbers"][m]["highlight"] is None for m in ("flat", "gouraud", "phong"))
+    assert all(full["numbers"][m]["highlight"]["peak_error"] is not None for m in ("flat", "gouraud", "phong"))
+    # the pictures and the other numbers are the same either way
+    assert quick["images"] == full["images"]
+    assert quick["numbers"]["phong"]["shading"] == full["numbers"]["phong"]["shading"]
+    scene = with_light(lecture(level=1, size=64), 0.2, 0.1)
+    assert np.array_equal(decode(quick["images"]["phong"]), renderer.render(scene, mode="phong").image)
+
+
 def test_command_line(folder):
     # another host than loopback: a warning (and it still listens)
     proc, url = start_server(["--host", "0.0.0.0"])

@@ -4,7 +4,8 @@
     GET /api/info               scenes, lighting models, modes, presets, bounds, the default state
     GET /api/frame?STATE        one state rendered: pictures (PNG, base64), numbers, stage times (JSON)
     GET /api/image/NAME.png?STATE   one picture of it: flat, gouraud, phong, truth, error, edges
-    GET /ws                     websocket: the page sends {"id", "state"}, gets the same JSON as /api/frame
+    GET /ws                     websocket: the page sends {"id", "state"[, "quick"]}, gets the same JSON as
+                                /api/frame ("quick": true leaves the highlight numbers out, while dragging)
 
 A bad request is answered 400 (404 for an unknown path or picture) with
 ``{"error": "one line"}``; a server with too many waiting pages 503; a
@@ -94,19 +95,19 @@ class Server:
                 self._geometry.pop(next(iter(self._geometry)))
         return hit
 
-    def _work(self, st: states.State, queued: float):
+    def _work(self, st: states.State, queued: float, quick: bool = False):
         def work(renderer):
             t0 = time.perf_counter()
             scene = states.build(st, self.folder, self._prepare_geometry)
             built = time.perf_counter()
-            out = render_view(renderer, scene, st, self._truths)
+            out = render_view(renderer, scene, st, self._truths, quick=quick)
             out["stages_ms"] = {"queue": 1e3 * (t0 - queued), "scene": 1e3 * (built - t0), **out["stages_ms"]}
             out["server_ms"] = 1e3 * (time.perf_counter() - t0)
             out["state"] = st.to_dict()
             return out
         return work
 
-    async def _render(self, st: states.State, client=None) -> dict | None:
+    async def _render(self, st: states.State, client=None, quick: bool = False) -> dict | None:
         """Render ``st`` on the render thread; None when a newer request of ``client`` replaced it."""
         loop = asyncio.get_running_loop()
         fut = loop.create_future()
@@ -121,7 +122,7 @@ class Server:
             loop.call_soon_threadsafe(settle)
 
         client = client if client is not None else ("http", next(self._ids))
-        self.worker.submit(client, self._work(st, time.perf_counter()), done)
+        self.worker.submit(client, self._work(st, time.perf_counter(), quick), done)
         return await fut
 
     # -- HTTP ---------------------------------------------------------------------
@@ -228,7 +229,8 @@ class Server:
             if not isinstance(msg.get("state", {}), dict):
                 raise InputError("state: must be an object of settings")
             st = self._state(msg.get("state", {}))
-            out = await self._render(st, client)
+            # "quick": true while the light is dragged: no highlight numbers, half the renders
+            out = await self._render(st, client, quick=msg.get("quick") is True)
         except asyncio.CancelledError:
             raise
         except Exception as exc:

@@ -102,8 +102,12 @@ def _coverage(frame) -> np.ndarray:
     return np.asarray(cov, np.float64) if cov is not None else (frame.visibility >= 0).astype(np.float64)
 
 
-def render_view(renderer, scene, state, truth_cache: dict | None = None) -> dict:
-    """Render ``scene`` (from ``polyshade.serve.state.build``) in every mode and measure it (module docstring)."""
+def render_view(renderer, scene, state, truth_cache: dict | None = None, quick: bool = False) -> dict:
+    """Render ``scene`` (from ``polyshade.serve.state.build``) in every mode and measure it (module docstring).
+
+    ``quick``: leave the highlight numbers out (None), and with them the second render of each mode they
+    need: what a page asks for while the light is being dragged.
+    """
     stages: dict = {}
     t = time.perf_counter()
 
@@ -154,7 +158,7 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None) -> dict
              "gpu_ms": f.gpu_ms, "passes_ms": dict(f.timings), "highlight": None, "silhouette": None}
         if base == "truth":
             n["silhouette"] = metrics.silhouette_error(_coverage(f), tr.coverage)
-            if has_specular:
+            if has_specular and not quick:
                 nospec = renderer.render(_without_specular(scene), mode=m)
                 lap("render")
                 n["highlight"] = metrics.highlight(f.color.astype(np.float64) - nospec.color, tr.specular)
@@ -185,6 +189,7 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None) -> dict
         "images": images,
         "numbers": numbers,
         "error_max": vmax,
+        "quick": quick,
         "stages_ms": stages,
     })
 

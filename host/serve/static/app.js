@@ -13,6 +13,7 @@ const page = {
   socket: null,
   nextId: 1,
   inFlight: null,     // id of the request being rendered
+  dragging: false,    // the pointer is down on a picture
   waiting: false,     // a change was made while one was in flight
   sentAt: {},
   arrivals: [],       // times of the frames received, for the frame rate
@@ -128,10 +129,14 @@ function attachDrag(el) {
     if (!page.state.light || page.state.light === "scene" || page.state.light === "auto") page.state.light = "directional";
     changed();
   };
-  el.addEventListener("pointerdown", (ev) => { down = true; el.setPointerCapture(ev.pointerId); move(ev); ev.preventDefault(); });
+  // while dragging, frames come without the highlight numbers (half the renders); the full frame on release
+  const up = () => { if (down) { down = false; page.dragging = false; changed(); } };
+  el.addEventListener("pointerdown", (ev) => {
+    down = true; page.dragging = true; el.setPointerCapture(ev.pointerId); move(ev); ev.preventDefault();
+  });
   el.addEventListener("pointermove", (ev) => { if (down) move(ev); });
-  el.addEventListener("pointerup", () => { down = false; });
-  el.addEventListener("pointercancel", () => { down = false; });
+  el.addEventListener("pointerup", up);
+  el.addEventListener("pointercancel", up);
 }
 
 function syncControls() {
@@ -167,7 +172,7 @@ function send() {
   page.inFlight = id;
   page.waiting = false;
   page.sentAt[id] = performance.now();
-  page.socket.send(JSON.stringify({ id: id, state: page.state }));
+  page.socket.send(JSON.stringify({ id: id, state: page.state, quick: page.dragging }));
   // a new setting's first frame compiles its shaders: say so when a frame is slow to come
   setTimeout(() => { if (page.inFlight === id) $("#busy").hidden = false; }, 400);
 }
