@@ -64,6 +64,7 @@ def folder():
     (scenes / "spot.toml").write_text('[image]\nwidth = 96\nheight = 64\n[[object]]\nmesh = "spot.obj"\n')
     (scenes / "broken.toml").write_text("[image\nwidth = 3\n")
     (d / "outside.toml").write_text('[[object]]\nprimitive = "icosphere"\n')
+    (scenes / "link.toml").symlink_to(d / "outside.toml")  # a link out of the folder: refused too
     yield scenes
     shutil.rmtree(d, ignore_errors=True)
 
@@ -215,6 +216,7 @@ def test_mesh_scene_against_reference(server, renderer, folder):
     ("scene=../outside.toml", 400, "scene: must be 'lecture' or the name of a .toml file"),
     ("scene=%2Fetc%2Fpasswd", 400, "scene: must be"),
     ("scene=outside.toml", 400, "scene: no scene file 'outside.toml' in the scene folder"),
+    ("scene=link.toml", 400, "scene: no scene file 'link.toml' in the scene folder"),
     ("scene=broken.toml", 400, "broken.toml: TOML syntax error"),
     ("ld=0", 400, "ld: must be in 0.05..100, got 0"),
     ("scene=lecture&against=reference&size=64", 200, ""),
@@ -226,6 +228,34 @@ def test_bad_requests_answered_with_one_line(server, query, status, words):
         assert kind.startswith("application/json")
         msg = json.loads(body)["error"]
         assert words in msg and "\n" not in msg and "Traceback" not in msg
+
+
+def preset(server, name, size=128):
+    info = json.loads(get(server, "/api/info")[2])
+    st = next(p["state"] for p in info["presets"] if p["name"] == name)
+    code, _, body = get(server, "/api/frame?" + q(**{**st, "size": size}))
+    assert code == 200, body[:300]
+    return st, json.loads(body)["numbers"]
+
+
+def test_presets_reproduce_the_lecture(server):
+    st, n = preset(server, "highlight between vertices")
+    assert n["gouraud"]["highlight"]["area_lost"] == 1.0  # no vertex sees the highlight: all of it is lost
+    assert n["gouraud"]["highlight"]["peak_error"] < -0.3 and abs(n["phong"]["highlight"]["peak_error"]) < 0.02
+    st, n = preset(server, "highlight on a vertex")
+    # the mirror point on a vertex: the vertex colour carries the peak, smeared over its triangles
+    assert abs(n["gouraud"]["highlight"]["peak_error"]) < 0.05 and n["gouraud"]["highlight"]["area_gained"] > 0.2
+    _, n = preset(server, "Mach bands on a coarse sphere")
+    assert n["gouraud"]["mach"]["slope_jump"] > 3 * n["gouraud"]["mach"]["truth_slope_jump"]
+    assert n["gouraud"]["highlight"] is None  # ks = 0: no highlight to measure
+    _, coarse = preset(server, "polygonal silhouettes")
+    # the same view at 1,280 faces: the outline follows the circle far better
+    code, _, body = get(server, "/api/frame?" + q(level=3, size=128, mode="phong", lu=0.3, lv=0.3, ks=0.5))
+    assert code == 200
+    fine = json.loads(body)["numbers"]
+    assert coarse["phong"]["silhouette"]["pixels"] > 3 * fine["phong"]["silhouette"]["pixels"]
+    _, n = preset(server, "grazing light")
+    assert n["flat"]["shading"]["rmse"] > 2 * n["phong"]["shading"]["rmse"]
 
 
 def test_unknown_paths_are_404(server):

@@ -207,7 +207,8 @@ class SceneFolder:
         self._scenes: dict = {}
 
     def names(self) -> list[str]:
-        return [LECTURE] + sorted(p.name for p in self.folder.glob("*.toml") if p.is_file() and _NAME.match(p.name))
+        return [LECTURE] + sorted(p.name for p in self.folder.glob("*.toml")
+                                  if p.is_file() and _NAME.match(p.name) and p.resolve().parent == self.folder)
 
     def load(self, name: str) -> Scene:
         if name == LECTURE:
