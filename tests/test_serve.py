@@ -472,6 +472,22 @@ def test_page_drag_mode_model_match_renderer(server, browser, renderer):
     assert np.array_equal(decode(last["images"]["truth"]), np.floor(255 * np.clip(
         np.where(t.color <= 0.0031308, 12.92 * t.color, 1.055 * np.power(np.maximum(t.color, 0.0031308), 1 / 2.4)
                  - 0.055), 0, 1) + 0.5).astype(np.uint8))
+    # mesh edges: the overlay marks the pixels whose visible triangle differs from the right or lower neighbour's
+    n = frames(d)
+    d.find_element(By.CSS_SELECTOR, "input[data-key=edges]").click()
+    state = settled(d, n)
+    assert state["edges"] == "1"
+    overlay = d.find_element(By.ID, "edges-gouraud")
+    assert overlay.is_displayed() and not d.find_element(By.ID, "edges-truth").is_displayed()
+    ids = renderer.render(scene, mode="phong").visibility
+    mark = np.zeros(ids.shape, bool)
+    mark[:, :-1] |= ids[:, :-1] != ids[:, 1:]
+    mark[:-1, :] |= ids[:-1, :] != ids[1:, :]
+    mark &= ids >= 0
+    alpha = np.asarray(PILImage.open(io.BytesIO(__import__("base64").b64decode(
+        d.execute_script("return window.polyshade.last.images.edges")))).convert("RGBA"))[:, :, 3]
+    assert np.array_equal(alpha > 0, mark) and 200 < mark.sum() < 20000
+
     # the page shows its frame rate and each stage's time
     assert "frames/s" in d.find_element(By.ID, "fps").text
     stages = d.find_element(By.ID, "stages").text

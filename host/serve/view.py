@@ -139,7 +139,8 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None, quick: 
             truth_cache[key] = tr
             while len(truth_cache) > 8:
                 truth_cache.pop(next(iter(truth_cache)))
-        lap("truth")
+    if analytic:
+        lap("truth")  # the time still waited for the ray cast (about 0 when it was kept)
     lum = {m: metrics.luminance(f.color) for m, f in frames.items()}
     numbers, base_color, base_cov = {}, {}, {}
     has_specular = any(o.material.ks > 0 for o in scene.objects)
