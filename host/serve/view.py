@@ -149,7 +149,10 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None, quick: 
         if base == "truth":
             bc, bmask = tr.color, tr.mask
         else:
-            ref = reference.render(prepare(scene.replace(mode=m)), samples=scene.render.samples)
+            k = scene.render.samples
+            # the Prepared the frame was drawn from (drawn k times larger when supersampled)
+            prep = f.prep if k == 1 else prepare(scene.replace(mode=m))
+            ref = reference.render(prep, samples=k)
             lap("reference")
             bc, bmask = ref.color, ref.triangle >= 0
         base_color[m], base_cov[m] = bc, bmask
