@@ -537,3 +537,26 @@ def test_preset_and_shared_link(server, browser):
     for m in ("flat", "gouraud", "phong"):
         assert again_numbers[m]["shading"] == numbers[m]["shading"]
         assert again_numbers[m]["highlight"] == numbers[m]["highlight"]
+
+
+def test_several_tabs_at_once(server, browser):
+    d = browser
+    first = d.current_window_handle
+    tabs = []
+    for i in range(3):
+        d.switch_to.new_window("tab")
+        d.get(server + "?" + q(size=64, lu=0.2 * i, lv=-0.1))
+        tabs.append(d.current_window_handle)
+    for i, tab in enumerate(tabs):
+        d.switch_to.window(tab)
+        settled(d, 0)
+        last = d.execute_script("return [window.polyshade.lastError, window.polyshade.last.state.lu]")
+        assert last == [None, pytest.approx(0.2 * i)]
+    for tab in tabs:  # closing the tabs closes their websockets: the server forgets them
+        d.switch_to.window(tab)
+        d.close()
+    d.switch_to.window(first)
+    t0 = time.time()
+    while json.loads(get(server, "/api/info")[2])["server"]["pages"] > 1 and time.time() - t0 < 20:
+        time.sleep(0.1)
+    assert json.loads(get(server, "/api/info")[2])["server"]["pages"] == 1  # the first tab's page only

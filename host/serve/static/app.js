@@ -184,6 +184,7 @@ function connect() {
   ws.onopen = () => { page.inFlight = null; send(); };
   ws.onmessage = (ev) => received(JSON.parse(ev.data));
   ws.onclose = () => {
+    if (page.leaving) return;
     page.inFlight = null;
     page.waiting = true;
     showError("lost the connection to the server; trying again");
@@ -301,5 +302,9 @@ async function start() {
   syncControls();
   connect();
 }
+
+// leaving the page (or putting it in the back-forward cache) closes its websocket, so the server forgets it
+window.addEventListener("pagehide", () => { page.leaving = true; if (page.socket) page.socket.close(); });
+window.addEventListener("pageshow", (ev) => { if (ev.persisted) { page.leaving = false; connect(); } });
 
 start();
