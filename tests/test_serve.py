@@ -350,6 +350,13 @@ def test_frames_while_dragging_leave_the_highlight_out(server, renderer):
     assert np.array_equal(decode(quick["images"]["phong"]), renderer.render(scene, mode="phong").image)
 
 
+def test_which_hosts_are_warned_about():
+    from polyshade.serve.app import _loopback
+
+    assert all(_loopback(h) for h in ("127.0.0.1", "127.0.0.2", "::1", "localhost"))
+    assert not any(_loopback(h) for h in ("0.0.0.0", "::", "192.168.1.10", "example.org"))
+
+
 def test_command_line(folder):
     # another host than loopback: a warning (and it still listens)
     proc, url = start_server(["--host", "0.0.0.0"])

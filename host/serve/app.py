@@ -324,12 +324,24 @@ class _OneLine(logging.Handler):
             pass
 
 
+def _loopback(host: str) -> bool:
+    """Whether ``host`` names this machine only (localhost, 127.0.0.0/8, ::1)."""
+    import ipaddress
+
+    if host in LOOPBACK:
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
 def serve(folder, default_scene: str, host: str = "127.0.0.1", port: int = 8765, access_log: bool = False,
           make_renderer=None, announce=print) -> int:
     """Run the server until interrupted; ``announce(line)`` is told its address once it listens."""
     _quiet_logging(access_log)
     server = Server(folder, default_scene, make_renderer, access_log)
-    if host not in LOOPBACK:
+    if not _loopback(host):
         print(f"polyshade serve: warning: listening on {host}, not only this machine: anyone who can reach it "
               f"can use the page and its renderer", file=sys.stderr, flush=True)
     server.worker.start()
