@@ -81,6 +81,7 @@ def server(folder):
         _, err = proc.communicate()
     # the log: errors only, one line each, never a traceback (every bad request of these tests included)
     assert "Traceback" not in err, err
+    assert err == "", err  # quiet: no access log, no warning; every bad request of these tests was a 4xx
     assert proc.returncode in (0, -15), err
 
 
