@@ -137,6 +137,11 @@ def decode(b64: str) -> np.ndarray:
     return np.asarray(PILImage.open(io.BytesIO(base64.b64decode(b64))).convert("RGB"))
 
 
+def peak_at(s: np.ndarray) -> str:
+    jj, ii = np.nonzero(s >= s.max() - 1e-6)
+    return f"({ii.mean() + 0.5:.1f}, {jj.mean() + 0.5:.1f})"
+
+
 def expected_numbers(renderer, scene, mode, **settings) -> dict:
     """Independently of the server: the metrics of Renderer.render's frames against the ray-cast truth."""
     f = renderer.render(scene, mode=mode, **settings)
@@ -152,6 +157,8 @@ def expected_numbers(renderer, scene, mode, **settings) -> dict:
         "highlight.peak_error": metrics.highlight(f.color.astype(np.float64) - g.color, t.specular)["peak_error"],
         "highlight.position_error": metrics.highlight(f.color.astype(np.float64) - g.color,
                                                       t.specular)["position_error"],
+        # the peak: the centroid of the pixels within 1e-6 of the specular intensity's maximum (pixel centres)
+        "highlight.peak_at": peak_at(metrics.luminance(f.color.astype(np.float64) - g.color)),
         "mach.slope_jump": metrics.mach_banding(metrics.luminance(f.color), f.visibility,
                                                 metrics.luminance(t.color), valid=t.mask)["slope_jump"],
         "silhouette.pixels": metrics.silhouette_error(f.visibility >= 0, t.coverage)["pixels"],
@@ -468,6 +475,8 @@ def test_page_drag_mode_model_match_renderer(server, browser, renderer):
         assert np.array_equal(decode(last["images"][mode]), want["image"]), mode
         assert np.array_equal(canvas_pixels(d, mode), want["image"]), mode
         # the numbers shown: their full values and their text
+        cell = d.find_element(By.CSS_SELECTOR, f"td[data-mode={mode}][data-metric='highlight.peak_at']")
+        assert cell.text == want["highlight.peak_at"], mode
         for metric in ("shading.rmse", "shading.max", "highlight.peak_error", "highlight.position_error",
                        "mach.slope_jump", "silhouette.pixels"):
             cell = d.find_element(By.CSS_SELECTOR, f"td[data-mode={mode}][data-metric='{metric}']")

@@ -253,13 +253,19 @@ async function draw(msg) {
     (msg.analytic ? "" : " (no analytic surface: the float64 reference of the same mesh and mode)");
 }
 
-function fmt(x, digits) { return (x === null || x === undefined) ? "–" : Number(x).toFixed(digits); }
+function fmt(x, digits) {
+  if (x === null || x === undefined) return "–";
+  if (Array.isArray(x)) return "(" + x.map(v => Number(v).toFixed(digits)).join(", ") + ")";
+  return Number(x).toFixed(digits);
+}
 
 // rows of the numbers table: [label, path into a mode's numbers, digits]
 const ROWS = [
   ["RMSE", ["shading", "rmse"], 5],
   ["max error", ["shading", "max"], 4],
   ["highlight peak error", ["highlight", "peak_error"], 4],
+  ["highlight peak at (x, y)", ["highlight", "peak_at"], 1],
+  ["… the truth's peak at", ["highlight", "truth_peak_at"], 1],
   ["highlight position error (px)", ["highlight", "position_error"], 2],
   ["highlight area lost", ["highlight", "area_lost"], 3],
   ["Mach-band slope jump", ["mach", "slope_jump"], 5],
