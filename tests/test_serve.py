@@ -63,6 +63,9 @@ def folder():
     shutil.copy(ROOT / "tests" / "meshes" / "spot.obj", scenes / "spot.obj")
     (scenes / "spot.toml").write_text('[image]\nwidth = 96\nheight = 64\n[[object]]\nmesh = "spot.obj"\n')
     (scenes / "broken.toml").write_text("[image\nwidth = 3\n")
+    # no camera: framed by prepare; the truth must be seen through the same camera
+    (scenes / "framed.toml").write_text('[image]\nwidth = 80\nheight = 64\n[[object]]\nprimitive = "icosphere"\n'
+                                        'subdivisions = 4\nradius = 3.0\ntranslate = [1.0, 2.0, 0.0]\n')
     (d / "outside.toml").write_text('[[object]]\nprimitive = "icosphere"\n')
     (scenes / "link.toml").symlink_to(d / "outside.toml")  # a link out of the folder: refused too
     yield scenes
@@ -176,7 +179,7 @@ def test_info_lists_models_scenes_presets(server):
     info = json.loads(body)
     names = [m["name"] for m in info["models"]]
     assert {"phong", "blinn-phong", "cel"} <= set(names)  # the user's model given with --lighting too
-    assert info["scenes"] == ["lecture", "broken.toml", "spot.toml"]  # not outside.toml, not spot.obj
+    assert info["scenes"] == ["lecture", "broken.toml", "framed.toml", "spot.toml"]  # not outside.toml nor spot.obj
     assert [p["name"] for p in info["presets"]] == [
         "highlight between vertices", "highlight on a vertex", "grazing light", "Mach bands on a coarse sphere",
         "polygonal silhouettes"]
@@ -211,6 +214,21 @@ def test_mesh_scene_against_reference(server, renderer, folder):
     # the GPU's fp32 against the float64 reference of the same mesh: within the precision's bound
     assert out["numbers"]["phong"]["shading"]["max"] < 1e-4
     assert out["numbers"]["phong"]["shading"]["pixels"] > 0.95 * int((want.visibility >= 0).sum())
+
+
+def test_framed_scene_has_its_truth_through_the_same_camera(server, renderer, folder):
+    code, _, body = get(server, "/api/frame?" + q(scene="framed.toml", size=80, mode="phong"))
+    assert code == 200, body[:300]
+    out = json.loads(body)
+    assert out["base"] == "truth"
+    want = renderer.render(Scene.load(folder / "framed.toml").replace(srgb=True), mode="phong")
+    assert np.array_equal(decode(out["images"]["phong"]), want.image)
+    # 5,120 faces under Phong: the truth agrees to within a few 8-bit steps where both cover the sphere
+    assert out["numbers"]["phong"]["shading"]["rmse"] < 0.01
+    assert out["numbers"]["phong"]["shading"]["pixels"] > 0.9 * int((want.visibility >= 0).sum())
+    # a light placed by the page replaces the headlight too: one light
+    code, _, body = get(server, "/api/frame?" + q(scene="framed.toml", size=80, light="directional", lu=0, lv=0))
+    assert code == 200 and len(json.loads(body)["lights"]) == 1
 
 
 @pytest.mark.parametrize("query, status, words", [

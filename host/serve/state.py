@@ -286,8 +286,10 @@ def build(state: State, folder: SceneFolder, prepare_geometry) -> Scene:
         light = "directional" if state.scene == LECTURE else "scene"
     if light != "scene":
         prep, centre, radius = prepare_geometry(scene)
+        # the placed light replaces the scene's lights, a headlight prepare would add too
         scene = dataclasses.replace(scene, lights=[place_light(dataclasses.replace(state, light=light), prep,
-                                                                centre, radius)])
+                                                                centre, radius)],
+                                    render=dataclasses.replace(scene.render, headlight=False))
     return scene.validate()
 
 

@@ -130,7 +130,7 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None, quick: 
         if tr is None:
             # the ray cast (numpy, no Renderer) runs beside the renders: making a scene's pipelines ready is
             # mostly one core's shader compilation
-            pending = _TRUTH_POOL.submit(truth.render, scene, samples=scene.render.samples)
+            pending = _TRUTH_POOL.submit(truth.render, _framed(scene), samples=scene.render.samples)
     frames = {m: renderer.render(scene, mode=m) for m in MODE_NAMES}
     lap("render")
     if pending is not None:
@@ -193,13 +193,38 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None, quick: 
         "height": scene.image.height,
         "faces": int(len(prep.faces)),
         "vertices": int(len(prep.positions)),
-        "lights": [dict(type=lt.type, direction=lt.direction, position=lt.position) for lt in scene.lights],
+        # the lights drawn with (a headlight prepare added included): unit vectors towards them, or positions
+        "lights": [{"type": "directional", "towards": [float(x) for x in d]} for d in prep.dir_to_light] +
+                  [{"type": "point", "position": [float(x) for x in p]} for p in prep.point_position],
         "images": images,
         "numbers": numbers,
         "error_max": vmax,
         "quick": quick,
         "stages_ms": stages,
     })
+
+
+def _framed(scene):
+    """``scene`` as ``prepare`` completes it, for the truth (which takes the scene as it is given): the camera
+    framing it where it asks to be framed, and the headlight where it has no lights of its own."""
+    if not (scene.camera.fit or scene.render.headlight):
+        return scene
+    import dataclasses
+
+    from polyshade.scene.format import Light
+    from polyshade.scene.prepare import fit_camera
+
+    prep = prepare(scene)
+    if not len(prep.faces):
+        return scene
+    changes = {}
+    if scene.camera.fit:
+        changes["camera"] = fit_camera(scene.camera, prep.positions[np.unique(prep.faces)], prep.width / prep.height)
+    if scene.render.headlight:
+        changes["lights"] = [*scene.lights, Light(type="directional",
+                                                  direction=tuple(float(x) for x in -prep.view_vector))]
+        changes["render"] = dataclasses.replace(scene.render, headlight=False)
+    return dataclasses.replace(scene, **changes)
 
 
 def _truth_key(scene) -> str:
