@@ -113,19 +113,24 @@ def lecture(level=2, size=256, ka=0.1, kd=0.7, ks=0.5, shininess=32.0) -> Scene:
 
 
 def with_light(scene: Scene, u: float, v: float, kind="directional", ld=3.0) -> Scene:
-    """The light the page places from (u, v): the camera looks down -z from +z, so right, up, back = x, y, z.
+    """The light the page places from (u, v) of the picture, for the lecture camera (eye on +z, fov 45, square).
 
-    The point n of the sphere around the mesh (bounding-box centre, farthest vertex) seen at (u, v), and the
-    light along the view's mirror direction there.
+    The camera's ray through (u, v) meets the sphere around the mesh (bounding-box centre, farthest vertex) at
+    p; the light lies along the view's mirror direction at p.
     """
     P = prepare(scene).positions
     c = 0.5 * (P.min(axis=0) + P.max(axis=0))
     r = float(np.sqrt(((P - c) ** 2).sum(axis=1).max()))
-    n = np.array([u, v, math.sqrt(1.0 - u * u - v * v)])
-    n /= np.linalg.norm(n)
-    p = c + r * n
-    V = np.array([0.0, 0.0, 3.2]) - p
-    V /= np.linalg.norm(V)
+    eye = np.array([0.0, 0.0, 3.2])
+    t = math.tan(math.radians(22.5))
+    d = np.array([u * t, v * t, -1.0])
+    d /= np.linalg.norm(d)
+    # |eye + s d - c|^2 = r^2, the nearer root
+    b = float((eye - c) @ d)
+    s = -b - math.sqrt(b * b - float((eye - c) @ (eye - c)) + r * r)
+    p = eye + s * d
+    n = (p - c) / r
+    V = (eye - p) / np.linalg.norm(eye - p)
     L = 2.0 * float(n @ V) * n - V
     L /= np.linalg.norm(L)
     light = (Light(type="directional", direction=tuple(float(x) for x in -L)) if kind == "directional" else
@@ -492,13 +497,14 @@ def test_page_drag_mode_model_match_renderer(server, browser, renderer):
         # the PNG the page received, and the canvas it drew it on
         assert np.array_equal(decode(last["images"][mode]), want["image"]), mode
         assert np.array_equal(canvas_pixels(d, mode), want["image"]), mode
-        # the numbers shown: their full values and their text
+        # the numbers shown: their full values and their text (the float64 truth sees the light this test placed,
+        # equal to the page's to the last bits of its direction: 1e-12 apart at most)
         cell = d.find_element(By.CSS_SELECTOR, f"td[data-mode={mode}][data-metric='highlight.peak_at']")
         assert cell.text == want["highlight.peak_at"], mode
         for metric in ("shading.rmse", "shading.max", "highlight.peak_error", "highlight.position_error",
                        "mach.slope_jump", "silhouette.pixels"):
             cell = d.find_element(By.CSS_SELECTOR, f"td[data-mode={mode}][data-metric='{metric}']")
-            assert float(cell.get_attribute("data-value")) == pytest.approx(want[metric], rel=1e-12, abs=1e-15), \
+            assert float(cell.get_attribute("data-value")) == pytest.approx(want[metric], rel=1e-9, abs=1e-12), \
                 (mode, metric)
             digits = {"shading.rmse": 5, "shading.max": 4, "highlight.peak_error": 4, "highlight.position_error": 2,
                       "mach.slope_jump": 5, "silhouette.pixels": 1}[metric]

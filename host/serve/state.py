@@ -10,15 +10,15 @@ with one line naming the key (``size: must be in 32..1024, got 5000``).
 
 The light: ``light`` is ``scene`` (the scene's own lights), ``directional``
 or ``point``, or ``auto`` (the default: ``directional`` for the lecture
-scene, ``scene`` for a scene file). The last two replace the scene's lights by one light placed
-from a point (``lu``, ``lv``) of the picture, both in -1..1 across the
-picture (x right, y up): the point n of the sphere around the objects
-(centred on their bounding box, radius their farthest vertex) seen there,
-and the light along the mirror direction of the view at that point, so the
-mirror highlight of a sphere falls under the pointer. A directional light
-shines along minus that direction; a point light sits ``ld`` radii away
-from n along it. A point outside the sphere's disc is taken on its rim
-(grazing).
+scene, ``scene`` for a scene file). ``directional`` and ``point`` replace
+the scene's lights (and its headlight) by one light placed from a point
+(``lu``, ``lv``) of the picture, both -1..1 across it (x right, y up): the
+camera's ray through it meets the sphere around the objects (centred on
+their bounding box, radius their farthest vertex) at a point n, and the
+light lies along the view's mirror direction there, so the mirror highlight
+of a sphere falls under the pointer. A ray that misses the sphere takes its
+rim point nearest to the ray (grazing light). A directional light shines
+along minus that direction; a point light sits ``ld`` radii from n along it.
 
 ``level`` re-tessellates every primitive (icosphere subdivisions = level,
 uv_sphere 4 * 2^level rings, torus 8 * 2^level by 4 * 2^level sections,
@@ -236,16 +236,35 @@ def geometry(prep) -> tuple[np.ndarray, float]:
     return c, (r if r > 0 else 1.0)
 
 
+def _unproject(prep, x: float, y: float, z: float) -> np.ndarray:
+    """The world point at normalized device coordinates (x, y, z) of ``prep``'s camera (z -1 near, 1 far)."""
+    M = np.asarray(prep.projection, np.float64) @ np.asarray(prep.view, np.float64)
+    q = np.linalg.solve(M, np.array([x, y, z, 1.0]))
+    return q[:3] / q[3]
+
+
+def picture_point(prep, p) -> tuple[float, float]:
+    """(lu, lv) of the world point ``p``: where the camera of ``prep`` shows it, -1..1 across the picture."""
+    q = np.asarray(prep.projection, np.float64) @ np.asarray(prep.view, np.float64) @ np.append(p, 1.0)
+    return float(q[0] / q[3]), float(q[1] / q[3])
+
+
 def place_light(state: State, prep, centre: np.ndarray, radius: float) -> Light:
-    """The light of ``state`` (directional or point), placed from (lu, lv) as the module docstring says."""
-    R, U, B = (np.asarray(prep.view, np.float64)[i, :3] for i in range(3))  # camera right, up, back
-    u, v = state.lu, state.lv
-    r2 = u * u + v * v
-    if r2 > 1.0:
-        u, v, z = u / math.sqrt(r2), v / math.sqrt(r2), 0.0
+    """The light of ``state`` (directional or point), placed from (lu, lv) as the module docstring says.
+
+    The ray of the camera through (lu, lv) meets the sphere (centre, radius) at p, its normal there n; a
+    ray that misses it takes the sphere's rim point nearest to it (n across the ray: grazing).
+    """
+    A = _unproject(prep, state.lu, state.lv, -1.0)
+    d = _unproject(prep, state.lu, state.lv, 1.0) - A
+    d /= np.linalg.norm(d)
+    oc = A - centre
+    b = float(oc @ d)
+    disc = b * b - (float(oc @ oc) - radius * radius)
+    if disc >= 0.0:
+        n = (A + (-b - math.sqrt(disc)) * d - centre) / radius
     else:
-        z = math.sqrt(1.0 - r2)
-    n = u * R + v * U + z * B
+        n = oc - b * d  # from the centre to the ray's nearest point
     n /= np.linalg.norm(n)
     p = centre + radius * n
     if prep.orthographic:
@@ -317,23 +336,36 @@ def _icosahedron_points() -> tuple[np.ndarray, np.ndarray]:
 
 def presets() -> list[dict]:
     """The lecture's points as named states: each reproduces one figure."""
+    from polyshade.scene.prepare import prepare
+
+    prep = prepare(lecture_scene())
     vertex, centre = _icosahedron_points()
-    # a vertex and a face centre of level 0 stay a vertex and a face centre at every subdivision
+    # a vertex and a face centre of level 0 stay a vertex and a face centre at every subdivision; the
+    # pointer goes where the camera sees them on the unit sphere
+    at = {name: tuple(round(x, 6) for x in picture_point(prep, n)) for name, n in
+          (("vertex", vertex), ("centre", centre))}
+    # grazing: the normal 40 degrees off the view, so the mirror direction is 80 degrees off it
+    a = math.radians(40.0)
+    eye = np.asarray(prep.eye)
+    n = np.array([math.sin(a), 0.0, math.cos(a)])
+    for _ in range(50):  # the angle to the eye's direction from the point itself, not from the centre
+        V = (eye - n) / np.linalg.norm(eye - n)
+        err = math.acos(float(np.clip(n @ V, -1, 1))) - a
+        t = math.atan2(n[0], n[2]) - err
+        n = np.array([math.sin(t), 0.0, math.cos(t)])
+    at["grazing"] = tuple(round(x, 6) for x in picture_point(prep, n))
     base = {"scene": LECTURE, "light": "directional", "ka": 0.1, "kd": 0.7, "ks": 0.5, "shin": 32.0, "samples": 1,
             "model": "phong", "precision": "fp32", "interp": "perspective", "raster": "barycentric",
             "backend": "compute", "against": "auto", "edges": False}
-    grazing = math.sin(math.radians(40.0))  # the mirror direction 80 degrees off the view
     return [
         {"name": "highlight between vertices", "why": "Gouraud loses the highlight: no vertex sees it",
-         "state": {**base, "mode": "gouraud", "level": 2, "lu": round(float(centre[0]), 6),
-                   "lv": round(float(centre[1]), 6)}},
+         "state": {**base, "mode": "gouraud", "level": 2, "lu": at["centre"][0], "lv": at["centre"][1]}},
         {"name": "highlight on a vertex", "why": "Gouraud smears the vertex's highlight over its triangles",
-         "state": {**base, "mode": "gouraud", "level": 2, "lu": round(float(vertex[0]), 6),
-                   "lv": round(float(vertex[1]), 6)}},
-        {"name": "grazing light", "why": "the terminator across the picture; flat shows every facet there",
-         "state": {**base, "mode": "flat", "level": 2, "lu": round(grazing, 6), "lv": 0.05}},
+         "state": {**base, "mode": "gouraud", "level": 2, "lu": at["vertex"][0], "lv": at["vertex"][1]}},
+        {"name": "grazing light", "why": "the light 80 degrees off the view: the terminator across the sphere",
+         "state": {**base, "mode": "flat", "level": 2, "lu": at["grazing"][0], "lv": at["grazing"][1]}},
         {"name": "Mach bands on a coarse sphere", "why": "diffuse only: Gouraud's slope jumps at every edge",
-         "state": {**base, "mode": "gouraud", "level": 1, "ks": 0.0, "lu": 0.35, "lv": 0.3, "edges": True}},
+         "state": {**base, "mode": "gouraud", "level": 1, "ks": 0.0, "lu": 0.25, "lv": 0.2, "edges": True}},
         {"name": "polygonal silhouettes", "why": "Phong shades per pixel, yet the outline stays a polygon",
-         "state": {**base, "mode": "phong", "level": 0, "lu": 0.3, "lv": 0.3, "edges": True}},
+         "state": {**base, "mode": "phong", "level": 0, "lu": 0.2, "lv": 0.2, "edges": True}},
     ]

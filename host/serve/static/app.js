@@ -111,7 +111,7 @@ function buildControls() {
     const fig = document.createElement("figure");
     fig.id = "fig-" + name;
     fig.innerHTML = `<figcaption></figcaption><div class="stack"><canvas class="picture" id="pic-${name}"></canvas>` +
-      `<canvas class="edges" id="edges-${name}"></canvas></div>`;
+      `<canvas class="edges" id="edges-${name}"></canvas><canvas class="edges" id="mark-${name}"></canvas></div>`;
     $("#pictures").appendChild(fig);
     attachDrag(fig.querySelector(".stack"));
   }
@@ -247,10 +247,33 @@ async function draw(msg) {
     else if (msg.numbers[name]) caption += `, ${fmt(msg.numbers[name].gpu_ms, 2)} ms`;
     fig.querySelector("figcaption").textContent = caption;
   }
+  marks(msg, shown);
   table(msg);
   $("#scene-line").textContent = `${msg.state.scene}: ${msg.faces} faces, ${msg.vertices} vertices, ` +
     `${msg.width}×${msg.height} px; numbers against the ${msg.base}` +
     (msg.analytic ? "" : " (no analytic surface: the float64 reference of the same mesh and mode)");
+}
+
+// a ring where the pointer put the light (the mirror point), on every picture
+function marks(msg, shown) {
+  const s = msg.state, placed = s.light === "directional" || s.light === "point" ||
+    (s.light === "auto" && s.scene === "lecture");
+  for (const name of PICTURES) {
+    const c = document.getElementById("mark-" + name);
+    if (!c) continue;
+    c.width = msg.width;
+    c.height = msg.height;
+    c.style.width = shown + "px";
+    const g = c.getContext("2d");
+    g.clearRect(0, 0, c.width, c.height);
+    if (!placed) continue;
+    const x = (s.lu + 1) / 2 * msg.width, y = (1 - s.lv) / 2 * msg.height;
+    g.strokeStyle = "rgba(120, 220, 255, 0.8)";
+    g.lineWidth = Math.max(1, msg.width / 256);
+    g.beginPath();
+    g.arc(x, y, 5 * g.lineWidth, 0, 2 * Math.PI);
+    g.stroke();
+  }
 }
 
 function fmt(x, digits) {
