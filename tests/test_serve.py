@@ -480,6 +480,20 @@ def test_page_drag_mode_model_match_renderer(server, browser, renderer):
     # the pointer ended 40 px left of and 40 px above the centre of the 256 px picture
     assert u == pytest.approx(-40 / 128, abs=0.02) and v == pytest.approx(40 / 128, abs=0.02)
 
+    # a long drag: the page keeps one state in flight and sends only the latest, so frames come for far
+    # fewer positions than the pointer passed, and the last position is drawn
+    n = frames(d)
+    chain = ActionChains(d).move_to_element_with_offset(stack, -40, -40).click_and_hold()
+    for _ in range(24):
+        chain = chain.move_by_offset(2, 2)
+    chain.release().perform()
+    state = settled(d, n)
+    assert frames(d) - n < 12
+    assert float(state["lu"]) == pytest.approx(8 / 128, abs=0.02) and float(state["lv"]) == pytest.approx(
+        -8 / 128, abs=0.02)
+    assert d.execute_script("return window.polyshade.last.state.lu") == float(state["lu"])
+    u, v = float(state["lu"]), float(state["lv"])
+
     # switch the selected mode and the lighting model
     n = frames(d)
     Select(d.find_element(By.CSS_SELECTOR, "select[data-key=mode]")).select_by_value("phong")

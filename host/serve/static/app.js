@@ -151,13 +151,24 @@ function syncControls() {
   }
   $("#lu").textContent = s.lu === undefined ? "–" : String(s.lu);
   $("#lv").textContent = s.lv === undefined ? "–" : String(s.lv);
-  const link = "?" + toQuery(s);
-  $("#share").href = link;
-  history.replaceState(null, "", link);
+  scheduleUrl();
   for (const name of PICTURES) {
     const e = document.getElementById("edges-" + name);
     if (e) e.hidden = !s.edges || name === "error" || name === "truth";
   }
+}
+
+// the address follows the state, at most 4 times a second (browsers throttle history updates) and at
+// every frame received
+let urlTimer = null;
+function scheduleUrl() {
+  if (urlTimer === null) urlTimer = setTimeout(flushUrl, 250);
+}
+function flushUrl() {
+  if (urlTimer !== null) { clearTimeout(urlTimer); urlTimer = null; }
+  const link = "?" + toQuery(page.state);
+  $("#share").href = link;
+  if (location.search !== link) history.replaceState(null, "", link);
 }
 
 function changed() {
@@ -197,6 +208,7 @@ async function received(msg) {
   delete page.sentAt[msg.id];
   if (msg.id === page.inFlight) page.inFlight = null;
   if (page.inFlight === null) $("#busy").hidden = true;
+  flushUrl();
   if (msg.ok) {
     showError(null);
     page.last = msg;
