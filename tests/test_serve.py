@@ -473,24 +473,25 @@ def test_page_drag_mode_model_match_renderer(server, browser, renderer):
     # drag on the Phong picture: the light follows the pointer
     n = frames(d)
     stack = d.find_element(By.CSS_SELECTOR, "#fig-phong .stack")
-    ActionChains(d).move_to_element_with_offset(stack, -60, -50).click_and_hold().move_by_offset(20, 10) \
+    ActionChains(d, duration=50).move_to_element_with_offset(stack, -60, -50).click_and_hold().move_by_offset(20, 10) \
         .release().perform()
     state = settled(d, n)
     u, v = float(state["lu"]), float(state["lv"])
-    # the pointer ended 40 px left of and 40 px above the centre of the 256 px picture
-    assert u == pytest.approx(-40 / 128, abs=0.02) and v == pytest.approx(40 / 128, abs=0.02)
+    half = stack.rect["width"] / 2  # the picture as shown, in CSS pixels
+    # the pointer ended 40 px left of and 40 px above the centre of the picture
+    assert u == pytest.approx(-40 / half, abs=0.01) and v == pytest.approx(40 / half, abs=0.01)
 
     # a long drag: the page keeps one state in flight and sends only the latest, so frames come for far
     # fewer positions than the pointer passed, and the last position is drawn
     n = frames(d)
-    chain = ActionChains(d).move_to_element_with_offset(stack, -40, -40).click_and_hold()
+    chain = ActionChains(d, duration=40).move_to_element_with_offset(stack, -40, -40).click_and_hold()
     for _ in range(24):
         chain = chain.move_by_offset(2, 2)
     chain.release().perform()
     state = settled(d, n)
     assert frames(d) - n < 12
-    assert float(state["lu"]) == pytest.approx(8 / 128, abs=0.02) and float(state["lv"]) == pytest.approx(
-        -8 / 128, abs=0.02)
+    assert float(state["lu"]) == pytest.approx(8 / half, abs=0.01) and float(state["lv"]) == pytest.approx(
+        -8 / half, abs=0.01)
     assert d.execute_script("return window.polyshade.last.state.lu") == float(state["lu"])
     u, v = float(state["lu"]), float(state["lv"])
 

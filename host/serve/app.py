@@ -345,6 +345,8 @@ def serve(folder, default_scene: str, host: str = "127.0.0.1", port: int = 8765,
         print(f"polyshade serve: warning: listening on {host}, not only this machine: anyone who can reach it "
               f"can use the page and its renderer", file=sys.stderr, flush=True)
     server.worker.start()
+    # the default view drawn once at start: its shaders are compiled before the first page asks for them
+    server.worker.submit(("warm-up", 0), server._work(server.default, time.perf_counter()), lambda *_: None)
 
     async def main():
         runner = web.AppRunner(server.app(), access_log=logging.getLogger("aiohttp.access") if access_log else None,
