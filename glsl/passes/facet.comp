@@ -43,6 +43,10 @@ layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[
 #endif
 
 layout(std430, binding = 17) buffer ClipList { uint clip_list[]; };
+#if TILED
+// rasterizer "tiled": small triangles go to the tile-binned rasterizer's list
+#include "../tiles/append.glsl"
+#endif
 
 DECLARE_PUSH_CONSTANTS;
 
@@ -169,6 +173,10 @@ void emit_snapped(Snapped t, uint key) {
     int64_t area = t.area;
     ivec4 box = t.box;
     if (box.z - box.x < SMALL && box.w - box.y < SMALL) {
+#if TILED
+        tiles_append_small(a, b, c, z, key);
+        return;
+#endif
         if (t.hi.x - t.lo.x < 4096 && t.hi.y - t.lo.y < 4096) {
             raster_small_int32(a, b, c, area, z, key, box, t.lo);
         } else {

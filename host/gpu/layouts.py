@@ -49,6 +49,34 @@ PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<
 PAIR_BITS = 40  # Counters.pieces_pairs = (pieces << 40) | pairs
 PIECE_TILE = 8
 
+# --- the tile-binned rasterizer (glsl/tiles/tiles.glsl, polyshade.render.tiles)
+# std430 struct SmallTri: a triangle under 16 px a side, waiting to be binned
+SMALL_TRI = np.dtype(
+    {
+        "names": ["ab", "c", "z"],
+        "formats": [("<i4", 4), ("<i4", 4), ("<f8", 4)],
+        "offsets": [0, 16, 32],
+        "itemsize": 64,
+    }
+)
+# std430 struct TileCounters; the first TILE_COUNTERS_CLEARED bytes are zeroed every frame
+TILE_COUNTERS = np.dtype(
+    {
+        "names": ["small_count", "entries", "segments", "overflow", "small_dispatch", "raster_dispatch",
+                  "small_capacity", "entry_capacity", "pad0", "pad1"],
+        "formats": ["<u4", "<u4", "<u4", "<u4", ("<u4", 4), ("<u4", 4), "<u4", "<u4", "<u4", "<u4"],
+        "offsets": [0, 4, 8, 12, 16, 32, 48, 52, 56, 60],
+        "itemsize": 64,
+    }
+)
+TILE_COUNTERS_CLEARED = 48
+TILE_SMALL_DISPATCH_OFFSET = 16
+TILE_RASTER_DISPATCH_OFFSET = 32
+# push constants of glsl/tiles/*.comp
+TILE_PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<u4"), ("tiles_x", "<u4"),
+                      ("tiles_y", "<u4"), ("fill", "<u4")])
+TILE = 8  # pixels on a tile's side (= PIECE_TILE)
+
 # descriptor bindings, shared by every shader
 BINDINGS = {
     "frame": 0,
@@ -70,6 +98,11 @@ BINDINGS = {
     "color_out": 16,
     "clip_list": 17,
     "quantize": 18,
+    # the tile-binned rasterizer (20 and 21 are the scanline path's)
+    "small_tris": 22,
+    "tiles": 23,
+    "tile_entries": 25,
+    "tile_counters": 26,
 }
 
 

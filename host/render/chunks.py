@@ -21,9 +21,11 @@ from polyshade.shading.modes import MODES
 
 
 def bytes_per_face(p: Prepared) -> int:
-    """The largest per-face buffer's bytes per face (faces, tri_shade, facet_colors, tri_flags)."""
+    """The largest per-face buffer's bytes per face (faces, tri_shade, facet_colors, tri_flags, small_tris)."""
     real = 8 if p.precision == "fp64" else 4
-    return max(16, 12 * real if MODES[p.mode].weights else 4 * real)
+    # the tiled rasterizer's small-triangle list: 64 bytes a face (glsl/tiles/tiles.glsl SmallTri)
+    tiled = 64 if p.rasterizer == "tiled" else 0
+    return max(16, 12 * real if MODES[p.mode].weights else 4 * real, tiled)
 
 
 def bytes_per_vertex(p: Prepared) -> int:

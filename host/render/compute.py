@@ -23,6 +23,7 @@ from polyshade.gpu.commands import Recording, groups_1d
 from polyshade.gpu.memory import INDIRECT, STORAGE, UNIFORM, Buffer, StorageImage
 from polyshade.gpu.pipeline import ComputePass
 from polyshade.gpu.shaders import compile_many
+from polyshade.render import tiles
 from polyshade.render.backend import UPLOADED
 from polyshade.render.chunks import split
 from polyshade.render.frame import quantize_thresholds
@@ -98,6 +99,8 @@ class ComputeScene:
             raise DeviceError(f"precision fp16: {ctx.info.name} has no shaderFloat16")
         W, H = p.width, p.height
         self.mode = p.mode
+        # "tiled": the tile-binned rasterizer (polyshade.render.tiles) replaces the per-pixel atomics
+        self.tiled = p.rasterizer == "tiled"
         real = np.float64 if p.precision == "fp64" else np.float32
         nv, nf = len(p.positions), len(p.faces)
         if nf >= 1 << 30:
@@ -156,13 +159,14 @@ class ComputeScene:
         self.buffers = dict(shared, **self.chunk_list[0].buffers)
 
         # --- passes
-        defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image))
+        defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image), TILED=int(self.tiled))
         spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
         self.defines = defines
         B = L.BINDINGS
         extra = MODES[p.mode].binds
         facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters", "clip_list",
-                       *(["fan_shade"] if self.screen else []), *extra.get("facet", ())]
+                       *(["fan_shade"] if self.screen else []), *extra.get("facet", ()),
+                       *(tiles.FACET_BINDS if self.tiled else [])]
         self._pass_binds = {
             "vertex": ["frame", "positions", "clip", *extra.get("vertex", ())],
             "facet": facet_binds,
@@ -180,6 +184,10 @@ class ComputeScene:
             "raster_large": "passes/raster_large.comp",
             "shade": MODES[p.mode].shader,
         }
+        if self.tiled:
+            del shaders["raster_large"], self._pass_binds["raster_large"]
+            for name, (shader, binds) in tiles.PASSES.items():
+                shaders[name], self._pass_binds[name] = shader, binds
         if not self.plan.clip_pass:  # no triangle can need clipping: neither the pass nor its compilation
             del shaders["clip"]
         # a variant reads only what its defines let it read
@@ -212,7 +220,7 @@ class ComputeScene:
     def _make_pass(self, name: str, shader: str):
         p, B = self.prep, L.BINDINGS
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
-                "shade": L.PUSH.itemsize}
+                "shade": L.PUSH.itemsize, **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
@@ -271,6 +279,8 @@ class ComputeScene:
         ch.clip_capacity = need["clip_list"] // 4
         b["clip_list"] = self._buffer(need["clip_list"], name=ch.name("clip_list"))
         self._sized_lists(ch)
+        if self.tiled:
+            tiles.make_buffers(self, ch)
         return ch
 
     def _replace(self, ch, key, size):
@@ -316,6 +326,8 @@ class ComputeScene:
             rec.fill(self.shared["visibility"], 0xFFFFFFFF)
             for _, ch in chunks:
                 rec.fill(ch.buffers["counters"], 0)
+            if self.tiled:
+                tiles.record_clear(self, rec)
             rec.barrier()
             rec.mark("clear")
             # stage by stage over the chunks: one barrier per stage, and each
@@ -340,10 +352,13 @@ class ComputeScene:
                 for i, ch in chunks:
                     rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
                 rec.barrier()
-            for i, ch in chunks:
-                rec.dispatch_indirect(P["raster_large"], ch.buffers["counters"], L.COUNTERS_DISPATCH_OFFSET, push[i],
-                                      set_index=i)
-            rec.barrier()
+            if self.tiled:
+                tiles.record(self, rec, y0, rows)
+            else:
+                for i, ch in chunks:
+                    rec.dispatch_indirect(P["raster_large"], ch.buffers["counters"], L.COUNTERS_DISPATCH_OFFSET,
+                                          push[i], set_index=i)
+                rec.barrier()
             rec.mark("raster")
             W = self.prep.width
             if self.prep.raster == "scanline":
@@ -381,6 +396,8 @@ class ComputeScene:
             self._make_pass("clip", "passes/facet.comp")
             grown = True
         for ch in self.chunk_list:
+            if self.tiled and tiles.grow(self, ch):
+                grown = True
             if not ch.overflow[0]:  # a view of the counters' overflow word, made once
                 continue
             counters = ch.buffers["counters"].array(L.COUNTERS, 1)[0]
@@ -460,7 +477,8 @@ class ComputeScene:
 
     @property
     def pass_names(self) -> list:
-        names = [n for n in ("vertex", "facet", "setup", "clip", "raster_large", "shade") if n in self.passes]
+        names = [n for n in ("vertex", "facet", "setup", "clip", "raster_large", *tiles.PASSES, "shade")
+                 if n in self.passes]
         if self.prep.raster == "scanline":
             names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]
         return names

@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from polyshade.render import tiles
 from polyshade.render.chunks import split
 from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import MODES, PRECISION_BITS
@@ -176,7 +177,7 @@ def shade_run_for(pixels: int, faces: int) -> int:
     return 1 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
 
 
-def chunk_buffers(p: Prepared, lit: bool, screen: bool) -> dict:
+def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limit: int = 128 << 20) -> dict:
     """Bytes of the buffers one chunk of faces owns (``p``: the chunk; the whole scene when unsplit)."""
     nv, nf = len(p.positions), len(p.faces)
     real = 8 if p.precision == "fp64" else 4
@@ -204,6 +205,8 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool) -> dict:
     buffers["pieces"] = 96 * piece_capacity(nf)
     if screen:
         buffers["fan_shade"] = 12 * real * FAN_CAPACITY
+    if p.rasterizer == "tiled":
+        buffers.update(tiles.buffer_sizes(nf, p.width, band_rows, limit))
     return buffers
 
 
@@ -295,7 +298,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         parts = split(p, limit, max_chunk_faces)
     chunks, buffers = [], {}
     for first, sub in parts:
-        sizes = chunk_buffers(sub, lit, screen)
+        sizes = chunk_buffers(sub, lit, screen, band_rows, limit)
         chunks.append({"first_face": first, "faces": len(sub.faces), "vertices": len(sub.positions),
                        "buffers": sizes})
         for k, v in sizes.items():

@@ -26,7 +26,7 @@ from typing import Any
 from polyshade.errors import InputError
 from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
 from polyshade.shading import models
-from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERS
+from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERIZERS, RASTERS
 
 Vec3 = tuple[float, float, float]
 
@@ -124,6 +124,7 @@ class RenderSettings:
     interpolation: str = "perspective"
     precision: str = "fp32"
     raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
+    rasterizer: str = "atomic"  # atomic | tiled: how visibility is found (docs/rasterization.md)
     tolerance: float = 1.0 / 255.0  # mode = "auto": largest error allowed, linear intensity
     backend: str = "compute"  # compute | graphics (lavapipe's own vertex + fragment pipeline)
     # a directional light along the view direction, for scenes with no lights of their own
@@ -225,6 +226,8 @@ class Scene:
                 render[key] = p.choice(value, opt, PRECISIONS)
             elif key == "raster":
                 render[key] = p.choice(value, opt, RASTERS)
+            elif key == "rasterizer":
+                render[key] = p.choice(value, opt, RASTERIZERS)
             elif key == "tolerance":
                 render[key] = p.tolerance(value, opt)
             elif key == "backend":
@@ -566,6 +569,7 @@ class _Parser:
             interpolation=self.choice(d["interpolation"], "render.interpolation", INTERPOLATIONS),
             precision=self.choice(d["precision"], "render.precision", PRECISIONS),
             raster=self.choice(d["raster"], "render.raster", RASTERS),
+            rasterizer=self.choice(d["rasterizer"], "render.rasterizer", RASTERIZERS),
             tolerance=self.tolerance(d["tolerance"], "render.tolerance"),
             backend=self.choice(d["backend"], "render.backend", BACKENDS),
             lighting=self.lighting(d["lighting"], "render.lighting"),

@@ -272,6 +272,7 @@ def prepare(scene: Scene) -> Prepared:
         interpolation=scene.render.interpolation,
         precision=scene.render.precision,
         raster=scene.render.raster,
+        rasterizer=scene.render.rasterizer,
         backend=scene.render.backend,
         lighting=models.resolve(scene.render.lighting, twin=scene.render.lighting_twin),
         orthographic=orthographic_camera,

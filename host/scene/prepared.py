@@ -68,6 +68,7 @@ class Prepared:
     object_names: list = field(default_factory=list)  # for error messages
     notes: list = field(default_factory=list)  # what prepare decided for the user (framing, headlight), in words
     raster: str = "barycentric"  # "barycentric" | "scanline"
+    rasterizer: str = "atomic"  # "atomic" | "tiled": how the visibility buffer is made
     backend: str = "compute"  # "compute" | "graphics"
     lighting: models.LightingModel = models.PHONG  # what is computed at a surface point
 

@@ -122,6 +122,8 @@ def render() -> dict:
         "interpolation": {"enum": list(F.INTERPOLATIONS), "description": "of attributes across a triangle"},
         "precision": {"enum": list(F.PRECISIONS), "description": "of the shading arithmetic"},
         "raster": {"enum": list(F.RASTERS), "description": "scanline: the classic incremental span form"},
+        "rasterizer": {"enum": list(F.RASTERIZERS), "description": "visibility: atomic per pixel, or tiled "
+                                                                   "(binned to tiles, written once)"},
         "backend": {"enum": list(F.BACKENDS), "description": "graphics: lavapipe's own vertex + fragment pipeline"},
         "lighting": {"type": "string", "description": "one of " + ", ".join(models.registered())
                      + ", a .glsl file relative to the scene, or module:name"},

@@ -64,6 +64,9 @@ PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
 PRECISIONS = tuple(PRECISION_BITS)
 INTERPOLATIONS = ("perspective", "screen")
 RASTERS = ("barycentric", "scanline")
+# how visibility is found: "atomic" (a 64-bit atomicMin per covered pixel, small triangles in the facet
+# pass) or "tiled" (triangles binned to 8 x 8 tiles, one workgroup a tile, the nearest kept in registers)
+RASTERIZERS = ("atomic", "tiled")
 BACKENDS = ("compute", "graphics")
 
 

@@ -1,0 +1,60 @@
+#version 460
+// Prefix sums of the tiles' entry counts: each tile's cursor starts at the
+// sum of the counts before it (the fill pass bumps it). One workgroup of
+// 256 lanes, each summing a run of at most 512 tiles (131,072 tiles: a
+// band of 8 M pixels), then a scan across the lanes. Also the raster pass's
+// indirect dispatch: every tile, as many segments as the longest list needs.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#include "layouts.glsl"
+#include "tiles.glsl"
+
+layout(local_size_x = 256) in;
+
+layout(std430, binding = 23) buffer Tiles { uvec2 tiles[]; };  // per tile: entry count, cursor
+layout(std430, binding = 26) buffer TileCountersBlock { TileCounters tile_counters; };
+
+DECLARE_TILE_PUSH;
+
+shared uint sums[256];
+shared uint most[256];
+
+const uint ROW = 65535u;
+
+void main() {
+    uint lane = gl_LocalInvocationIndex;
+    uint n = tp.tiles_x * tp.tiles_y;
+    uint per = (n + 255u) / 256u;
+    uint t0 = min(n, lane * per), t1 = min(n, t0 + per);
+    uint s = 0u, segments = 0u;
+    for (uint t = t0; t < t1; ++t) {
+        uint c = tiles[t].x;
+        s += c;
+        segments = max(segments, (c + SEGMENT - 1u) / SEGMENT);
+    }
+    sums[lane] = s;
+    most[lane] = segments;
+    barrier();
+    for (uint off = 1u; off < 256u; off <<= 1) {
+        uint v = lane >= off ? sums[lane - off] : 0u;
+        uint m = lane >= off ? most[lane - off] : 0u;
+        barrier();
+        sums[lane] += v;
+        most[lane] = max(most[lane], m);
+        barrier();
+    }
+    uint base = sums[lane] - s;
+    for (uint t = t0; t < t1; ++t) {
+        tiles[t].y = base;
+        base += tiles[t].x;
+    }
+    if (lane == 255u) {
+        uint total = sums[255];
+        tile_counters.entries = total;
+        tile_counters.segments = most[255];
+        bool overflow = total > tile_counters.entry_capacity;
+        if (overflow) tile_counters.overflow |= 2u;
+        uint z = overflow ? 0u : most[255];
+        tile_counters.raster_dispatch = uvec4(min(n, ROW), (n + ROW - 1u) / ROW, z, 0u);
+    }
+}
