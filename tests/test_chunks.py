@@ -28,6 +28,7 @@ from test_render_vs_reference import (
     plane_from_behind,
     torus_two_lights,
 )
+from rasterizers import renderer  # noqa: F401  (every test over both rasterizers)
 
 CHUNKED = [overlapping_objects, ground_through_near_plane, plane_from_behind, mirrored_torus, torus_two_lights]
 

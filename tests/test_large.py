@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from rasterizers import renderer  # noqa: F401  (every test over both rasterizers)
 
 N = 16384
 

@@ -20,6 +20,7 @@ from polyshade.science import reference
 from polyshade.scene.prepare import prepare
 from polyshade.render.renderer import Renderer
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from rasterizers import renderer  # noqa: F401  (every test over both rasterizers)
 
 MAT = Material(color=(0.8, 0.3, 0.2), ka=0.2, kd=0.7, ks=0.3, shininess=16.0)
 

@@ -18,6 +18,7 @@ from palette import BLUE, DULL, GREEN, INTERPOLATIONS, LAMP, MODES, RED, SUN
 from polyshade.science import reference
 from polyshade.scene.prepare import prepare
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from rasterizers import renderer  # noqa: F401  (every test over both rasterizers)
 
 
 

@@ -16,7 +16,9 @@ layout(local_size_x = 64) in;
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 layout(std430, binding = 14) readonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) readonly buffer CountersBlock { Counters counters; };
-layout(std430, binding = 23) buffer Tiles { uvec2 tiles[]; };  // per tile: entry count, cursor
+// per tile: entries, cursor of the large ones (from the front), large entries, cursor of the small ones
+// (from the back)
+layout(std430, binding = 23) buffer Tiles { uvec4 tiles[]; };
 layout(std430, binding = 25) writeonly buffer Entries { uint entries[]; };
 layout(std430, binding = 26) buffer TileCountersBlock { TileCounters tile_counters; };
 
@@ -45,6 +47,7 @@ void main() {
     uint t = uint(tile.y) * tp.tiles_x + uint(tile.x);
     if (tp.fill == 0u) {
         atomicAdd(tiles[t].x, 1u);
+        atomicAdd(tiles[t].z, 1u);
     } else {
         uint slot = atomicAdd(tiles[t].y, 1u);
         if (slot < tile_counters.entry_capacity) entries[slot] = lo | ENTRY_LARGE | (cover == 2 ? ENTRY_FULL : 0u);

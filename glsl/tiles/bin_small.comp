@@ -13,7 +13,9 @@ layout(local_size_x = 64) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 layout(std430, binding = 22) readonly buffer SmallTris { SmallTri small_tris[]; };
-layout(std430, binding = 23) buffer Tiles { uvec2 tiles[]; };  // per tile: entry count, cursor
+// per tile: entries, cursor of the large ones (from the front), large entries, cursor of the small ones
+// (from the back)
+layout(std430, binding = 23) buffer Tiles { uvec4 tiles[]; };
 layout(std430, binding = 25) writeonly buffer Entries { uint entries[]; };
 layout(std430, binding = 26) buffer TileCountersBlock { TileCounters tile_counters; };
 
@@ -43,7 +45,7 @@ void main() {
             if (tp.fill == 0u) {
                 atomicAdd(tiles[t].x, 1u);
             } else {
-                uint slot = atomicAdd(tiles[t].y, 1u);
+                uint slot = atomicAdd(tiles[t].w, 0xFFFFFFFFu) - 1u;
                 if (slot < tile_counters.entry_capacity) entries[slot] = id | (cover == 2 ? ENTRY_FULL : 0u);
             }
         }

@@ -1,9 +1,10 @@
 #version 460
-// Prefix sums of the tiles' entry counts: each tile's cursor starts at the
-// sum of the counts before it (the fill pass bumps it). One workgroup of
+// Prefix sums of the tiles' entry counts: a tile's entries start at the sum
+// of the counts before it; the fill pass writes its large triangles from
+// the front (cursor y) and its small ones from the back (cursor w). One workgroup of
 // 256 lanes, each summing a run of at most 512 tiles (131,072 tiles: a
 // band of 8 M pixels), then a scan across the lanes. Also the raster pass's
-// indirect dispatch: every tile, as many segments as the longest list needs.
+// indirect dispatch: every tile (eight a workgroup), as many segments as the longest list needs.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "layouts.glsl"
@@ -11,7 +12,9 @@
 
 layout(local_size_x = 256) in;
 
-layout(std430, binding = 23) buffer Tiles { uvec2 tiles[]; };  // per tile: entry count, cursor
+// per tile: entries, cursor of the large ones (from the front), large entries, cursor of the small ones
+// (from the back)
+layout(std430, binding = 23) buffer Tiles { uvec4 tiles[]; };
 layout(std430, binding = 26) buffer TileCountersBlock { TileCounters tile_counters; };
 
 DECLARE_TILE_PUSH;
@@ -47,6 +50,7 @@ void main() {
     for (uint t = t0; t < t1; ++t) {
         tiles[t].y = base;
         base += tiles[t].x;
+        tiles[t].w = base;
     }
     if (lane == 255u) {
         uint total = sums[255];
@@ -55,6 +59,7 @@ void main() {
         bool overflow = total > tile_counters.entry_capacity;
         if (overflow) tile_counters.overflow |= 2u;
         uint z = overflow ? 0u : most[255];
-        tile_counters.raster_dispatch = uvec4(min(n, ROW), (n + ROW - 1u) / ROW, z, 0u);
+        uint groups = (n + 7u) / 8u;  // eight tiles a workgroup
+        tile_counters.raster_dispatch = uvec4(min(groups, ROW), (groups + ROW - 1u) / ROW, z, 0u);
     }
 }
