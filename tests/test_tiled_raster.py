@@ -194,3 +194,25 @@ def test_edges_through_pixel_centres(renderer, tmp_path):
             faces += [[a, b, c], [a, c, d]] if (i + j) % 2 else [[a, b, d], [b, c, d]]
     scene = mesh_scene(tmp_path, v, np.array(faces), W, H, pixel_camera(W, H))
     assert_same_keys(renderer, scene, min_covered=W * H - W - H, mode="flat")
+
+
+@pytest.mark.parametrize("struct, dtype", [("SmallTri", "SMALL_TRI"), ("TileCounters", "TILE_COUNTERS")])
+def test_tile_structs_agree_with_the_host(struct, dtype):
+    """host/gpu/layouts.py mirrors glsl/tiles/tiles.glsl byte for byte (offsets from the compiler's SPIR-V)."""
+    import re
+
+    from test_layouts import spirv_text
+
+    from polyshade.gpu import layouts as L
+
+    text = spirv_text("tiles/bin_small.comp")
+    d = getattr(L, dtype)
+    # the struct as laid out in its buffer: the copy of it whose members carry Offset decorations
+    found = []
+    for sid in re.findall(rf"Name (\d+)\s+\"{struct}\"", text):
+        names = dict(re.findall(rf"MemberName {sid}\({struct}\) (\d+)\s+\"(\w+)\"", text))
+        offsets = dict(re.findall(rf"MemberDecorate {sid}\({struct}\) (\d+) Offset (\d+)", text))
+        if offsets:
+            found.append({names[i]: int(offsets[i]) for i in names})
+    assert found and all(f == {name: d.fields[name][1] for name in d.names} for f in found)
+    assert L.TILE_COUNTERS_CLEARED == L.TILE_COUNTERS.fields["small_capacity"][1]

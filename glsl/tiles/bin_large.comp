@@ -16,8 +16,8 @@ layout(local_size_x = 64) in;
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 layout(std430, binding = 14) readonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) readonly buffer CountersBlock { Counters counters; };
-// per tile: entries, cursor of the large ones (from the front), large entries, cursor of the small ones
-// (from the back)
+// per tile t: tiles[2t] = (entries, large ones, large ones covering it whole, 0), tiles[2t + 1] = cursors
+// (whole large ones from the front, the other large ones after them, small ones from the back, first entry)
 layout(std430, binding = 23) buffer Tiles { uvec4 tiles[]; };
 layout(std430, binding = 25) writeonly buffer Entries { uint entries[]; };
 layout(std430, binding = 26) buffer TileCountersBlock { TileCounters tile_counters; };
@@ -46,10 +46,11 @@ void main() {
     if (cover == 0) return;
     uint t = uint(tile.y) * tp.tiles_x + uint(tile.x);
     if (tp.fill == 0u) {
-        atomicAdd(tiles[t].x, 1u);
-        atomicAdd(tiles[t].z, 1u);
+        atomicAdd(tiles[2u * t].x, 1u);
+        atomicAdd(tiles[2u * t].y, 1u);
+        if (cover == 2) atomicAdd(tiles[2u * t].z, 1u);
     } else {
-        uint slot = atomicAdd(tiles[t].y, 1u);
+        uint slot = cover == 2 ? atomicAdd(tiles[2u * t + 1u].x, 1u) : atomicAdd(tiles[2u * t + 1u].y, 1u);
         if (slot < tile_counters.entry_capacity) entries[slot] = lo | ENTRY_LARGE | (cover == 2 ? ENTRY_FULL : 0u);
     }
 }

@@ -13,8 +13,8 @@ layout(local_size_x = 64) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 layout(std430, binding = 22) readonly buffer SmallTris { SmallTri small_tris[]; };
-// per tile: entries, cursor of the large ones (from the front), large entries, cursor of the small ones
-// (from the back)
+// per tile t: tiles[2t] = (entries, large ones, large ones covering it whole, 0), tiles[2t + 1] = cursors
+// (whole large ones from the front, the other large ones after them, small ones from the back, first entry)
 layout(std430, binding = 23) buffer Tiles { uvec4 tiles[]; };
 layout(std430, binding = 25) writeonly buffer Entries { uint entries[]; };
 layout(std430, binding = 26) buffer TileCountersBlock { TileCounters tile_counters; };
@@ -43,9 +43,9 @@ void main() {
             if (cover == 0) continue;
             uint t = uint(ty) * tp.tiles_x + uint(tx);
             if (tp.fill == 0u) {
-                atomicAdd(tiles[t].x, 1u);
+                atomicAdd(tiles[2u * t].x, 1u);
             } else {
-                uint slot = atomicAdd(tiles[t].w, 0xFFFFFFFFu) - 1u;
+                uint slot = atomicAdd(tiles[2u * t + 1u].z, 0xFFFFFFFFu) - 1u;
                 if (slot < tile_counters.entry_capacity) entries[slot] = id | (cover == 2 ? ENTRY_FULL : 0u);
             }
         }

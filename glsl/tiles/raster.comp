@@ -9,8 +9,9 @@
 // each, so the loop reads registers, not memory. The nearest depth and key
 // per pixel are kept in registers and written once: a plain store where
 // the tile's list is one segment, one atomicMin per pixel and segment
-// otherwise. The bin passes put a tile's large triangles before its small
-// ones, so each of the two walks evaluates one depth formula.
+// otherwise. The bin passes put a tile's large triangles that cover it
+// whole first, then its other large ones, then its small ones: each of the
+// three walks evaluates one depth formula, the first no edge functions.
 //
 // Bit for bit the atomic rasterizer's coverage and depth: an edge value at
 // a pixel is round(E + i sx + j sy) with E the exact int64 value at the
@@ -58,7 +59,11 @@ uint best_depth[TILE], best_key[TILE];
 // Walk entries [lo, hi) of the list at `base` (the same range in every lane
 // of a tile; [walk_lo, walk_hi) spans the ranges of a wider subgroup's tiles),
 // every triangle large (`plane`: raster_large's depth) or every one small.
-void walk(uint base, uint lo, uint hi, uint walk_lo, uint walk_hi, bool plane, ivec2 q0, uint lx, uint group) {
+// kind: WHOLE (large, covering the tile whole: no edge tests), PLANE (large), DIRECT (small)
+const int WHOLE = 0, PLANE = 1, DIRECT = 2;
+
+void walk(uint base, uint lo, uint hi, uint walk_lo, uint walk_hi, int kind, ivec2 q0, uint lx, uint group) {
+    bool plane = kind != DIRECT;
     double dx = double(lx);
     for (uint i0 = walk_lo; i0 < walk_hi; i0 += 8u) {
         // --- this lane's entry, set up for the tile
@@ -102,19 +107,23 @@ void walk(uint base, uint lo, uint hi, uint walk_lo, uint walk_hi, bool plane, i
             uint from = group + j;
             uint f = subgroupShuffle(flags, from);
             uint k = subgroupShuffle(key, from);
-            dvec3 h = dvec3(shuffle64(h_.x, from), shuffle64(h_.y, from), shuffle64(h_.z, from));
-            dvec3 l = dvec3(subgroupShuffle(lo_, from));
-            dvec3 sx = -256.0lf * dvec3(subgroupShuffle(ey, from)), sy = 256.0lf * dvec3(subgroupShuffle(ex, from));
+            dvec3 h = dvec3(0.0lf), l = dvec3(0.0lf), sx = dvec3(0.0lf), sy = dvec3(0.0lf);
+            if (kind != WHOLE) {
+                h = dvec3(shuffle64(h_.x, from), shuffle64(h_.y, from), shuffle64(h_.z, from));
+                l = dvec3(subgroupShuffle(lo_, from));
+                sx = -256.0lf * dvec3(subgroupShuffle(ey, from));
+                sy = 256.0lf * dvec3(subgroupShuffle(ex, from));
+            }
             dvec3 d3 = dvec3(shuffle64(D.x, from), shuffle64(D.y, from), shuffle64(D.z, from));
             double dw = plane ? 0.0lf : shuffle64(D.w, from);
             dvec3 need = dvec3((f & 0x100u) != 0u ? 1.0lf : 0.0lf, (f & 0x200u) != 0u ? 1.0lf : 0.0lf,
                                (f & 0x400u) != 0u ? 1.0lf : 0.0lf);
-            bool full = (f & T_FULL) != 0u, none = (f & T_NONE) != 0u;
+            bool full = kind == WHOLE, none = (f & T_NONE) != 0u;
             dvec3 cw = l + dx * sx;  // exact: the bracket of hi + (lo + i sx + j sy)
             double zx = d3.x + dx * d3.y;
             [[unroll]] for (int r = 0; r < TILE; ++r) {
                 dvec3 w = h + cw;
-                bool inside = !none && (full || all(greaterThanEqual(w, need)));
+                bool inside = !none && (full || all(greaterThanEqual(w, need)));  // full: constant
                 double depth = plane ? zx + double(r) * d3.z : (w.x * d3.x + w.y * d3.y + w.z * d3.z) / dw;
                 uint db = floatBitsToUint(depth_for_key(depth));
                 // (db, k) < (best_depth, best_key) as the 64-bit key compares, in 32-bit halves
@@ -131,16 +140,17 @@ void walk(uint base, uint lo, uint hi, uint walk_lo, uint walk_hi, bool plane, i
 void main() {
     uint tile = (gl_WorkGroupID.x + gl_WorkGroupID.y * 65535u) * 8u + gl_LocalInvocationID.y;
     uint n_tiles = tp.tiles_x * tp.tiles_y;
-    // per tile: entries, end of the large ones, large ones, start of the small ones (after the fill pass)
-    uvec4 info = tile < n_tiles ? tiles[tile] : uvec4(0u);
-    uint count = info.x, n_large = info.z, base = info.y - info.z;
+    // per tile: entries, large ones, large ones covering it whole; where its entries start
+    uvec4 info = tile < n_tiles ? tiles[2u * tile] : uvec4(0u);
+    uint count = info.x, n_large = info.y, n_whole = info.z, base = tile < n_tiles ? tiles[2u * tile + 1u].w : 0u;
     uint first = gl_WorkGroupID.z * SEGMENT;
     uint last = min(count, first + SEGMENT);
-    // this segment's large entries [first, l1) and small ones [s0, last)
+    // this segment's whole large entries [first, w1), other large ones [p0_, l1), small ones [s0, last)
+    uint w1 = min(last, n_whole), p0_ = max(first, n_whole);
     uint l1 = min(last, n_large), s0 = max(first, n_large);
     // the lanes of one tile are 8 consecutive lanes of a subgroup (lavapipe's
     // subgroups are 8 wide); a wider subgroup walks the longest of its tiles' lists
-    uint walk_l1 = subgroupMax(l1), walk_last = subgroupMax(last);
+    uint walk_w1 = subgroupMax(w1), walk_l1 = subgroupMax(l1), walk_last = subgroupMax(last);
     if (walk_last <= first) return;
     bool several = count > SEGMENT;
 
@@ -151,8 +161,9 @@ void main() {
     uint group = gl_SubgroupInvocationID & ~7u;
 
     [[unroll]] for (int r = 0; r < TILE; ++r) { best_depth[r] = 0xFFFFFFFFu; best_key[r] = 0xFFFFFFFFu; }
-    walk(base, first, l1, first, walk_l1, true, q0, lx, group);
-    walk(base, s0, last, subgroupMin(s0), walk_last, false, q0, lx, group);
+    walk(base, first, w1, first, walk_w1, WHOLE, q0, lx, group);
+    walk(base, p0_, l1, subgroupMin(p0_), walk_l1, PLANE, q0, lx, group);
+    walk(base, s0, last, subgroupMin(s0), walk_last, DIRECT, q0, lx, group);
 
     int x = p0.x + int(lx);
     if (tile >= n_tiles || last <= first || x >= frame.size.x) return;

@@ -1,7 +1,8 @@
 #version 460
 // Prefix sums of the tiles' entry counts: a tile's entries start at the sum
-// of the counts before it; the fill pass writes its large triangles from
-// the front (cursor y) and its small ones from the back (cursor w). One workgroup of
+// of the counts before it; the fill pass writes the large triangles that
+// cover it whole first, then the other large ones, and the small ones from
+// the back. One workgroup of
 // 256 lanes, each summing a run of at most 512 tiles (131,072 tiles: a
 // band of 8 M pixels), then a scan across the lanes. Also the raster pass's
 // indirect dispatch: every tile (eight a workgroup), as many segments as the longest list needs.
@@ -12,8 +13,8 @@
 
 layout(local_size_x = 256) in;
 
-// per tile: entries, cursor of the large ones (from the front), large entries, cursor of the small ones
-// (from the back)
+// per tile t: tiles[2t] = (entries, large ones, large ones covering it whole, 0), tiles[2t + 1] = cursors
+// (whole large ones from the front, the other large ones after them, small ones from the back, first entry)
 layout(std430, binding = 23) buffer Tiles { uvec4 tiles[]; };
 layout(std430, binding = 26) buffer TileCountersBlock { TileCounters tile_counters; };
 
@@ -31,7 +32,7 @@ void main() {
     uint t0 = min(n, lane * per), t1 = min(n, t0 + per);
     uint s = 0u, segments = 0u;
     for (uint t = t0; t < t1; ++t) {
-        uint c = tiles[t].x;
+        uint c = tiles[2u * t].x;
         s += c;
         segments = max(segments, (c + SEGMENT - 1u) / SEGMENT);
     }
@@ -48,9 +49,9 @@ void main() {
     }
     uint base = sums[lane] - s;
     for (uint t = t0; t < t1; ++t) {
-        tiles[t].y = base;
-        base += tiles[t].x;
-        tiles[t].w = base;
+        uvec4 n = tiles[2u * t];
+        tiles[2u * t + 1u] = uvec4(base, base + n.z, base + n.x, base);
+        base += n.x;
     }
     if (lane == 255u) {
         uint total = sums[255];

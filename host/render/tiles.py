@@ -63,7 +63,7 @@ def entry_capacity(n_faces: int, tiles: int, limit: int) -> int:
 def buffer_sizes(n_faces: int, width: int, band_rows: int, limit: int) -> dict:
     """Bytes of the buffers one chunk of ``n_faces`` faces owns for the tiled rasterizer."""
     tx, ty = tile_grid(width, band_rows)
-    return {"small_tris": L.SMALL_TRI.itemsize * small_capacity(n_faces, limit), "tiles": 16 * tx * ty,
+    return {"small_tris": L.SMALL_TRI.itemsize * small_capacity(n_faces, limit), "tiles": 32 * tx * ty,
             "tile_entries": 4 * entry_capacity(n_faces, tx * ty, limit), "tile_counters": L.TILE_COUNTERS.itemsize}
 
 
@@ -74,7 +74,7 @@ def make_buffers(cs, ch) -> None:
     ch.small_capacity = small_capacity(ch.n_faces, limit)
     ch.entry_capacity = entry_capacity(ch.n_faces, tx * ty, limit)
     b = ch.buffers
-    b["tiles"] = cs._buffer(16 * tx * ty, name=ch.name("tiles"))
+    b["tiles"] = cs._buffer(32 * tx * ty, name=ch.name("tiles"))
     b["tile_counters"] = cs._buffer(L.TILE_COUNTERS.itemsize, (STORAGE, INDIRECT), name=ch.name("tile_counters"))
     ch.tile_counters = b["tile_counters"].array(L.TILE_COUNTERS, 1)
     _sized(cs, ch)
