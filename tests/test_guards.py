@@ -173,3 +173,11 @@ def test_every_guard_has_a_test():
                                    if g in NOT_SHOWN else g for g in sorted(GUARD_TESTS)])
 def test_guard(monkeypatch, guard):
     check(monkeypatch, guard, *GUARD_TESTS[guard]())
+
+
+# the guards that decide coverage and depth, with the tile-binned rasterizer
+@pytest.mark.parametrize("guard", [pytest.param(g, marks=pytest.mark.xfail(strict=True, reason=NOT_SHOWN[g]))
+                                   if g in NOT_SHOWN else g for g in ("GUARD_BAND", "DEPTH_CLAMP")])
+def test_visibility_guard_tiled(monkeypatch, guard):
+    prep, *case = GUARD_TESTS[guard]()
+    check(monkeypatch, guard, dataclasses.replace(prep, rasterizer="tiled"), *case)

@@ -216,3 +216,34 @@ def test_tile_structs_agree_with_the_host(struct, dtype):
             found.append({names[i]: int(offsets[i]) for i in names})
     assert found and all(f == {name: d.fields[name][1] for name in d.names} for f in found)
     assert L.TILE_COUNTERS_CLEARED == L.TILE_COUNTERS.fields["small_capacity"][1]
+
+
+def _cli(*args):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, POLYSHADE_VALIDATION="1")
+    return subprocess.run([sys.executable, "-m", "polyshade", *args], capture_output=True, text=True, env=env,
+                          timeout=600)
+
+
+def test_command_line_and_scene_key(tmp_path):
+    """--rasterizer and [render] rasterizer choose it; the PNGs are the same; a bad value is one line, exit 2."""
+    from PIL import Image as PILImage
+
+    scene = tmp_path / "s.toml"
+    scene.write_text(f'[image]\nwidth = 64\nheight = 48\n[[object]]\nmesh = "{MESHES / "teapot.obj"}"\n'
+                     '[render]\nrasterizer = "tiled"\n')
+    a, t = tmp_path / "a.png", tmp_path / "t.png"
+    r = _cli("render", str(scene), "--rasterizer", "atomic", "-o", str(a))
+    assert r.returncode == 0, r.stderr
+    r = _cli("render", str(scene), "-o", str(t))  # the scene's own key: tiled
+    assert r.returncode == 0, r.stderr
+    ia, it = np.asarray(PILImage.open(a)), np.asarray(PILImage.open(t))
+    assert (ia != ia[0, 0]).any(axis=-1).sum() > 300 and np.array_equal(ia, it)
+    r = _cli("render", str(scene), "--rasterizer", "fast", "-o", str(tmp_path / "x.png"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--rasterizer" in r.stderr
+    scene.write_text('[render]\nrasterizer = "bogus"\n')
+    r = _cli("render", str(scene), "-o", str(tmp_path / "y.png"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "render.rasterizer" in r.stderr

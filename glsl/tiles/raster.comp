@@ -1,6 +1,7 @@
 #version 460
-// Tile raster: each subgroup of 8 lanes owns one 8 x 8 tile (a workgroup
-// holds eight tiles of a row) and walks one SEGMENT of its list; a lane owns
+// Tile raster: each subgroup of 8 lanes owns one 8 x 8 tile with a
+// non-empty list (a workgroup holds eight, from the scan's list of busy
+// tiles) and walks one SEGMENT of its list; a lane owns
 // one column of the tile, 8 pixels. Each lane loads one entry of the list
 // and sets up its triangle for the tile (edge functions at the tile's first
 // pixel centre, their steps, the depth plane); the subgroup then walks those
@@ -9,9 +10,10 @@
 // each, so the loop reads registers, not memory. The nearest depth and key
 // per pixel are kept in registers and written once: a plain store where
 // the tile's list is one segment, one atomicMin per pixel and segment
-// otherwise. The bin passes put a tile's large triangles that cover it
-// whole first, then its other large ones, then its small ones: each of the
-// three walks evaluates one depth formula, the first no edge functions.
+// otherwise. lavapipe runs a loop's body at least once, under an empty mask
+// where no lane enters it, and both sides of every branch: so there is one
+// walk for every kind of triangle (flags pick the depth formula), and no
+// workgroup for a tile without triangles.
 //
 // Bit for bit the atomic rasterizer's coverage and depth: an edge value at
 // a pixel is round(E + i sx + j sy) with E the exact int64 value at the
@@ -41,10 +43,13 @@ layout(std430, binding = 14) readonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 22) readonly buffer SmallTris { SmallTri small_tris[]; };
 layout(std430, binding = 23) readonly buffer Tiles { uvec4 tiles[]; };
 layout(std430, binding = 25) readonly buffer Entries { uint entries[]; };
+layout(std430, binding = 26) readonly buffer TileCountersBlock { TileCounters tile_counters; };
+layout(std430, binding = 29) readonly buffer BusyTiles { uint busy_tiles[]; };  // the tiles with entries
 
 DECLARE_TILE_PUSH;
 
 // flags of a set-up triangle
+const uint T_LARGE = 1u;  // depth from the block's plane (else direct)
 const uint T_FULL = 2u;   // every pixel centre of the tile is covered
 const uint T_NONE = 4u;   // no triangle (past the end of this tile's list)
 // bits 8, 9, 10: edge k is not top-left (its pixels need w_k >= 1, else w_k >= 0)
@@ -56,24 +61,38 @@ double shuffle64(double x, uint lane) {
 // per lane: the nearest depth bits and key of each of its 8 pixels (rows)
 uint best_depth[TILE], best_key[TILE];
 
-// Walk entries [lo, hi) of the list at `base` (the same range in every lane
-// of a tile; [walk_lo, walk_hi) spans the ranges of a wider subgroup's tiles),
-// every triangle large (`plane`: raster_large's depth) or every one small.
-// kind: WHOLE (large, covering the tile whole: no edge tests), PLANE (large), DIRECT (small)
-const int WHOLE = 0, PLANE = 1, DIRECT = 2;
+void main() {
+    uint item = (gl_WorkGroupID.x + gl_WorkGroupID.y * 65535u) * 8u + gl_LocalInvocationID.y;
+    bool busy = item < tile_counters.busy_tiles;
+    uint tile = busy ? busy_tiles[item] : 0u;
+    // per tile: entries; where they start
+    uint count = busy ? tiles[2u * tile].x : 0u, base = busy ? tiles[2u * tile + 1u].w : 0u;
+    uint first = gl_WorkGroupID.z * SEGMENT;
+    uint last = min(count, first + SEGMENT);
+    // the lanes of one tile are 8 consecutive lanes of a subgroup (lavapipe's
+    // subgroups are 8 wide); a wider subgroup walks the longest of its tiles' lists
+    uint walk_last = subgroupMax(last);
+    if (walk_last <= first) return;
+    bool several = count > SEGMENT;
 
-void walk(uint base, uint lo, uint hi, uint walk_lo, uint walk_hi, int kind, ivec2 q0, uint lx, uint group) {
-    bool plane = kind != DIRECT;
+    ivec2 t2 = ivec2(int(tile % tp.tiles_x), int(tile / tp.tiles_x));
+    ivec2 p0 = tile_corner(t2, tp.band_y0);
+    ivec2 q0 = pixel_centre(p0.x, p0.y);
+    uint lx = gl_LocalInvocationID.x;
     double dx = double(lx);
-    for (uint i0 = walk_lo; i0 < walk_hi; i0 += 8u) {
+    uint group = gl_SubgroupInvocationID & ~7u;
+
+    [[unroll]] for (int r = 0; r < TILE; ++r) { best_depth[r] = 0xFFFFFFFFu; best_key[r] = 0xFFFFFFFFu; }
+    for (uint i0 = first; i0 < walk_last; i0 += 8u) {
         // --- this lane's entry, set up for the tile
-        bool valid = i0 + lx >= lo && i0 + lx < hi;
-        uint e = entries[base + min(i0 + lx, max(hi, 1u) - 1u)];
+        bool valid = i0 + lx < last;
+        uint e = entries[base + min(i0 + lx, max(last, 1u) - 1u)];
         uint index = e & ENTRY_INDEX;
+        bool large = (e & ENTRY_LARGE) != 0u;
         ivec2 a, b, c;
         dvec3 z;
         uint key;
-        if (plane) {
+        if (large) {
             Piece p = pieces[index];
             a = p.a.xy; b = p.a.zw; c = p.b.xy; z = p.z.xyz; key = p.info.x;
         } else {
@@ -85,12 +104,12 @@ void walk(uint base, uint lo, uint hi, uint walk_lo, uint walk_hi, int kind, ive
         ivec3 lo_ = ivec3(int(E0 - int64_t(h_.x)), int(E1 - int64_t(h_.y)), int(E2 - int64_t(h_.z)));
         // the edge u -> v: one pixel right adds -256 (v.y - u.y), one down 256 (v.x - u.x)
         ivec3 ey = ivec3(c.y - b.y, a.y - c.y, b.y - a.y), ex = ivec3(c.x - b.x, a.x - c.x, b.x - a.x);
-        uint flags = ((e & ENTRY_FULL) != 0u ? T_FULL : 0u) | (valid ? 0u : T_NONE)
+        uint flags = (large ? T_LARGE : 0u) | ((e & ENTRY_FULL) != 0u ? T_FULL : 0u) | (valid ? 0u : T_NONE)
                    | (edge_bias(b, c) != 0l ? 0x100u : 0u) | (edge_bias(c, a) != 0l ? 0x200u : 0u)
                    | (edge_bias(a, b) != 0l ? 0x400u : 0u);
         dvec4 D;
         double area = double(edge(a, b, c));
-        if (plane) {
+        if (large) {
             // raster_large.comp's plane, from this block's first pixel centre
             double inv = 1.0lf / area;
             dvec3 sx = -256.0lf * dvec3(ey), sy = 256.0lf * dvec3(ex);
@@ -103,28 +122,23 @@ void walk(uint base, uint lo, uint hi, uint walk_lo, uint walk_hi, int kind, ive
 
         // --- walk them: every lane tests its 8 pixels against each
         for (uint j = 0u; j < 8u; ++j) {
-            if (i0 + j >= walk_hi) break;
+            if (i0 + j >= walk_last) break;
             uint from = group + j;
             uint f = subgroupShuffle(flags, from);
             uint k = subgroupShuffle(key, from);
-            dvec3 h = dvec3(0.0lf), l = dvec3(0.0lf), sx = dvec3(0.0lf), sy = dvec3(0.0lf);
-            if (kind != WHOLE) {
-                h = dvec3(shuffle64(h_.x, from), shuffle64(h_.y, from), shuffle64(h_.z, from));
-                l = dvec3(subgroupShuffle(lo_, from));
-                sx = -256.0lf * dvec3(subgroupShuffle(ey, from));
-                sy = 256.0lf * dvec3(subgroupShuffle(ex, from));
-            }
-            dvec3 d3 = dvec3(shuffle64(D.x, from), shuffle64(D.y, from), shuffle64(D.z, from));
-            double dw = plane ? 0.0lf : shuffle64(D.w, from);
+            dvec3 h = dvec3(shuffle64(h_.x, from), shuffle64(h_.y, from), shuffle64(h_.z, from));
+            dvec3 l = dvec3(subgroupShuffle(lo_, from));
+            dvec3 sx = -256.0lf * dvec3(subgroupShuffle(ey, from)), sy = 256.0lf * dvec3(subgroupShuffle(ex, from));
+            dvec4 d4 = dvec4(shuffle64(D.x, from), shuffle64(D.y, from), shuffle64(D.z, from), shuffle64(D.w, from));
             dvec3 need = dvec3((f & 0x100u) != 0u ? 1.0lf : 0.0lf, (f & 0x200u) != 0u ? 1.0lf : 0.0lf,
                                (f & 0x400u) != 0u ? 1.0lf : 0.0lf);
-            bool full = kind == WHOLE, none = (f & T_NONE) != 0u;
+            bool full = (f & T_FULL) != 0u, none = (f & T_NONE) != 0u, plane = (f & T_LARGE) != 0u;
             dvec3 cw = l + dx * sx;  // exact: the bracket of hi + (lo + i sx + j sy)
-            double zx = d3.x + dx * d3.y;
+            double zx = d4.x + dx * d4.y;
             [[unroll]] for (int r = 0; r < TILE; ++r) {
                 dvec3 w = h + cw;
-                bool inside = !none && (full || all(greaterThanEqual(w, need)));  // full: constant
-                double depth = plane ? zx + double(r) * d3.z : (w.x * d3.x + w.y * d3.y + w.z * d3.z) / dw;
+                bool inside = !none && (full || all(greaterThanEqual(w, need)));
+                double depth = plane ? zx + double(r) * d4.z : (w.x * d4.x + w.y * d4.y + w.z * d4.z) / d4.w;
                 uint db = floatBitsToUint(depth_for_key(depth));
                 // (db, k) < (best_depth, best_key) as the 64-bit key compares, in 32-bit halves
                 if (inside && (db < best_depth[r] || (db == best_depth[r] && k < best_key[r]))) {
@@ -135,38 +149,9 @@ void walk(uint base, uint lo, uint hi, uint walk_lo, uint walk_hi, int kind, ive
             }
         }
     }
-}
-
-void main() {
-    uint tile = (gl_WorkGroupID.x + gl_WorkGroupID.y * 65535u) * 8u + gl_LocalInvocationID.y;
-    uint n_tiles = tp.tiles_x * tp.tiles_y;
-    // per tile: entries, large ones, large ones covering it whole; where its entries start
-    uvec4 info = tile < n_tiles ? tiles[2u * tile] : uvec4(0u);
-    uint count = info.x, n_large = info.y, n_whole = info.z, base = tile < n_tiles ? tiles[2u * tile + 1u].w : 0u;
-    uint first = gl_WorkGroupID.z * SEGMENT;
-    uint last = min(count, first + SEGMENT);
-    // this segment's whole large entries [first, w1), other large ones [p0_, l1), small ones [s0, last)
-    uint w1 = min(last, n_whole), p0_ = max(first, n_whole);
-    uint l1 = min(last, n_large), s0 = max(first, n_large);
-    // the lanes of one tile are 8 consecutive lanes of a subgroup (lavapipe's
-    // subgroups are 8 wide); a wider subgroup walks the longest of its tiles' lists
-    uint walk_w1 = subgroupMax(w1), walk_l1 = subgroupMax(l1), walk_last = subgroupMax(last);
-    if (walk_last <= first) return;
-    bool several = count > SEGMENT;
-
-    ivec2 t2 = ivec2(int(tile % tp.tiles_x), int(tile / tp.tiles_x));
-    ivec2 p0 = tile_corner(t2, tp.band_y0);
-    ivec2 q0 = pixel_centre(p0.x, p0.y);
-    uint lx = gl_LocalInvocationID.x;
-    uint group = gl_SubgroupInvocationID & ~7u;
-
-    [[unroll]] for (int r = 0; r < TILE; ++r) { best_depth[r] = 0xFFFFFFFFu; best_key[r] = 0xFFFFFFFFu; }
-    walk(base, first, w1, first, walk_w1, WHOLE, q0, lx, group);
-    walk(base, p0_, l1, subgroupMin(p0_), walk_l1, PLANE, q0, lx, group);
-    walk(base, s0, last, subgroupMin(s0), walk_last, DIRECT, q0, lx, group);
 
     int x = p0.x + int(lx);
-    if (tile >= n_tiles || last <= first || x >= frame.size.x) return;
+    if (!busy || last <= first || x >= frame.size.x) return;
     [[unroll]] for (int r = 0; r < TILE; ++r) {
         int y = t2.y * TILE + r;  // within the band
         uint64_t best = (uint64_t(best_depth[r]) << 32) | uint64_t(best_key[r]);

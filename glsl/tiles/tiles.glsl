@@ -33,10 +33,11 @@ struct TileCounters {
     uint segments;         // the most SEGMENTs any tile's list needs
     uint overflow;         // 1: the small list ran out of room, 2: the entry list
     uvec4 small_dispatch;  // workgroups (64 lanes) over the small list
-    uvec4 raster_dispatch; // workgroups: eight tiles each (x, y rows of 65,535), segments (z)
+    uvec4 raster_dispatch; // workgroups: eight busy tiles each (x, y rows of 65,535), segments (z)
     uint small_capacity;   // written by the host; not cleared per frame
     uint entry_capacity;
-    uint pad0, pad1;
+    uint busy_tiles;       // tiles with entries (written by the scan every frame)
+    uint pad0;
 };
 
 #define DECLARE_TILE_PUSH layout(push_constant) uniform TilePush { \

@@ -63,7 +63,7 @@ SMALL_TRI = np.dtype(
 TILE_COUNTERS = np.dtype(
     {
         "names": ["small_count", "entries", "segments", "overflow", "small_dispatch", "raster_dispatch",
-                  "small_capacity", "entry_capacity", "pad0", "pad1"],
+                  "small_capacity", "entry_capacity", "busy_tiles", "pad0"],
         "formats": ["<u4", "<u4", "<u4", "<u4", ("<u4", 4), ("<u4", 4), "<u4", "<u4", "<u4", "<u4"],
         "offsets": [0, 4, 8, 12, 16, 32, 48, 52, 56, 60],
         "itemsize": 64,
@@ -103,6 +103,7 @@ BINDINGS = {
     "tiles": 23,
     "tile_entries": 25,
     "tile_counters": 26,
+    "busy_tiles": 29,
 }
 
 

@@ -39,8 +39,9 @@ PASSES = {
     "tiles_setup": ("tiles/setup.comp", ["tile_counters"]),
     "bin_small": ("tiles/bin_small.comp", ["frame", "small_tris", "tiles", "tile_entries", "tile_counters"]),
     "bin_large": ("tiles/bin_large.comp", ["frame", "pieces", "counters", "tiles", "tile_entries", "tile_counters"]),
-    "tiles_scan": ("tiles/scan.comp", ["tiles", "tile_counters"]),
-    "tiles_raster": ("tiles/raster.comp", ["frame", "visibility", "pieces", "small_tris", "tiles", "tile_entries"]),
+    "tiles_scan": ("tiles/scan.comp", ["tiles", "tile_counters", "busy_tiles"]),
+    "tiles_raster": ("tiles/raster.comp", ["frame", "visibility", "pieces", "small_tris", "tiles", "tile_entries",
+                                           "tile_counters", "busy_tiles"]),
 }
 FACET_BINDS = ["small_tris", "tile_counters"]  # what the facet and clip passes bind besides their own
 
@@ -63,7 +64,7 @@ def entry_capacity(n_faces: int, tiles: int, limit: int) -> int:
 def buffer_sizes(n_faces: int, width: int, band_rows: int, limit: int) -> dict:
     """Bytes of the buffers one chunk of ``n_faces`` faces owns for the tiled rasterizer."""
     tx, ty = tile_grid(width, band_rows)
-    return {"small_tris": L.SMALL_TRI.itemsize * small_capacity(n_faces, limit), "tiles": 32 * tx * ty,
+    return {"small_tris": L.SMALL_TRI.itemsize * small_capacity(n_faces, limit), "tiles": 32 * tx * ty, "busy_tiles": 4 * tx * ty,
             "tile_entries": 4 * entry_capacity(n_faces, tx * ty, limit), "tile_counters": L.TILE_COUNTERS.itemsize}
 
 
@@ -75,6 +76,7 @@ def make_buffers(cs, ch) -> None:
     ch.entry_capacity = entry_capacity(ch.n_faces, tx * ty, limit)
     b = ch.buffers
     b["tiles"] = cs._buffer(32 * tx * ty, name=ch.name("tiles"))
+    b["busy_tiles"] = cs._buffer(4 * tx * ty, name=ch.name("busy_tiles"))
     b["tile_counters"] = cs._buffer(L.TILE_COUNTERS.itemsize, (STORAGE, INDIRECT), name=ch.name("tile_counters"))
     ch.tile_counters = b["tile_counters"].array(L.TILE_COUNTERS, 1)
     _sized(cs, ch)
