@@ -373,11 +373,12 @@ def run(args) -> int:
                 "setups": {s: [dataclasses.asdict(lt) for lt in lights(s)] for s in SETUPS},
                 "material": dataclasses.asdict(MATERIAL), "eye": EYE.tolist()}
     data = {"meta": meta, "results": sweep.results, "failed": sweep.failed}
-    from polyshade.files import publish
+    from polyshade.files import publish_all
 
-    publish(paths["tradeoff.json"], json.dumps(_finite(data), indent=1), force=args.force, flag="-o")
-    pareto_plot(data, paths["tradeoff_pareto.png"], force=args.force)
-    publish(paths["tradeoff.md"], report(data, [n for n in pictures]), force=args.force, flag="-o")
+    # the data, its plot and its report written together: a failure leaves none of the three
+    publish_all([(paths["tradeoff.json"], json.dumps(_finite(data), indent=1), "-o"),
+                 (paths["tradeoff_pareto.png"], pareto_plot(data), "-o"),
+                 (paths["tradeoff.md"], report(data, [n for n in pictures]), "-o")], force=args.force)
     print(f"{len(sweep.results)} configurations in {meta['sweep_seconds']:.0f} s; wrote "
           + ", ".join(str(p) for p in paths.values()))
     return 0
@@ -659,8 +660,8 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
     return front
 
 
-def pareto_plot(data, path, dpi: int = 72, force: bool = False):
-    """GPU ms against RMSE, one curve per mode (tessellation rising along it), one panel per surface."""
+def pareto_plot(data, dpi: int = 72) -> bytes:
+    """GPU ms against RMSE, one curve per mode (tessellation rising along it), one panel per surface: PNG bytes."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -695,9 +696,11 @@ def pareto_plot(data, path, dpi: int = 72, force: bool = False):
     for ax in axes.ravel()[n:]:
         ax.set_axis_off()
     fig.tight_layout()
-    from polyshade.files import publish
+    import io
 
+    buf = io.BytesIO()
     try:
-        publish(path, lambda f: fig.savefig(f, format="png", dpi=dpi), force=force, flag="-o")
+        fig.savefig(buf, format="png", dpi=dpi)
     finally:
         plt.close(fig)
+    return buf.getvalue()
