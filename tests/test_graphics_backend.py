@@ -21,6 +21,16 @@ interpolated by lavapipe's clipper, which gives vertices made by clipping
 noperspective attribute values linear in *screen* space, while
 rasterization.md §8 takes them linear in clip space; the two agree for every
 triangle the near plane does not cut.
+
+What this cannot see: the fragment shader includes the same lighting GLSL
+(glsl/lighting/*.glsl through glsl/include) as the compute shade passes, so a
+wrong lighting formula is wrong the same way on both backends and these
+agreement tests stay green. Lighting is checked against code that shares
+nothing with the shaders: the float64 reference's twin
+(polyshade.shading.phong via tests/test_render_vs_reference.py and
+tests/test_independent_path.py), the ray-cast truth's own Phong evaluation
+(polyshade.science.truth, tests/test_truth.py) and the hand-computed pixels of
+tests/test_hand_values.py.
 """
 
 from __future__ import annotations

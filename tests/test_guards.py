@@ -1,10 +1,11 @@
 """Every guard of glsl/include/guards.glsl earns its place: off, its case goes wrong.
 
-Each test renders the case a guard protects twice, with fresh Renderers:
-once as shipped (the result must be finite and match the float64
-reference, or the documented outcome) and once compiled with
-``-DPOLYSHADE_DISABLE_GUARD_<NAME>=1`` (``Renderer(shader_defines=...)``)
-(the result must then be NaN/Inf or wrong). test_every_guard_has_a_test
+Each guard has two tests, each with a fresh Renderer: the case rendered as
+shipped (the result must be finite and match the float64 reference, or the
+documented outcome; this half always runs and must pass, for every guard)
+and the case compiled with ``-DPOLYSHADE_DISABLE_GUARD_<NAME>=1``
+(``Renderer(shader_defines=...)``) (the result must then be NaN/Inf or
+wrong; only this half is an expected failure for the guards in NOT_SHOWN). test_every_guard_has_a_test
 keeps the list here and the guards in the GLSL from drifting apart.
 """
 
@@ -28,9 +29,9 @@ def render(monkeypatch, prep, mode, precision, disable=None):
         return r.render(prep, mode=mode, precision=precision)
 
 
-def check(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
-    """With the guard: finite and within tol of the reference (and of ``expect``,
-    a colour computed by hand, where given). Without: broken(frame, ref) holds."""
+def check_on(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
+    """With the guard (as shipped): finite and within tol of the reference (and of
+    ``expect``, a colour computed by hand, where given). Returns the reference used."""
     prep = dataclasses.replace(prep, mode=mode)
     ref = reference.render(prep)
     good = render(monkeypatch, prep, mode, precision)
@@ -42,6 +43,16 @@ def check(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
     assert (good.visibility == ref.triangle).all()
     same = good.visibility == ref.triangle
     assert np.abs(good.color - ref.color)[same].max() <= tol
+    return prep, ref
+
+
+def check_off(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
+    """Without the guard (compiled out): broken(frame, ref) holds."""
+    prep = dataclasses.replace(prep, mode=mode)
+    ref = reference.render(prep)
+    if expect is not None:
+        drawn = ref.triangle >= 0
+        ref = dataclasses.replace(ref, color=np.where(drawn[..., None], np.asarray(expect), ref.color))
     bad = render(monkeypatch, prep, mode, precision, disable=guard)
     assert broken(bad, ref), f"{guard} off: the case still renders right"
 
@@ -169,7 +180,16 @@ def test_every_guard_has_a_test():
     assert names == set(GUARD_TESTS)
 
 
-@pytest.mark.parametrize("guard", [pytest.param(g, marks=pytest.mark.xfail(strict=True, reason=NOT_SHOWN[g]))
+@pytest.mark.parametrize("guard", sorted(GUARD_TESTS))
+def test_guard_on_renders_right(monkeypatch, guard):
+    # every guard, shown or not: as shipped the case must render right
+    check_on(monkeypatch, guard, *GUARD_TESTS[guard]())
+
+
+# Only the half that cannot hold yet is expected to fail (strict: a case that
+# starts to show the failure is noticed and moves out of NOT_SHOWN).
+@pytest.mark.parametrize("guard", [pytest.param(g, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                                         reason=NOT_SHOWN[g]))
                                    if g in NOT_SHOWN else g for g in sorted(GUARD_TESTS)])
-def test_guard(monkeypatch, guard):
-    check(monkeypatch, guard, *GUARD_TESTS[guard]())
+def test_guard_off_goes_wrong(monkeypatch, guard):
+    check_off(monkeypatch, guard, *GUARD_TESTS[guard]())

@@ -159,12 +159,25 @@ def test_outside_view_objects_listed():
 
 # --- auto --------------------------------------------------------------------------
 
+def full_size_error(renderer, scene, frame):
+    """Largest |auto image - Phong fp64 image| (linear, any pixel and channel), both at the scene's own size.
+
+    The Phong fp64 image is rendered here with a Renderer call of its own, not
+    taken from auto's probe, so an error auto mis-measures or mis-reports shows.
+    """
+    target = renderer.render(scene.replace(mode="phong", precision="fp64"))
+    assert target.color.shape == frame.color.shape
+    return float(np.abs(frame.color.astype(np.float64) - target.color.astype(np.float64)).max())
+
+
 def test_auto_picks_flat_where_proven(renderer):
     frame = auto.render(renderer, sphere().replace(mode="auto", width=96, height=96))
     choice = frame.auto
     assert choice.proven and choice.mode == "flat" and choice.precision == "fp32"
-    assert choice.error <= choice.tolerance
     assert frame.width == 96
+    # the full-size image auto rendered, against a Phong fp64 render made apart
+    # from auto's own probe (auto's reported error is not what is checked)
+    assert full_size_error(renderer, sphere().replace(width=96, height=96), frame) <= choice.tolerance
 
 
 def test_auto_keeps_phong_for_a_highlight(renderer):
@@ -173,11 +186,14 @@ def test_auto_keeps_phong_for_a_highlight(renderer):
     scene = Scene(image=Image(width=96, height=96), lights=[Light(type="point", position=(1.0, 1.0, 3.0))],
                   objects=[Object(primitive="icosphere", params={"subdivisions": 2},
                                   material=Material(ks=0.8, shininess=60.0))])
-    choice = auto.render(renderer, scene.replace(mode="auto")).auto
+    frame = auto.render(renderer, scene.replace(mode="auto"))
+    choice = frame.auto
     assert not choice.proven
     assert (choice.mode, choice.precision, choice.tessellation) == ("phong", "fp32", {})
-    worst = {c["mode"]: c["error"] for c in choice.candidates if c["precision"] == "fp32" and not c["tessellation"]}
-    assert worst["flat"] > 1 / 255 and worst["gouraud"] > 1 / 255
+    assert full_size_error(renderer, scene, frame) <= choice.tolerance
+    # and the cheaper modes really are out of tolerance, measured apart from auto
+    for mode in ("flat", "gouraud"):
+        assert full_size_error(renderer, scene, renderer.render(scene.replace(mode=mode))) > 1 / 255
 
 
 def test_auto_with_loose_tolerance_takes_the_coarsest(renderer):
@@ -202,8 +218,10 @@ def test_plan_and_auto_on_every_scene(renderer, path):
     data = json.loads(out.stdout)
     assert data["upload_bytes"] > 0 and data["buffers"]["frame"] == 256
     frame = auto.render(renderer, scene.replace(mode="auto"))
-    assert frame.auto.error <= frame.auto.tolerance
     assert frame.auto.mode in ("flat", "gouraud", "phong")
+    # the scene is the probe's size (64 <= 128 px), so the whole-image error against
+    # a separate Phong fp64 render must be within the tolerance auto was given
+    assert full_size_error(renderer, scene, frame) <= frame.auto.tolerance
 
 
 # --- specialized against general ----------------------------------------------------

@@ -213,29 +213,22 @@ def test_matches_reference(renderer, tmp_path, build, mode, interpolation):
         assert np.array_equal(frame.color[bg], np.broadcast_to(np.float32(scene.image.background), frame.color[bg].shape))
 
 
-def _reference_point_light_bug() -> bool:
-    """True while reference.lighting() fails on a point light with attenuation (1, 0, 0)."""
+def test_reference_point_light_without_falloff_by_hand():
+    # The reference once raised IndexError for attenuation (1, 0, 0) (a scalar
+    # attenuation indexed per point); it must give the value worked out here:
+    # light at (0, 0, 2), P at the origin, N = V = (0, 0, 1): d = 2, att = 1,
+    # L = (0, 0, 1), N.L = 1, R = (0, 0, 1), R.V = 1.
+    # C = ka Cd + kd * 1 * Cd + ks * 1^n * Cs = 0.1 * 0.5 + 0.6 * 0.5 + 0.3 = 0.65 per channel.
     one = np.ones((1, 3))
-    try:
-        reference.lighting(
-            np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, 1.0]]),
-            color=one, specular_color=one, ka=np.zeros(1), kd=np.ones(1), ks=np.zeros(1), shininess=np.ones(1),
-            ambient=np.ones(3), dir_to_light=np.zeros((0, 3)), dir_intensity=np.zeros((0, 3)),
-            point_position=np.array([[0.0, 0.0, 2.0]]), point_intensity=one, point_attenuation=np.array([[1.0, 0.0, 0.0]]),
-        )
-    except IndexError:
-        return True
-    return False
+    c = reference.lighting(
+        np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, 1.0]]),
+        color=one * 0.5, specular_color=one, ka=np.full(1, 0.1), kd=np.full(1, 0.6), ks=np.full(1, 0.3),
+        shininess=np.full(1, 7.0), ambient=np.ones(3), dir_to_light=np.zeros((0, 3)), dir_intensity=np.zeros((0, 3)),
+        point_position=np.array([[0.0, 0.0, 2.0]]), point_intensity=one, point_attenuation=np.array([[1.0, 0.0, 0.0]]),
+    )
+    np.testing.assert_allclose(c, [[0.65, 0.65, 0.65]], atol=1e-12)
 
 
-@pytest.mark.xfail(
-    _reference_point_light_bug(),
-    strict=True,
-    raises=IndexError,
-    reason="reference bug: reference.lighting() raises IndexError for a point light with linear = quadratic = 0 "
-    "(the default attenuation [1, 0, 0]): att = c + 0.0 + 0.0 is a scalar and att[:, None] fails "
-    "(host/reference.py, lighting(), point-light loop)",
-)
 @pytest.mark.parametrize("mode", MODES)
 def test_point_light_without_falloff_matches_reference(renderer, tmp_path, mode):
     scene = Scene(

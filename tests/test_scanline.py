@@ -4,6 +4,14 @@ Both paths share the vertex, facet and raster passes, so coverage must be
 identical bit for bit; the colours agree up to the rounding drift of the
 incremental form I' = I + dI, whose bounds per precision are stated here
 and measured in docs/scanline.md (bench/scanline_drift.py).
+
+What this cannot see: both paths evaluate lighting with the same GLSL
+(glsl/lighting/*.glsl), so a wrong lighting formula is wrong in both and the
+agreement holds. Lighting is checked against independent code elsewhere: the
+float64 reference (tests/test_render_vs_reference.py,
+tests/test_independent_path.py), the ray-cast truth's own Phong
+(tests/test_truth.py) and the hand values of tests/test_hand_values.py; the
+by-hand scanline values below check the incremental interpolation only.
 """
 
 from __future__ import annotations
