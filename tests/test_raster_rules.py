@@ -11,6 +11,8 @@ centres (i + 0.5, j + 0.5).
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -116,6 +118,106 @@ def test_top_left_rule_diamond(renderer, tmp_path):
         f = renderer.render(scene, mode=mode)
         np.testing.assert_array_equal(f.visibility, expected)
     np.testing.assert_array_equal(reference.render(prepare(scene.replace(mode="flat"))).triangle, expected)
+
+
+# ---------------------------------------------------------------------------
+# the top-left rule on triangles past the small-triangle limit (16 px boxes:
+# drawn by passes/raster_large.comp, not the facet pass)
+# ---------------------------------------------------------------------------
+
+
+def test_top_left_rule_large_square_with_diagonal(renderer, tmp_path):
+    # The 4 x 4 square of test_top_left_rule_square_with_diagonal at 18 x 18:
+    # x in [2.5, 20.5], y in [2.5, 20.5], diagonal (2.5, 2.5) -> (20.5, 20.5)
+    # through the centres of (k, k), k = 2..19. Face 0 (upper right) keeps its
+    # top edge (row 2) and the diagonal (its left edge), loses x = 20.5 (right
+    # edge: col 20); face 1 keeps x = 2.5 (left edge: col 2), loses y = 20.5
+    # (bottom: row 20) and the diagonal (its right edge). 18 x 18 = 324 pixels:
+    # 171 = 18 * 19 / 2 for face 0, 153 = 17 * 18 / 2 for face 1.
+    tris = [[(2.5, 2.5), (20.5, 2.5), (20.5, 20.5)], [(2.5, 2.5), (20.5, 20.5), (2.5, 20.5)]]
+    expected = parse_map("""
+        .......................
+        .......................
+        ..000000000000000000...
+        ..100000000000000000...
+        ..110000000000000000...
+        ..111000000000000000...
+        ..111100000000000000...
+        ..111110000000000000...
+        ..111111000000000000...
+        ..111111100000000000...
+        ..111111110000000000...
+        ..111111111000000000...
+        ..111111111100000000...
+        ..111111111110000000...
+        ..111111111111000000...
+        ..111111111111100000...
+        ..111111111111110000...
+        ..111111111111111000...
+        ..111111111111111100...
+        ..111111111111111110...
+        .......................
+        .......................
+        .......................
+    """)
+    assert (expected == 0).sum() == 171 and (expected == 1).sum() == 153
+    scene = pixel_scene(tmp_path, tris, 23, 23)
+    for mode in ("flat", "phong"):
+        np.testing.assert_array_equal(renderer.render(scene, mode=mode).visibility, expected)
+
+
+def test_top_left_rule_large_diamond(renderer, tmp_path):
+    # test_top_left_rule_diamond with radius 17 instead of 4: C = (17.5, 17.5),
+    # N = (17.5, 0.5), E = (34.5, 17.5), S = (17.5, 34.5), W = (0.5, 17.5);
+    # 0 = (C, N, E), 1 = (C, E, S), 2 = (C, S, W), 3 = (C, W, N), each box 17 px.
+    # The same rules settle the same edges: C-N to 0, C-S and C-E to 1, C-W to
+    # 2, C to 1, of the outer corners only W (to 2). 2 * 17^2 = 578 pixels,
+    # the diamond's area.
+    C, N, E, S, W = (17.5, 17.5), (17.5, 0.5), (34.5, 17.5), (17.5, 34.5), (0.5, 17.5)
+    tris = [[C, N, E], [C, E, S], [C, S, W], [C, W, N]]
+    expected = parse_map("""
+        ....................................
+        ................30..................
+        ...............3300.................
+        ..............333000................
+        .............33330000...............
+        ............3333300000..............
+        ...........333333000000.............
+        ..........33333330000000............
+        .........3333333300000000...........
+        ........333333333000000000..........
+        .......33333333330000000000.........
+        ......3333333333300000000000........
+        .....333333333333000000000000.......
+        ....33333333333330000000000000......
+        ...3333333333333300000000000000.....
+        ..333333333333333000000000000000....
+        .33333333333333330000000000000000...
+        2222222222222222211111111111111111..
+        .22222222222222221111111111111111...
+        ..222222222222222111111111111111....
+        ...2222222222222211111111111111.....
+        ....22222222222221111111111111......
+        .....222222222222111111111111.......
+        ......2222222222211111111111........
+        .......22222222221111111111.........
+        ........222222222111111111..........
+        .........2222222211111111...........
+        ..........22222221111111............
+        ...........222222111111.............
+        ............2222211111..............
+        .............22221111...............
+        ..............222111................
+        ...............2211.................
+        ................21..................
+        ....................................
+        ....................................
+    """)
+    assert (expected >= 0).sum() == 578
+    assert expected[17, 17] == 1 and expected[17, 0] == 2 and expected[0, 17] == -1 and expected[17, 34] == -1
+    scene = pixel_scene(tmp_path, tris, 36, 36)
+    for mode in ("flat", "phong"):
+        np.testing.assert_array_equal(renderer.render(scene, mode=mode).visibility, expected)
 
 
 # ---------------------------------------------------------------------------
@@ -232,19 +334,89 @@ def shared_edge_pairs():
     return pairs
 
 
-@pytest.mark.parametrize("quad", shared_edge_pairs(), ids=lambda q: f"{q[0][0]:.2f},{q[0][1]:.2f}")
-def test_shared_edge_no_double_hits(renderer, tmp_path, quad):
+def exact_coverage(triangles_xy, width, height):
+    """(H, W) int64 triangle id per pixel by exact integer edge functions (-1: none), written from the contract.
+
+    Each vertex snaps to 1/256 px: X = floor(256 x + 0.5). Pixel (i, j) has its
+    centre at (256 i + 128, 256 j + 128). Corners are put in the order that
+    gives a positive E = (X1 - X0)(Y2 - Y0) - (Y1 - Y0)(X2 - X0): with y down
+    that is clockwise as seen on the screen, and a centre P is strictly inside
+    where every edge a -> b has e = (bx - ax)(Py - ay) - (by - ay)(Px - ax) > 0.
+    A centre on an edge (e = 0) belongs to the triangle only if that edge is a
+    top edge (horizontal, the triangle below it: running right, dx > 0) or a
+    left edge (the triangle to its right: running up the screen, dy < 0).
+    Every pixel is tested, so no bounding box or tile logic is involved; where
+    two triangles cover a centre the lower id wins (none of the scenes here
+    overlap).
+    """
+    out = np.full((height, width), -1, np.int64)
+    jj, ii = np.mgrid[0:height, 0:width]
+    px, py = 256 * ii + 128, 256 * jj + 128
+    for t in range(len(triangles_xy) - 1, -1, -1):
+        P = [(math.floor(256 * x + 0.5), math.floor(256 * y + 0.5)) for x, y in triangles_xy[t]]
+        E = (P[1][0] - P[0][0]) * (P[2][1] - P[0][1]) - (P[1][1] - P[0][1]) * (P[2][0] - P[0][0])
+        if E == 0:
+            continue
+        if E < 0:
+            P = [P[0], P[2], P[1]]
+        inside = np.ones((height, width), bool)
+        for (ax, ay), (bx, by) in zip(P, P[1:] + P[:1]):
+            e = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+            top_or_left = (by == ay and bx > ax) or by < ay
+            inside &= (e > 0) | ((e == 0) & top_or_left)
+        out[inside] = t
+    return out
+
+
+def on_edge_centres(A, C, width, height):
+    """Number of pixel centres exactly on the segment A-C (snapped), the ties the rule must settle."""
+    (ax, ay), (cx, cy) = [(math.floor(256 * x + 0.5), math.floor(256 * y + 0.5)) for x, y in (A, C)]
+    n = 0
+    for j in range(height):
+        for i in range(width):
+            px, py = 256 * i + 128, 256 * j + 128
+            if (cx - ax) * (py - ay) - (cy - ay) * (px - ax) == 0 and min(ax, cx) <= px <= max(ax, cx) \
+                    and min(ay, cy) <= py <= max(ay, cy):
+                n += 1
+    return n
+
+
+def large_pairs():
+    """The first five quads of shared_edge_pairs scaled 2x about (0.5, 0.5) into a 48 x 48 image: the
+    half-pixel vertices stay on pixel centres (2 (k + 0.5) - 0.5 = 2k + 0.5), so the shared edges still run
+    through centres, and every triangle's box is past the small-triangle limit."""
+    return [[(2 * x - 0.5, 2 * y - 0.5) for x, y in q] for q in shared_edge_pairs()[:5]]
+
+
+SHARED = [(q, 24) for q in shared_edge_pairs()] + [(q, 48) for q in large_pairs()]
+
+
+@pytest.mark.parametrize("quad,size", SHARED, ids=[f"{s}px-{q[0][0]:.2f},{q[0][1]:.2f}" for q, s in SHARED])
+def test_shared_edge_exact_pixel_sets(renderer, tmp_path, quad, size):
+    # The pair (A, B, C), (A, C, D) against the pixel sets the exact integer
+    # evaluation above gives each triangle: no crack, no double hit, and every
+    # centre on the shared edge A-C settled by the top-left rule as written.
     A, B, C, D = quad
-    pair = renderer.render(pixel_scene(tmp_path, [[A, B, C], [A, C, D]], 24, 24, name="pair.obj"), mode="flat")
-    one = renderer.render(pixel_scene(tmp_path, [[A, B, C]], 24, 24, name="one.obj"), mode="flat")
-    two = renderer.render(pixel_scene(tmp_path, [[A, C, D]], 24, 24, name="two.obj"), mode="flat")
-    s1, s2, both = one.visibility >= 0, two.visibility >= 0, pair.visibility >= 0
-    assert s1.sum() > 0 and s2.sum() > 0
-    assert not (s1 & s2).any(), f"{int((s1 & s2).sum())} pixels hit by both triangles"
-    np.testing.assert_array_equal(s1 | s2, both)
-    # and in the pair, each pixel shows the triangle that covers it alone
-    np.testing.assert_array_equal(pair.visibility[s1], 0)
-    np.testing.assert_array_equal(pair.visibility[s2], 1)
+    tris = [[A, B, C], [A, C, D]]
+    expected = exact_coverage(tris, size, size)
+    alone = [exact_coverage([t], size, size) >= 0 for t in tris]
+    assert alone[0].sum() > 0 and alone[1].sum() > 0
+    assert not (alone[0] & alone[1]).any()  # the rule, as evaluated here, gives no double hit
+    f = renderer.render(pixel_scene(tmp_path, tris, size, size, name="pair.obj"), mode="flat")
+    np.testing.assert_array_equal(f.visibility, expected)
+    if quad in shared_edge_pairs()[:5] or size == 48:
+        assert on_edge_centres(A, C, size, size) >= 5  # the shared edge really has ties to settle
+
+
+def test_large_triangles_in_the_shared_edge_set_are_past_the_small_limit():
+    # SMALL_BOX of glsl/passes/facet.comp: a triangle whose box of pixel centres
+    # spans SMALL or more columns or rows goes to passes/raster_large.comp
+    text = (Path(__file__).resolve().parent.parent / "glsl" / "passes" / "facet.comp").read_text()
+    small = int(re.search(r"#define SMALL_BOX (\d+)", text).group(1))
+    for q in large_pairs():
+        for t in ([q[0], q[1], q[2]], [q[0], q[2], q[3]]):
+            xs, ys = [p[0] for p in t], [p[1] for p in t]
+            assert max(xs) - min(xs) >= small + 2 or max(ys) - min(ys) >= small + 2
 
 
 # ---------------------------------------------------------------------------
