@@ -152,3 +152,43 @@ def test_coverage_is_the_discs_area():
     r = 32 * math.tan(math.asin(1 / 3)) / math.tan(math.radians(22.5))
     assert c.sum() == pytest.approx(math.pi * r * r, rel=3e-3)
     assert ((c > 0) & (c < 1)).sum() > 100 and c.min() >= 0 and c.max() <= 1
+
+
+def test_truth_has_its_own_transform_camera_and_lighting():
+    # the truth must not borrow what it is meant to check: no import of the
+    # scene's transform or camera, nor of the reference's lighting
+    import ast
+    from pathlib import Path
+
+    src = Path(truth.__file__).read_text()
+    names = set()
+    for node in ast.walk(ast.parse(src)):
+        if isinstance(node, ast.ImportFrom):
+            names.add(node.module)
+        elif isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+    assert not {"polyshade.scene.prepare", "polyshade.scene.camera", "polyshade.science.reference"} & names, names
+
+
+def test_truth_pixel_by_hand_on_a_rotated_stretched_ellipsoid():
+    # unit sphere scaled (2, 1, 1), then rotated 90 degrees about Z: semi-axes 1 along x, 2 along y:
+    #   x^2 + y^2 / 4 + z^2 = 1 in world space.
+    # Orthographic camera from +z, vertical extent 4 over 20 x 20 pixels: pixel (col 12, row 9) has its
+    # centre ray at x = -2 + 12.5 * 0.2 = 0.5, y = 2 - 9.5 * 0.2 = 0.1, along -z.
+    # Hit: z = sqrt(1 - 0.25 - 0.0025) = sqrt(0.7475); normal = grad / |grad|, grad = (x, y / 4, z).
+    # Light along -z: L = (0, 0, 1); V = (0, 0, 1); R = 2 (N.L) N - L.
+    mat = Material(color=(0.6, 0.4, 0.2), ka=0.1, kd=0.7, ks=0.5, shininess=8.0)
+    s = Scene(image=Image(width=20, height=20),
+              camera=Camera(type="orthographic", eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), height=4.0),
+              ambient=(1.0, 1.0, 1.0), lights=[Light(type="directional", direction=(0.0, 0.0, -1.0))],
+              objects=[Object(primitive="icosphere", scale=(2.0, 1.0, 1.0), rotate=(0.0, 0.0, 90.0), material=mat)])
+    t = truth.render(s)
+    z = np.sqrt(1 - 0.25 - 0.0025)
+    n = np.array([0.5, 0.1 / 4, z])
+    n /= np.linalg.norm(n)
+    ndl = n[2]
+    rv = 2 * ndl * n[2] - 1.0
+    expected = 0.1 * np.array(mat.color) + 0.7 * ndl * np.array(mat.color) + 0.5 * rv ** 8
+    np.testing.assert_allclose(t.normal[9, 12], n, atol=1e-9)
+    np.testing.assert_allclose(t.depth[9, 12], 5.0 - z, atol=1e-9)
+    np.testing.assert_allclose(t.color[9, 12], expected, atol=1e-9)

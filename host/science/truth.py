@@ -16,7 +16,16 @@ docs/rasterization.md: pixel (i, j) has NDC centre
 its eye-space depth lies in [near, far], and with ``cull = "back"`` only when
 the surface faces the ray (``cull = "none"`` lights the inside with the
 normal negated, as the rasterizer does). The colour is the lighting model of
-the scene's lighting model (``polyshade.science.reference.lighting``, Phong by default), clamped to [0, 1].
+the scene's lighting model, clamped to [0, 1].
+
+The truth is a third implementation of the contract, apart from the GPU and
+from the float64 reference: the object transform, the camera's look-at and
+rays and the Phong lighting are written here anew (no import from
+``polyshade.scene`` or ``polyshade.science.reference``), so that a bug in
+either of those shows as a difference against the truth. Lighting models
+other than Phong take their per-light terms from the model's numpy twin
+(the model's own definition); the light directions, distances and
+attenuation are still this module's.
 
 Sphere and ellipsoid hits solve a quadratic (the stable form); torus hits
 solve the ray-torus quartic for all pixels at once as the eigenvalues of a
@@ -31,9 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from polyshade.errors import InputError
-from polyshade.scene.prepare import object_transform
-from polyshade.science.reference import lighting
-from polyshade.shading.models import resolve
+from polyshade.shading.models import PHONG, resolve
 from polyshade.scene.format import Scene
 
 __all__ = ["Surface", "TruthImage", "surfaces", "supported", "render", "box_filter"]
@@ -92,12 +99,27 @@ def box_filter(a: np.ndarray, k: int) -> np.ndarray:
 # ---------------------------------------------------------------------------
 
 
+def _transform(obj) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(M, t, N) of an object: world = M p + t, M = Rz Ry Rx S (scale, then X, Y, Z), N = inv(M)^T = R S^-1."""
+    def axis_rotation(deg, i, j):
+        # rotation by deg degrees in the (i, j) coordinate plane, from axis i towards axis j
+        c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+        r = np.eye(3)
+        r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+        return r
+
+    ax, ay, az = (float(a) for a in obj.rotate)
+    rot = axis_rotation(az, 0, 1) @ axis_rotation(ay, 2, 0) @ axis_rotation(ax, 1, 2)
+    scale = np.ones(3) * np.asarray(obj.scale, np.float64)
+    return rot * scale[None, :], np.array(obj.translate, np.float64), rot / scale[None, :]
+
+
 def surfaces(scene: Scene) -> list[Surface]:
     """The analytic surface of every object; InputError naming the first that has none."""
     out = []
     for i, obj in enumerate(scene.objects):
         where = f"{scene.source}: object[{i}]"
-        M, t, N = object_transform(obj)
+        M, t, N = _transform(obj)
         p = obj.params
         if obj.primitive in ("icosphere", "uv_sphere"):
             out.append(Surface("ellipsoid", M, t, N, radius=float(p.get("radius", 1.0)),
@@ -125,6 +147,15 @@ def supported(scene: Scene) -> str | None:
 # ---------------------------------------------------------------------------
 
 
+def _camera_axes(eye, target, up) -> np.ndarray:
+    """(3, 3) rows: the camera's right, up and backward unit axes (look-at from eye to target, world up)."""
+    back = np.asarray(eye, np.float64) - np.asarray(target, np.float64)
+    back = back / np.linalg.norm(back)
+    right = np.cross(np.asarray(up, np.float64), back)
+    right = right / np.linalg.norm(right)
+    return np.stack([right, np.cross(back, right), back])
+
+
 def _rays(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(origins (H*W, 3), directions (H*W, 3), R (3, 3)) in world space, row-major pixels.
 
@@ -132,12 +163,9 @@ def _rays(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     (the eye-space direction has z = -1); R has the camera's side, up and
     backward axes as rows (world -> eye rotation).
     """
-    from polyshade.scene.camera import view_matrix
-
     img, cam = scene.image, scene.camera
     W, H = img.width, img.height
-    view = view_matrix(cam.eye, cam.target, cam.up)
-    R = view[:3, :3]
+    R = _camera_axes(cam.eye, cam.target, cam.up)
     xn = 2.0 * (np.arange(W) + 0.5) / W - 1.0
     yn = 1.0 - 2.0 * (np.arange(H) + 0.5) / H
     X, Y = np.meshgrid(xn, yn)  # (H, W): row j, column i
@@ -240,6 +268,53 @@ def _object_normals(kind: str, p: np.ndarray, surf: Surface) -> np.ndarray:
     g = 4.0 * q[:, None] * p
     g[:, :2] -= 8.0 * surf.major * surf.major * p[:, :2]
     return g
+
+
+# ---------------------------------------------------------------------------
+# lighting
+# ---------------------------------------------------------------------------
+
+
+def _phong_terms(N, L, V, I, m):
+    """One light's Phong term at K points: I (kd max(0, N.L) Cd + ks max(0, R.V)^n Cs [N.L > 0]), R = 2 (N.L) N - L."""
+    cos_i = np.sum(N * L, axis=1)
+    lit = cos_i > 0
+    R = 2.0 * cos_i[:, None] * N - L
+    rv = np.minimum(np.maximum(np.sum(R * V, axis=1), 0.0), 1.0)  # <= 1 but for rounding, which pow would amplify
+    highlight = np.zeros(len(N))
+    highlight[lit] = rv[lit] ** m["shininess"][lit]  # 0^0 = 1, as the contract says
+    diffuse = m["kd"][:, None] * np.where(lit, cos_i, 0.0)[:, None] * m["color"]
+    return I * (diffuse + m["ks"][:, None] * highlight[:, None] * m["specular_color"])
+
+
+def _lighting(P, N, V, *, color, specular_color, ka, kd, ks, shininess, ambient, dir_to_light, dir_intensity,
+              point_position, point_intensity, point_attenuation, model=PHONG):
+    """(K, 3) linear colour, clamped to [0, 1], of the scene's lighting model at K world points.
+
+    P (K, 3) world positions, N (K, 3) unit normals, V (K, 3) unit vectors
+    towards the eye; material rows per point (color, specular_color (K, 3);
+    ka, kd, ks, shininess (K,)); lights as in Prepared: dir_to_light (Ld, 3)
+    unit, point lights (Lp, 3) with attenuation (c, l, q): I / (c + l d + q d^2).
+    Phong is evaluated by ``_phong_terms``; another model by its twin. A point
+    light at distance 0 lights the point head-on (L = N).
+    """
+    m = {"color": color, "specular_color": specular_color, "ka": ka, "kd": kd, "ks": ks, "shininess": shininess}
+    term = _phong_terms if model.name == PHONG.name else model.twin.light
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+        if model.name == PHONG.name:
+            C = ka[:, None] * np.asarray(ambient, np.float64)[None, :] * color
+        else:
+            C = np.asarray(model.twin.ambient(np.asarray(ambient, np.float64), m), np.float64)
+        for L, I in zip(dir_to_light, dir_intensity):
+            C = C + term(N, np.broadcast_to(L, N.shape), V, np.asarray(I, np.float64), m)
+        for pos, I, (c, l, q) in zip(point_position, point_intensity, point_attenuation):
+            D = np.asarray(pos, np.float64) - P
+            d = np.linalg.norm(D, axis=1)
+            L = np.where(d[:, None] > 0, D / np.where(d > 0, d, 1.0)[:, None], N)
+            falloff = np.maximum(c + l * d + q * d * d, np.finfo(np.float64).tiny)
+            C = C + term(N, L, V, np.asarray(I, np.float64)[None, :] / falloff[:, None], m)
+    # an overflowed product can only stand for a value above 1, a 0 * inf only for 0
+    return np.clip(np.nan_to_num(C, nan=0.0, posinf=1.0), 0.0, 1.0)
 
 
 # ---------------------------------------------------------------------------
@@ -346,8 +421,8 @@ def _render_1x(scene: Scene) -> TruthImage:
             point_attenuation=np.array([lt.attenuation for lt in points], np.float64).reshape(-1, 3),
             model=resolve(scene.render.lighting, twin=scene.render.lighting_twin),
         )
-        full = lighting(P, N, V, ks=per_point("ks"), **kw)
-        diffuse = lighting(P, N, V, ks=np.zeros(len(P)), **kw)
+        full = _lighting(P, N, V, ks=per_point("ks"), **kw)
+        diffuse = _lighting(P, N, V, ks=np.zeros(len(P)), **kw)
         color[hit] = full
         specular[hit] = full - diffuse
     return TruthImage(
