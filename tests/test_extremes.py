@@ -107,21 +107,33 @@ def test_smallest_depth_separation(renderer):
     assert analytic2 / 8 <= s2 <= 4 * analytic2, (s2, analytic2)
 
 
-def test_cancelling_normals_use_the_face_normal(renderer):
-    # by hand: face normal (0, 0, 1); L = normalize(-(0.3, -0.2, -1)); V = (0, 0, 1)
-    prep, f = _render(renderer, "cancelling_normals", "phong", "fp32", 64)
-    ref = reference.render(prep)
-    L = np.array([-0.3, 0.2, 1.0]) / math.sqrt(1.13)
-    ndl = L[2]
-    R = 2 * ndl * np.array([0, 0, 1.0]) - L
-    expected = 0.1 * 0.8 + ndl * 0.7 * 0.8 + 0.5 * R[2] ** 32
-    # the pixels where |N| < 1e-6 by the reference's own interpolation
-    b = ref.weights
-    n = np.array(prep.normals)
-    Ni = np.einsum("hwk,kc->hwc", np.nan_to_num(b), n)
-    short = (np.linalg.norm(Ni, axis=-1) < 1e-6) & (ref.triangle == 0)
-    if short.any():
-        assert np.allclose(f.color[short][:, 0], expected, atol=1e-4)
+@pytest.mark.parametrize("precision", ["fp32", "fp64"])
+def test_cancelling_normals_use_the_face_normal(renderer, precision):
+    # The catalogue's "cancelling_normals" case has its zero of the interpolated
+    # normal on an edge, where no pixel centre lies, so the face-normal branch
+    # is never taken there. Here it is: a pixel camera (world x, y = screen
+    # pixels), the triangle v0 (2.5, 2), v1 (12.5, 2), v2 (7.5, 14) with vertex
+    # normals n0 = (0.6, 0, 0.8), n1 = -n0, n2 = 0. By symmetry b0 = b1 on
+    # x = 7.5, the centres of column 7, so N = (b0 - b1) n0 + b2 * 0 = 0 there
+    # (up to the rounding of the weights, ~1e-7 in fp32, below the 1e-6 limit):
+    # those pixels must take the face normal (0, 0, 1) (cross((10, 0), (5, 12)) = +z).
+    # By hand, V = (0, 0, 1), L = normalize(-(0.3, -0.2, -1)) = (-0.3, 0.2, 1) / sqrt(1.13),
+    # N.L = 1 / sqrt(1.13), R = 2 (N.L) N - L = (0.3, -0.2, 1) / sqrt(1.13), R.V = 1 / sqrt(1.13):
+    # C = ka Cd + kd (N.L) Cd + ks (R.V)^32 Cs with the default material.
+    n = 16
+    prep = X.build([(2.5, 2.0, 0.0), (12.5, 2.0, 0.0), (7.5, 14.0, 0.0)], [(0, 1, 2)],
+                   normals=[(0.6, 0.0, 0.8), (-0.6, 0.0, -0.8), (0.0, 0.0, 0.0)],
+                   directional=(((0.3, -0.2, -1.0), (1.0, 1.0, 1.0)),), **X.pixel_camera(n))
+    prep = dataclasses.replace(prep, mode="phong")
+    f = renderer.render(prep, mode="phong", precision=precision)
+    ndl = 1.0 / math.sqrt(1.13)
+    cd = np.array([0.8, 0.3, 0.2])
+    expected = 0.1 * cd + 0.7 * ndl * cd + 0.5 * ndl ** 32
+    column = f.visibility[:, 7] == 0
+    assert column.sum() >= 10  # rows 2..13 (world y 13.5 .. 2.5) lie inside the triangle
+    np.testing.assert_allclose(f.color[column, 7], np.broadcast_to(expected, (int(column.sum()), 3)), atol=1e-4)
+    # next to it the normal is a +-n0 of length 0.1 or more: clearly another colour
+    assert np.abs(f.color[column, 6] - expected).max() > 0.05
     assert np.isfinite(f.color).all()
 
 
@@ -134,10 +146,30 @@ def test_degenerate_vertex_gets_ambient_only_in_gouraud(renderer):
 
 @pytest.mark.parametrize("precision", X.PRECISIONS)
 def test_light_on_surface_is_finite_and_saturates(renderer, precision):
-    # 1/d^2 at d = 0: the vertex at the light is lit head-on with an unbounded
-    # intensity; its red channel (Cd = 1) saturates to 1 in Gouraud
-    prep, f = _render(renderer, "light_on_surface", "gouraud", precision, 32)
+    # The catalogue's case puts the light on a vertex (1/d^2, c = 0) that no
+    # visible face uses; here it sits on the vertex nearest the eye, k, which
+    # shows. By hand: at k, d = 0 and L = N (the light is in the surface), so
+    # N.L = 1 and R = N, R.V = N.V > 0; the intensity is unbounded, so every
+    # channel saturates: diffuse 0.7 * Cd * inf gives red and blue 1, the
+    # highlight 0.5 (N.V)^32 * Cs * inf gives green 1 too: colour (1, 1, 1).
+    # Every other vertex q of the unit sphere sees the light behind its
+    # tangent plane (N.L = (q.k - 1) / |k - q| = -|k - q| / 2 < 0 for radial N):
+    # ambient only, ka Cd = 0.1 * (1, 0, 0.5). Gouraud then gives a pixel
+    # b_k (1, 1, 1) + (1 - b_k) (0.1, 0, 0.05), b_k the pixel's weight of k
+    # (0 on faces without k), clamped to [0, 1]; the weights are the reference's.
+    prep = dataclasses.replace(X.case("light_on_surface").make(32), mode="gouraud")
+    k = int(np.argmax(prep.positions[:, 2]))
+    prep = dataclasses.replace(prep, point_position=prep.positions[k:k + 1].copy())
+    f = renderer.render(prep, mode="gouraud", precision=precision)
     assert np.isfinite(f.color).all()
+    ref = reference.render(prep)
+    drawn = ref.triangle >= 0
+    assert (f.visibility == ref.triangle).all()
+    faces = prep.faces[np.searchsorted(prep.face_ids, ref.triangle[drawn])]
+    bk = (ref.weights[drawn] * (faces == k)).sum(axis=1)
+    assert (bk > 0.5).sum() > 20  # the saturated vertex really shows
+    expected = np.clip(bk[:, None] * np.ones(3) + (1 - bk[:, None]) * np.array([0.1, 0.0, 0.05]), 0.0, 1.0)
+    np.testing.assert_allclose(f.color[drawn], expected, atol=X.BOUNDS[precision])
 
 
 @pytest.mark.parametrize("precision", X.PRECISIONS)

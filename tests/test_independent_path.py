@@ -49,6 +49,14 @@ type = "point"
 position = [1.5, 2.0, 2.5]
 intensity = [1.2, 1.0, 0.9]
 attenuation = [1.0, 0.1, 0.05]
+
+# from behind the objects towards the camera: N.L < 0 on what the camera
+# sees, while R.V > 0 where the surface is seen at a slant (R.V = 1 - 2 (N.V)^2
+# for L = -V), so a highlight not gated on N.L > 0 would show near silhouettes
+[[light]]
+type = "directional"
+direction = [0.1, -0.2, 1.0]
+intensity = [0.6, 0.6, 0.6]
 """
 
 SCENES = {

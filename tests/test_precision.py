@@ -51,8 +51,17 @@ def test_error_within_the_documented_bound(renderer, name, mode, precision):
     mx, _p999, nonfinite, mismatches = X.compare(f.color, f.visibility, ref)
     assert nonfinite == 0 and mismatches == 0
     assert mx <= X.BOUNDS[precision], mx
-    if precision != "fp16":  # the bound is not vacuous: fp16 is measurably worse than fp32
-        assert mx <= X.BOUNDS["fp32"]
+    # Each precision computes in its own type, seen from the error's size. Colours
+    # come back as float32, whose rounding of a value below 1 is at most 2^-25, so
+    # fp64 shading must stay within 2^-24 (measured 3.0e-8 on every scene and mode);
+    # fp32 arithmetic must leave more than that (measured 3.3e-7 .. 5.3e-6), and
+    # fp16 more than the fp32 bound (measured 1.0e-3 .. 3.9e-2, against 1e-4).
+    if precision == "fp64":
+        assert mx <= 2.0**-24, mx
+    elif precision == "fp32":
+        assert mx > 2.0**-24, mx
+    else:
+        assert mx > X.BOUNDS["fp32"], mx
 
 
 def test_fp16_is_less_accurate_than_fp32_which_is_less_than_fp64(renderer):

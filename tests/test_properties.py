@@ -53,8 +53,59 @@ def test_random_triangle_matches_reference(renderer, pts, scale, light, mat, mod
     f = renderer.render(prep, mode=mode, precision="fp32")
     mx, _, nonfinite, mismatches = X.compare(f.color, f.visibility, ref)
     assert nonfinite == 0 and mismatches == 0
-    # shininess 1e-6 jumps from 0 to ~1 at R.V = 0 (docs/stability.md): allow that jump there only
-    assert mx <= (1.0 if mat["shininess"] < 1e-3 else X.BOUNDS["fp32"] * 10), mx
+    # The Phong term jumps where R.V crosses 0 for shininess near 0 (x^1e-6 is
+    # ~1 for x > 0 and 0 at x = 0: docs/stability.md) and where N.L crosses 0
+    # (the [N.L > 0] gate), so float32 rounding may land a point on the other
+    # side there. Only pixels shaded from a point within 1e-4 of such a jump
+    # (by the float64 evaluation below) are let off; every other pixel is held
+    # to 10x the fp32 bound, whatever the shininess.
+    jump = near_a_jump(prep, mode, ref, 1e-4)
+    err = np.abs(np.asarray(f.color, np.float64) - ref.color).max(axis=-1)
+    assert err[~jump].max(initial=0.0) <= X.BOUNDS["fp32"] * 10, (err[~jump].max(), int(jump.sum()))
+
+
+def near_a_jump(prep, mode, ref, eps):
+    """(H, W) bool: pixels whose colour comes from a point where some light has |N.L| < eps or |R.V| < eps.
+
+    The points are the mode's: the face centroid with the face normal (flat),
+    the face's vertices with their normals (Gouraud), the pixel's interpolated
+    position and renormalized normal (Phong; the face normal where it is
+    shorter than 1e-6), all from prep's float64 arrays and the reference's
+    weights. R.V does not change when N is negated, and |N.L| neither, so the
+    two-sided sign is not needed.
+    """
+    H, W = ref.triangle.shape
+    drawn = ref.triangle >= 0
+    out = np.zeros((H, W), bool)
+    if not drawn.any():
+        return out
+    rows = np.searchsorted(prep.face_ids, ref.triangle[drawn])
+    tri = prep.faces[rows]  # (K, 3)
+    p = prep.positions[tri]
+    nf = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    nf = nf / np.maximum(np.linalg.norm(nf, axis=1, keepdims=True), 1e-300)
+    b = ref.weights[drawn]
+    if mode == "flat":
+        points = [(p.mean(axis=1), nf)]
+    elif mode == "gouraud":
+        points = [(p[:, k], prep.normals[tri[:, k]]) for k in range(3)]
+    else:
+        n = np.einsum("kj,kjc->kc", b, prep.normals[tri])
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.where(length < 1e-6, nf, n / np.maximum(length, 1e-300))
+        points = [(np.einsum("kj,kjc->kc", b, p), n)]
+    near = np.zeros(len(rows), bool)
+    for P, N in points:
+        V = (np.broadcast_to(prep.view_vector, P.shape) if prep.orthographic
+             else (prep.eye - P) / np.linalg.norm(prep.eye - P, axis=1, keepdims=True))
+        Ls = [np.broadcast_to(L, P.shape) for L in prep.dir_to_light]
+        Ls += [(q - P) / np.linalg.norm(q - P, axis=1, keepdims=True) for q in prep.point_position]
+        for L in Ls:
+            ndl = np.einsum("kc,kc->k", N, L)
+            rv = np.einsum("kc,kc->k", 2 * ndl[:, None] * N - L, V)
+            near |= (np.abs(ndl) < eps) | (np.abs(rv) < eps)
+    out[drawn] = near
+    return out
 
 
 @SETTINGS
