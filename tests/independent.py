@@ -15,7 +15,9 @@ lights, materials) written anew from the rendering contract:
 - vertex normals are computed in object space over welded positions
   (``average``: unit facet normals summed; ``area``: raw cross products;
   ``angle``: unit facet normals times the corner angle from ``arccos``),
-  zero sums falling back to the lowest-index non-degenerate facet;
+  zero sums falling back to the lowest-index non-degenerate facet; with
+  ``crease_angle`` every corner sums only the facets within the angle of its
+  own (each corner its own vertex);
 - the view is gluLookAt's, the projection gluPerspective's or glOrtho's.
 
 The image tests render a scene with polyshade (whose ``prepare`` does all of
@@ -26,7 +28,7 @@ before them now comes from here, so a bug in mesh loading, normals,
 transforms, mirror winding or the camera of ``polyshade.scene`` fails an
 image test. Only what the test scenes use is supported: an explicit camera
 ``eye`` (no framing), listed lights (no headlight), the Phong lighting model,
-no ``crease_angle``, ``normals = "file"`` or glTF files; anything else raises
+no ``normals = "file"``, ``flip`` or glTF files; anything else raises
 NotImplementedError rather than guessing.
 """
 
@@ -53,7 +55,7 @@ PRIMITIVE_DEFAULTS = {
     "torus": dict(major=1.0, minor=0.25, major_sections=32, minor_sections=16),
     "plane": dict(size=2.0),
 }
-OBJECT_KEYS = {"mesh", "primitive", "normals", "translate", "rotate", "scale", "cull", "material", "name"}
+OBJECT_KEYS = {"mesh", "primitive", "normals", "crease_angle", "translate", "rotate", "scale", "cull", "material", "name"}
 
 
 # --- meshes ------------------------------------------------------------------------------------------
@@ -118,6 +120,46 @@ def vertex_normals(v: np.ndarray, f: np.ndarray, method: str) -> np.ndarray:
         if len(rows):
             out[w_id] = unit[rows[0]]
     return out[weld]
+
+
+def crease_corners(v: np.ndarray, f: np.ndarray, method: str, crease_deg: float):
+    """Normals kept sharp at creases, as (vertices (3F, 3), faces (F, 3), normals (3F, 3)): one vertex per corner.
+
+    Corner c of face g takes the weighted sum (by ``method``, as in vertex_normals)
+    over the faces h at the same welded vertex whose unit normal is within
+    ``crease_deg`` of g's (unit_g . unit_h >= cos(crease)), normalized; a zero
+    sum takes g's own unit normal. Giving every corner its own vertex draws the
+    same triangles as polyshade's split-vertex layout (faces keep their order).
+    A loop over corners: for the small meshes of the tests only.
+    """
+    _, weld = np.unique(v + 0.0, axis=0, return_inverse=True)
+    weld = weld.reshape(-1)
+    cross = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    good = np.any(cross != 0.0, axis=1)
+    unit = np.zeros_like(cross)
+    unit[good] = cross[good] / np.linalg.norm(cross[good], axis=1, keepdims=True)
+    cos_limit = math.cos(math.radians(crease_deg)) - 1e-12
+
+    def weight(h, k):  # face h's contribution at its corner k
+        if method == "average":
+            return unit[h]
+        if method == "area":
+            return cross[h]
+        a, b = v[f[h, (k + 1) % 3]] - v[f[h, k]], v[f[h, (k + 2) % 3]] - v[f[h, k]]
+        return unit[h] * math.acos(max(-1.0, min(1.0, (a @ b) / (np.linalg.norm(a) * np.linalg.norm(b)))))
+
+    at = {}
+    for h in np.nonzero(good)[0]:
+        for k in range(3):
+            at.setdefault(weld[f[h, k]], []).append((h, k))
+    normals = np.zeros((3 * len(f), 3))
+    for g in np.nonzero(good)[0]:
+        for k in range(3):
+            total = sum((weight(h, kh) for h, kh in at[weld[f[g, k]]] if unit[g] @ unit[h] >= cos_limit),
+                        np.zeros(3))
+            n = np.linalg.norm(total)
+            normals[3 * g + k] = total / n if n > 0 else unit[g]
+    return v[f].reshape(-1, 3), np.arange(3 * len(f)).reshape(-1, 3), normals
 
 
 # --- transform and camera ----------------------------------------------------------------------------
@@ -194,7 +236,10 @@ def prepared(path: str | os.PathLike) -> Prepared:
             if set(params) - set(PRIMITIVE_DEFAULTS[obj["primitive"]]):
                 raise NotImplementedError(f"object keys {sorted(params)}")
             v, f = primitive(obj["primitive"], params)
-        n = vertex_normals(v, f, obj.get("normals", "average"))
+        if "crease_angle" in obj:
+            v, f, n = crease_corners(v, f, obj.get("normals", "average"), obj["crease_angle"])
+        else:
+            n = vertex_normals(v, f, obj.get("normals", "average"))
         M, t = transform(obj)
         world = v @ M.T + t
         wn = n @ np.linalg.inv(M)  # rows: (inv(M).T n)^T = n^T inv(M)

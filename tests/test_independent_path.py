@@ -13,7 +13,8 @@ they hand the reference polyshade's own ``Prepared``.
 Scenes are small (at most 48 px) and cover: a rotated, non-uniformly scaled
 and translated object under a perspective camera with a tilted up vector;
 mirrored objects (one negative scale, and a uniform negative scale) with
-"angle" normals; the two OBJ meshes of tests/meshes ("area" normals; an
+"angle" normals; a cylinder with "area" normals kept sharp at a 40 degree
+crease angle (smooth round the side, sharp at the caps); the two OBJ meshes of tests/meshes ("area" normals; an
 open teapot with two-sided lighting under an orthographic camera); each in
 every mode. Coverage must agree on every pixel (both sides snap the same
 float64 screen positions, which here differ by rounding only); colour as in
@@ -117,6 +118,31 @@ color = [0.25, 0.35, 0.9]
 specular_color = [1.0, 0.9, 0.6]
 ks = 0.4
 shininess = 60.0
+""",
+    "creased_cylinder": """
+[image]
+width = 44
+height = 40
+
+[camera]
+eye = [2.4, 1.8, 2.6]
+target = [0.0, 0.0, 0.0]
+fov_y = 40.0
+
+[[object]]
+primitive = "cylinder"
+radius = 0.8
+height = 1.4
+sections = 14
+normals = "area"
+crease_angle = 40.0
+rotate = [15.0, 0.0, -25.0]
+scale = [1.0, 0.8, 1.1]
+
+[object.material]
+color = [0.7, 0.7, 0.2]
+ks = 0.5
+shininess = 30.0
 """,
     "spot_obj": f"""
 [image]
