@@ -47,14 +47,14 @@ def check_on(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None
 
 
 def check_off(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
-    """Without the guard (compiled out): broken(frame, ref) holds."""
+    """Without the guard (compiled out): whether broken(frame, ref) holds."""
     prep = dataclasses.replace(prep, mode=mode)
     ref = reference.render(prep)
     if expect is not None:
         drawn = ref.triangle >= 0
         ref = dataclasses.replace(ref, color=np.where(drawn[..., None], np.asarray(expect), ref.color))
     bad = render(monkeypatch, prep, mode, precision, disable=guard)
-    assert broken(bad, ref), f"{guard} off: the case still renders right"
+    return broken(bad, ref)
 
 
 def nonfinite_or_wrong(tol):
@@ -186,10 +186,13 @@ def test_guard_on_renders_right(monkeypatch, guard):
     check_on(monkeypatch, guard, *GUARD_TESTS[guard]())
 
 
-# Only the half that cannot hold yet is expected to fail (strict: a case that
-# starts to show the failure is noticed and moves out of NOT_SHOWN).
-@pytest.mark.parametrize("guard", [pytest.param(g, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
-                                                                         reason=NOT_SHOWN[g]))
-                                   if g in NOT_SHOWN else g for g in sorted(GUARD_TESTS)])
+# Only the one assertion that cannot hold yet is expected to fail: the render
+# without the guard must still succeed, and a case in NOT_SHOWN that starts to
+# show its failure fails here, so that it moves out of NOT_SHOWN.
+@pytest.mark.parametrize("guard", sorted(GUARD_TESTS))
 def test_guard_off_goes_wrong(monkeypatch, guard):
-    check_off(monkeypatch, guard, *GUARD_TESTS[guard]())
+    shown = check_off(monkeypatch, guard, *GUARD_TESTS[guard]())
+    if guard in NOT_SHOWN:
+        assert not shown, f"{guard} off now shows its failure: take it out of NOT_SHOWN"
+        pytest.xfail(NOT_SHOWN[guard])
+    assert shown, f"{guard} off: the case still renders right"
