@@ -3,7 +3,7 @@
 //   bool visible_triangle(ivec2 pixel_band, out uint tri, out uint fan)
 //        false: the background (written here by the first chunk) or another chunk's triangle
 //   WeightRows weight_rows(uint tri, uint fan)                a triangle's weights, read once
-//   real3 weights_at(WeightRows w, ivec2 pixel)               b0 + b1 + b2 = 1
+//   ireal3 weights_at(WeightRows w, ivec2 pixel)              b0 + b1 + b2 = 1 (ireal: real.glsl)
 //   void write_pixel(ivec2 pixel_band, real3 color)
 //   void write_background(ivec2 pixel_band)
 // Requires real.glsl, layouts.glsl, raster.glsl.
@@ -15,12 +15,41 @@
 layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
-layout(std430, binding = 9) readonly buffer TriShade { sreal4 tri_shade[]; };
-layout(std430, binding = 10) readonly buffer TriFlags { uint tri_flags[]; };
+
+// TEXEL_READS 1 (the host's choice, polyshade/render/compute.py TEXEL_READ):
+// what a lane gathers per triangle or vertex is read through uniform texel
+// buffers, since on lavapipe a texelFetch whose index differs between lanes
+// is one vector gather where a storage-buffer read is a loop of scalar
+// loads. TEXEL_F4 / TEXEL_U4 / TEXEL_U1 declare such a binding, FETCH(name,
+// i) reads element i (a vec4, uvec4, or a uint as .x), the same in both forms.
+#ifndef TEXEL_READS
+#define TEXEL_READS 0
+#endif
+#if TEXEL_READS
+#define TEXEL_F4(b, Block, name) layout(binding = b) uniform samplerBuffer name
+#define TEXEL_U4(b, Block, name) layout(binding = b) uniform usamplerBuffer name
+#define TEXEL_U1(b, Block, name) layout(binding = b) uniform usamplerBuffer name
+#define FETCH(name, i) texelFetch(name, int(i))
+#else
+#define TEXEL_F4(b, Block, name) layout(std430, binding = b) readonly buffer Block { sreal4 name[]; }
+#define TEXEL_U4(b, Block, name) layout(std430, binding = b) readonly buffer Block { uvec4 name[]; }
+#define TEXEL_U1(b, Block, name) layout(std430, binding = b) readonly buffer Block { uint name[]; }
+#define FETCH(name, i) name[i]
+#endif
+
+TEXEL_F4(9, TriShade, tri_shade);
+TEXEL_U1(10, TriFlags, tri_flags);
 #if SCREEN_INTERPOLATION
 layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
 #endif
+#if TEXEL_READS
+// the visibility keys as (low, high) words: one gather a lane, not a loop of 64-bit loads
+layout(binding = 13) uniform usamplerBuffer vis;
+uint64_t vis_key(uint i) { uvec2 w = texelFetch(vis, int(i)).xy; return (uint64_t(w.y) << 32) | uint64_t(w.x); }
+#else
 layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
+uint64_t vis_key(uint i) { return vis[i]; }
+#endif
 #if COLOR_IMAGE
 layout(binding = 16, rgba32f) uniform writeonly image2D color_out;
 #elif COLOR_RGBA8
@@ -62,7 +91,7 @@ DECLARE_PUSH_CONSTANTS;
 void write_background(ivec2 pb);
 
 bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
-    uint64_t k = vis[uint(pb.y) * uint(frame.size.x) + uint(pb.x)];
+    uint64_t k = vis_key(uint(pb.y) * uint(frame.size.x) + uint(pb.x));
     if (k == VIS_EMPTY) {
         if (chunk_writes_background(frame)) write_background(pb);
         return false;
@@ -81,20 +110,21 @@ WeightRows weight_rows(uint tri, uint fan) {
     WeightRows w;
 #if SCREEN_INTERPOLATION
     if (fan != 0u) {
-        uint slot = 3u * ((tri_flags[tri] >> 2) - 1u + fan - 1u);
+        uint slot = 3u * ((FETCH(tri_flags, tri).x >> 2) - 1u + fan - 1u);
         w.r0 = fan_shade[slot]; w.r1 = fan_shade[slot + 1u]; w.r2 = fan_shade[slot + 2u];
         return w;
     }
 #endif
-    w.r0 = tri_shade[3u * tri]; w.r1 = tri_shade[3u * tri + 1u]; w.r2 = tri_shade[3u * tri + 2u];
+    w.r0 = sreal4(FETCH(tri_shade, 3u * tri)); w.r1 = sreal4(FETCH(tri_shade, 3u * tri + 1u));
+    w.r2 = sreal4(FETCH(tri_shade, 3u * tri + 2u));
     return w;
 }
 
-real3 weights_at(WeightRows w, ivec2 pixel) {
+ireal3 weights_at(WeightRows w, ivec2 pixel) {
     // offsets from the stored origin are small integers + 0.5: exact in float32
     vec2 d = vec2(pixel) + 0.5 - vec2(float(w.r0.w), float(w.r1.w));
-    real3 q = real3(real(d.x), real(d.y), R(1));
-    real3 e = real3(dot(real3(w.r0.xyz), q), dot(real3(w.r1.xyz), q), dot(real3(w.r2.xyz), q));
+    ireal3 q = ireal3(ireal(d.x), ireal(d.y), ireal(1));
+    ireal3 e = ireal3(dot(ireal3(w.r0.xyz), q), dot(ireal3(w.r1.xyz), q), dot(ireal3(w.r2.xyz), q));
     return e / (e.x + e.y + e.z);
 }
 
