@@ -6,7 +6,7 @@ Runs every case of ``polyshade.science.extremes`` in every mode and precision it
 applies to, prints one row per (case, mode, precision) -- max and 99.9th
 percentile colour error against the reference, NaN/Inf pixels, coverage
 mismatches, time -- and writes the table with the machine and Mesa version
-to docs/stability.md (full runs, or wherever ``--output`` says). ``--json``
+to docs/stability.md under the current folder (full runs; kept unless ``--force``), or wherever ``--output`` says. ``--json``
 prints the rows as JSON instead. Exit status 1 on any NaN, Inf, crash,
 coverage mismatch or exceeded bound.
 """
@@ -21,7 +21,7 @@ from polyshade.cli.output import add_define_option, check_output, shader_defines
 from polyshade.files import publish
 from polyshade.cli.progress import Progress
 
-DOC = Path(__file__).resolve().parent.parent / "docs" / "stability.md"
+DOC = Path("docs") / "stability.md"  # under the current folder, as tradeoff writes docs/tradeoff.md
 # --quick: one or two cases of each group, every mode and precision
 QUICK = ("zero_area", "subpixel", "huge_3e38", "tiny_1e-20", "near_plane_crossing", "inside_mesh_two_sided",
          "coincident", "cancelling_normals", "light_on_surface", "intensity_1e6", "fp16_squared_distance",
@@ -34,8 +34,8 @@ def add_parser(subparsers):
     p.add_argument("--size", type=int, action="append",
                    help="image size of each case, repeatable (default 32 and 48, quick 16)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
-    p.add_argument("--output", help="Markdown file to write (default docs/stability.md on full runs, replaced); "
-                                    "an existing one is kept unless --force")
+    p.add_argument("--output", help="Markdown file to write (default docs/stability.md under the current folder, "
+                                    "on full runs); an existing one is kept unless --force")
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing --output file")
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable)")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
@@ -99,8 +99,9 @@ def run(args) -> int:
     from polyshade.science import extremes as X
     from polyshade.render.renderer import Renderer
 
-    if args.output:  # the fast first answer, before the work (publish checks again as the file takes its name)
-        check_output(args.output, "--output", args.force)
+    out = args.output or (None if args.quick or args.case else str(DOC))
+    if out:  # the fast first answer, before the work (publish checks again as the file takes its name)
+        check_output(out, "--output", args.force)
     sizes = args.size or ([16] if args.quick else [32, 48])
     cases = [c for c in X.CASES if (not args.quick or c.name in QUICK)
              and (not args.case or any(s in c.name for s in args.case))]
@@ -125,10 +126,8 @@ def run(args) -> int:
         json.dump([dict(r.__dict__, ok=r.ok) for r in results], _sys.stdout, indent=1)
         print()
     bad = [r for r in results if not r.ok]
-    out = args.output or (None if args.quick or args.case else str(DOC))
-    if out:
-        # --output keeps an existing file unless --force; the default document is this command's own, replaced
-        publish(out, _document(results, info, sizes, depth), force=args.force or not args.output, flag="--output")
+    if out:  # an existing file, the default one too, is kept unless --force
+        publish(out, _document(results, info, sizes, depth), force=args.force, flag="--output")
     if not args.json:
         print(f"{len(results)} runs, {len(bad)} failed" + (f"; wrote {out}" if out else ""), file=sys.stderr)
     return 1 if bad else 0
