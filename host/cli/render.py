@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from polyshade.cli import render_batch
 from polyshade.cli.output import add_define_option, check_output, number_or_text, shader_defines
 from polyshade.cli.progress import Progress, Ticker
 from polyshade.errors import InputError
@@ -15,12 +16,13 @@ from polyshade.shading.modes import AUTO
 
 def add_parser(sub):
     r = sub.add_parser("render", help="render a scene file (or the built-in demo) to PNG")
-    r.add_argument("scene", nargs="?", help="scene TOML file; none renders the built-in demo")
+    r.add_argument("scene", nargs="*", help="scene TOML file(s); none renders the built-in demo; several, --mode all "
+                                            "or an [animation] make a batch (docs/batch.md)")
     r.add_argument("-o", "--output", help="image to write: .png (8-bit, or 16 with --png16) or .exr (linear float32) "
                                           "(default: SCENE.png, or demo.png)")
     r.add_argument("--png16", action="store_true", help="write the PNG with 16 bits a channel")
     r.add_argument("--raw", help="also write the linear float32 colours (H, W, 3) to this .npy")
-    r.add_argument("--mode", help="flat | gouraud | phong | auto")
+    r.add_argument("--mode", help="flat | gouraud | phong | auto | all (every mode, a batch)")
     r.add_argument("--tolerance", help="mode auto: largest error, linear (0.004) or 8-bit steps ('1 steps')")
     r.add_argument("--width", type=int)
     r.add_argument("--height", type=int)
@@ -42,6 +44,7 @@ def add_parser(sub):
     r.add_argument("--quiet", action="store_true", help="no progress on stderr for long renders")
     r.add_argument("--strict", action="store_true", help="exit 2 where nothing, or not every object, reaches the image")
     r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
+    render_batch.add_options(r)
 
 
 def run(args) -> int:
@@ -52,6 +55,9 @@ def run(args) -> int:
     from polyshade.render.renderer import Renderer
     from polyshade.scene.format import Scene
 
+    if render_batch.wanted(args):
+        return render_batch.run(args)
+    args.scene = args.scene[0] if args.scene else None
     inputs = []
     if args.scene:
         scene = Scene.load(args.scene)

@@ -224,6 +224,19 @@ class Renderer:
         frame.prep = gs.prep
         return frame
 
+    def render_many(self, scenes, **overrides):
+        """Yield one Frame for each item of ``scenes``, in order: a Scene or Prepared, or a
+        ``(scene, {overrides})`` pair; ``overrides`` apply to every item (an item's own win).
+
+        Frames of one variant (the same shader defines and light counts) reuse
+        its pipelines: a scene made ready again after another of its variant
+        builds its pipelines from the Vulkan pipeline cache, and the last
+        ``keep_scenes`` scenes keep everything.
+        """
+        for item in scenes:
+            scene, own = item if isinstance(item, tuple) else (item, {})
+            yield self.render(scene, **{**overrides, **own})
+
     # samples drawn per band of a supersampled frame: memory stays bounded whatever the size
     SUPERSAMPLE_BAND_SAMPLES = 1 << 22
 

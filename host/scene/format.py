@@ -135,6 +135,36 @@ class RenderSettings:
     lighting_twin: str | None = None  # the model's numpy twin, where it is not the .py beside the .glsl
 
 
+ANIMATION_INTERPOLATIONS = ("linear", "smooth", "step")
+MAX_FRAMES = 100_000
+
+
+@dataclass
+class Track:
+    """One animated key: ``key`` is its path in the scene file ("light[0].position",
+    "object[0].material.shininess", "object[0].subdivisions", "camera.eye", "render.mode"),
+    ``keys`` its (frame, value) keyframes in frame order; between them the value is interpolated
+    (linear, smooth: a cubic through every key that eases in and out at the ends, step: held).
+    Text and true/false values are always held; integers are interpolated, then rounded."""
+
+    key: str
+    keys: list = field(default_factory=list)  # [(frame, value), ...]
+    interpolation: str = "linear"
+
+
+@dataclass
+class Animation:
+    """``[animation]``: frames 0 .. frames-1; the camera turns ``orbit`` degrees about its up axis
+    through its target over the whole animation (a turntable: frame i at orbit * i / frames);
+    ``track`` lists the keyed values (polyshade.batch.animation evaluates them)."""
+
+    frames: int = 1
+    fps: float = 12.0  # frames a second of the GIF or MP4
+    orbit: float = 0.0  # degrees over the animation; 360: a full turn that loops
+    interpolation: str = "linear"  # the tracks' default
+    track: list = field(default_factory=list)  # [Track, ...]
+
+
 @dataclass
 class Scene:
     image: Image = field(default_factory=Image)
@@ -143,6 +173,7 @@ class Scene:
     lights: list[Light] = field(default_factory=list)
     objects: list[Object] = field(default_factory=list)
     render: RenderSettings = field(default_factory=RenderSettings)
+    animation: Animation | None = None  # [animation]: the scene as a sequence of frames
     source: str = "scene"  # what error messages start with (the file name)
     base_dir: str = "."  # relative mesh paths are relative to this
     # repr of the scene as last validated: a scene read by Scene.load (or made by replace from
@@ -187,7 +218,7 @@ class Scene:
         for light in self.lights:
             keys = LIGHT_KEYS.get(light.type, ("type",))
             lights.append({k: getattr(light, k) for k in keys})
-        return {
+        d = {
             "image": dataclasses.asdict(self.image),
             "camera": dataclasses.asdict(self.camera),
             "ambient": {"intensity": self.ambient},
@@ -195,6 +226,12 @@ class Scene:
             "object": objects,
             "render": dataclasses.asdict(self.render),
         }
+        if self.animation is not None:
+            a = self.animation
+            d["animation"] = {"frames": a.frames, "fps": a.fps, "orbit": a.orbit, "interpolation": a.interpolation,
+                              "track": [{"key": t.key, "keys": [list(k) for k in t.keys],
+                                         "interpolation": t.interpolation} for t in a.track]}
+        return d
 
     def validate(self) -> Scene:
         """This scene checked (raises InputError naming the key): itself if it was checked as it is."""
@@ -362,7 +399,7 @@ class _Parser:
     # -- sections --------------------------------------------------------------
 
     def scene(self, d) -> Scene:
-        self.table(d, "", ("image", "camera", "ambient", "light", "object", "render"))
+        self.table(d, "", ("image", "camera", "ambient", "light", "object", "render", "animation"))
         ambient = self.table(d.get("ambient", {}), "ambient", ("intensity",))
         lights = self.array_of_tables(d.get("light", []), "light")
         objects = self.array_of_tables(d.get("object", []), "object")
@@ -383,8 +420,76 @@ class _Parser:
             source=self.source,
             base_dir=self.base_dir,
         )
+        if "animation" in d:
+            scene.animation = self.animation(d["animation"], scene)
         scene._checked = repr(scene)
         return scene
+
+    def animation(self, d, scene: Scene) -> Animation:
+        keys = [f.name for f in dataclasses.fields(Animation)]
+        d = {**dataclasses.asdict(Animation()), **self.table(d, "animation", keys)}
+        frames = self.integer(d["frames"], "animation.frames", 1, MAX_FRAMES)
+        default = self.choice(d["interpolation"], "animation.interpolation", ANIMATION_INTERPOLATIONS)
+        tracks = []
+        shape = scene.to_dict()
+        for i, t in enumerate(self.array_of_tables(d["track"], "animation.track")):
+            where = f"animation.track[{i}]"
+            t = self.table(t, where, [f.name for f in dataclasses.fields(Track)])
+            if "key" not in t or not isinstance(t["key"], str):
+                self.fail(f"{where}.key", "missing: the animated key's path, e.g. \"light[0].position\"")
+            current = self.key_value(shape, t["key"], f"{where}.key")
+            how = self.choice(t.get("interpolation", default), f"{where}.interpolation", ANIMATION_INTERPOLATIONS)
+            raw = t.get("keys")
+            if not isinstance(raw, list) or not raw:
+                self.fail(f"{where}.keys", "must be a list of [frame, value] pairs, at least one")
+            pairs, last = [], -1
+            for j, pair in enumerate(raw):
+                at = f"{where}.keys[{j}]"
+                if not isinstance(pair, list) or len(pair) != 2:
+                    self.fail(at, f"must be a [frame, value] pair, got {_fmt(pair)}")
+                frame = self.integer(pair[0], f"{at}[0]", 0, frames - 1)
+                if frame <= last:
+                    self.fail(f"{at}[0]", f"frames must increase from key to key, got {frame} after {last}")
+                last = frame
+                pairs.append((frame, self.like(pair[1], current, f"{at}[1]")))
+            tracks.append(Track(key=t["key"], keys=pairs, interpolation=how))
+        return Animation(frames=frames, fps=self.number(d["fps"], "animation.fps", above=0.0, below=1000.0),
+                         orbit=self.number(d["orbit"], "animation.orbit"), interpolation=default, track=tracks)
+
+    def key_value(self, shape: dict, path: str, key: str):
+        """The value at a scene file's key path ("light[0].position") in ``shape`` (Scene.to_dict())."""
+        node = shape
+        for part in path.split("."):
+            name, _, index = part.partition("[")
+            if not isinstance(node, dict) or name not in node:
+                self.fail(key, f"{path!r}: the scene has no key {name!r} there")
+            node = node[name]
+            if index:
+                if not index.endswith("]") or not index[:-1].isdigit():
+                    self.fail(key, f"{path!r}: {part!r} is not name[index]")
+                n = int(index[:-1])
+                if not isinstance(node, list) or n >= len(node):
+                    self.fail(key, f"{path!r}: the scene has no {name}[{n}]")
+                node = node[n]
+        if isinstance(node, (dict, list)) and not (isinstance(node, (list, tuple)) and len(node) == 3):
+            self.fail(key, f"{path!r}: is a table, not a value")
+        return node
+
+    def like(self, v, current, key):
+        """A keyframe's value, of the animated key's kind (three numbers, a number, text, true/false)."""
+        if isinstance(current, bool):
+            return self.boolean(v, key)
+        if isinstance(current, str):
+            if not isinstance(v, str):
+                self.fail(key, f"must be text, got {_fmt(v)}")
+            return v
+        if isinstance(current, (tuple, list)):
+            return self.vec3(v, key)
+        if isinstance(current, int):
+            if isinstance(v, bool) or not isinstance(v, int):
+                self.fail(key, f"must be an integer, got {_fmt(v)}")
+            return v
+        return self.number(v, key)
 
     def image(self, d) -> Image:
         keys = [f.name for f in dataclasses.fields(Image)]

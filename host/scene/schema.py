@@ -135,6 +135,27 @@ def render() -> dict:
     }, "how the scene is rendered")
 
 
+def animation() -> dict:
+    track = {"type": "object", "additionalProperties": False, "required": ["key", "keys"], "properties": {
+        "key": {"type": "string", "description": "the animated key's path: light[0].position, camera.eye, "
+                                                 "object[0].material.shininess, object[0].subdivisions, render.mode"},
+        "keys": {"type": "array", "items": {"type": "array", "minItems": 2, "maxItems": 2}, "minItems": 1,
+                 "description": "[frame, value] keyframes, frames increasing"},
+        "interpolation": {"enum": list(F.ANIMATION_INTERPOLATIONS),
+                          "description": "between keyframes (default: animation.interpolation); text is held"},
+    }}
+    return _table(F.Animation, {
+        "frames": {"type": "integer", "minimum": 1, "maximum": F.MAX_FRAMES, "description": "frames 0 .. frames-1"},
+        "fps": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1000,
+                "description": "frames a second of the GIF or MP4"},
+        "orbit": {"type": "number", "description": "degrees the camera turns about its up axis through its target "
+                                                   "over the animation (turntable)"},
+        "interpolation": {"enum": list(F.ANIMATION_INTERPOLATIONS), "description": "the tracks' default: linear, "
+                          "smooth (a cubic through the keys, easing at the ends) or step"},
+        "track": {"type": "array", "items": track, "default": [], "description": "[[animation.track]]: keyed values"},
+    }, "the scene as a sequence of frames (docs/animation.md)")
+
+
 def schema() -> dict:
     """The JSON Schema (draft 2020-12) of a scene file."""
     return {
@@ -151,6 +172,7 @@ def schema() -> dict:
             "light": light(),
             "object": obj(),
             "render": render(),
+            "animation": animation(),
         },
     }
 
@@ -205,5 +227,7 @@ def markdown() -> str:
     add("[[object]]", s["object"]["items"]["properties"])
     add("[object.material]", s["object"]["items"]["properties"]["material"]["properties"])
     add("[render]", s["render"]["properties"])
+    add("[animation]", {k: v for k, v in s["animation"]["properties"].items() if k != "track"})
+    add("[[animation.track]]", s["animation"]["properties"]["track"]["items"]["properties"])
     head = ["| section | key | type | default | range | meaning |", "|---|---|---|---|---|---|"]
     return "\n".join(head + rows)

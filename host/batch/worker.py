@@ -1,0 +1,46 @@
+"""What runs on a Dask worker: one Renderer per worker process, held for the process's life.
+
+The first task a worker runs opens the Vulkan context (``Renderer``) and keeps
+it in this module; every later task of that process reuses it, with the
+buffers and pipelines of the variants it rendered last. Tasks are groups of
+consecutive frames of one variant (polyshade.batch.run), rendered back to
+back and returned together; nothing is written here: the caller writes.
+"""
+
+from __future__ import annotations
+
+import atexit
+
+_RENDERERS: dict = {}  # options -> Renderer, one per process
+
+
+def renderer(options: dict):
+    """This process's Renderer for ``options`` (device, validation, shader_defines), made once."""
+    from polyshade.render.renderer import Renderer
+
+    key = repr(sorted(options.items()))
+    if key not in _RENDERERS:
+        if len(_RENDERERS) == 0:
+            atexit.register(close)
+        _RENDERERS[key] = Renderer(**options)
+    return _RENDERERS[key]
+
+
+def close() -> None:
+    for r in _RENDERERS.values():
+        r.close()
+    _RENDERERS.clear()
+
+
+def render_group(jobs: list, options: dict) -> list:
+    """Render ``jobs`` (one variant's frames, in order) with this process's Renderer; their Results."""
+    from polyshade.batch.jobs import render
+
+    r = renderer(options)
+    return [render(r, job) for job in jobs]
+
+
+def pid() -> int:
+    import os
+
+    return os.getpid()
