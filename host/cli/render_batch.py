@@ -52,7 +52,7 @@ def run(args) -> int:
     from polyshade.batch import jobs as J
     from polyshade.batch import media
     from polyshade.batch.manifest import Manifest
-    from polyshade.batch.run import results_dask, results_here, run as run_batch
+    from polyshade.batch.run import check_outputs, results_dask, results_here, run as run_batch
     from polyshade.batch.template import expand, fields_of
     from polyshade.cli.output import number_or_text, shader_defines
     from polyshade.cli.progress import Progress
@@ -111,6 +111,8 @@ def run(args) -> int:
         manifest = Manifest(mpath)
         if args.resume:
             manifest.load()
+
+        check_outputs(jobs, outputs, manifest, args.force, args.resume)  # before any rendering
 
     options = {"device": args.device, "shader_defines": shader_defines(args.define)}
     options = {k: v for k, v in options.items() if v}
