@@ -109,7 +109,7 @@ def results_dask(client, jobs, renderer_options=None, size: int = GROUP):
 
 
 def run(jobs, outputs, manifest: Manifest, *, force=False, resume=False, executor=None, renderer=None,
-        renderer_options=None, progress=None, on_result=None) -> Summary:
+        renderer_options=None, progress=None, on_result=None, group_size: int = GROUP) -> Summary:
     """Render and write ``jobs`` to ``outputs`` (one path each); see the module's description."""
     t0 = time.perf_counter()
     todo = check_outputs(jobs, outputs, manifest, force, resume)
@@ -118,7 +118,7 @@ def run(jobs, outputs, manifest: Manifest, *, force=False, resume=False, executo
     job_of = {job.index: job for job in jobs}
     if progress is not None and summary.skipped:
         progress.update(summary.skipped)
-    stream = (results_dask(executor, todo, renderer_options) if executor is not None
+    stream = (results_dask(executor, todo, renderer_options, group_size) if executor is not None
               else results_here(todo, renderer, renderer_options))
     written = set()
     try:

@@ -1,0 +1,112 @@
+"""Batches on Dask distributed: a 2-worker LocalCluster gives the single process's bytes, and a worker killed
+mid-batch loses no frame and writes none twice."""
+
+from __future__ import annotations
+
+import os
+import signal
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from polyshade.batch import worker
+from polyshade.batch.cluster import connect
+from polyshade.batch.jobs import plan
+from polyshade.batch.manifest import Manifest
+from polyshade.batch.run import groups, run
+from polyshade.batch.template import expand
+from polyshade.scene.format import Scene
+
+SCENE = """
+[image]
+width = 40
+height = 32
+[[light]]
+type = "point"
+position = [1.5, 1.0, 2.5]
+[[object]]
+primitive = "icosphere"
+subdivisions = 2
+[animation]
+frames = 10
+orbit = 120.0
+[[animation.track]]
+key = "light[0].position"
+keys = [[0, [-2.0, 1.0, 2.5]], [9, [2.0, 1.0, 2.5]]]
+"""
+
+
+@pytest.fixture(scope="module")
+def client():
+    os.environ["POLYSHADE_VALIDATION"] = "1"
+    try:
+        with connect(workers=2, threads=1, announce=lambda line: None) as c:
+            yield c
+    finally:
+        os.environ.pop("POLYSHADE_VALIDATION", None)
+
+
+@pytest.fixture(scope="module")
+def batch(tmp_path_factory, renderer):
+    """The jobs, a function making a folder's outputs, and the batch rendered in this process."""
+    tmp = tmp_path_factory.mktemp("dask")
+    path = tmp / "anim.toml"
+    path.write_text(textwrap.dedent(SCENE))
+    jobs = plan([Scene.load(path)], ["flat", "phong"], names=["anim"])
+
+    def outputs(folder):
+        (tmp / folder).mkdir()
+        return expand(str(tmp / folder / "{mode}_{frame:02d}.png"), [j.fields for j in jobs])
+
+    here = outputs("here")
+    run(jobs, here, Manifest(here[0].parent / "manifest.jsonl"), renderer=renderer)
+    return jobs, outputs, here
+
+
+def test_groups_keep_a_variants_frames_together():
+    class J:
+        def __init__(self, v, i):
+            self.variant, self.index = v, i
+    jobs = [J("a", i) for i in range(5)] + [J("b", i) for i in range(5, 8)]
+    got = [[j.index for j in g] for g in groups(jobs, workers=2, size=8)]
+    assert got == [[0, 1, 2], [3, 4], [5, 6], [7]]
+
+
+def test_two_workers_give_the_single_process_bytes(client, batch):
+    jobs, outputs, here = batch
+    there = outputs("there")
+    summary = run(jobs, there, Manifest(there[0].parent / "manifest.jsonl"), executor=client, group_size=4)
+    assert summary.rendered == 20
+    for a, b in zip(here, there):
+        assert a.read_bytes() == b.read_bytes(), b.name
+    used = {r.worker for r in summary.results.values()}
+    assert len(used) == 2  # both workers rendered
+    assert os.getpid() not in {int(w.split(":")[1]) for w in used}
+
+
+def test_a_worker_killed_mid_batch_loses_and_repeats_nothing(client, batch, capfd):
+    jobs, outputs, here = batch
+    pids = client.run(worker.pid)
+    killed = []
+
+    def kill_the_other(job, result):
+        if not killed and len(seen) >= 3:
+            other = next(p for p in pids.values() if p != int(result.worker.split(":")[1]))
+            os.kill(other, signal.SIGKILL)
+            killed.append(other)
+        seen.append(job.index)
+
+    seen = []
+    there = outputs("killed")
+    manifest = Manifest(there[0].parent / "manifest.jsonl")
+    summary = run(jobs, there, manifest, executor=client, group_size=2, on_result=kill_the_other)
+    assert killed
+    assert sorted(seen) == list(range(20))  # every frame exactly once
+    assert summary.rendered == 20 and len(manifest.load().records) == 20
+    for a, b in zip(here, there):
+        assert a.read_bytes() == b.read_bytes(), b.name
+    workers = {r.worker for r in summary.results.values()}
+    assert f"{os.uname().nodename}:{killed[0]}" in workers or len(workers) >= 2
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "WARNING" not in err.upper().replace("WARNINGS", ""), err[-2000:]
