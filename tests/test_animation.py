@@ -164,3 +164,21 @@ def test_an_animation_to_mp4(tmp_path, monkeypatch):
     assert main(["render", str(path), "-o", str(tmp_path / "turn.mp4")]) == 0
     data = (tmp_path / "turn.mp4").read_bytes()
     assert data[4:8] == b"ftyp" and len(data) > 500
+
+
+def test_compare_animate_sweeps_the_light_across_the_strip(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("POLYSHADE_VALIDATION", "1")
+    path = tmp_path / "sphere.toml"
+    path.write_text(textwrap.dedent(BASE).replace("[-3.0, 1.0, 3.0]", "[0.0, 1.0, 3.0]"))  # in front, above
+    out = tmp_path / "cmp.gif"
+    assert main(["compare", str(path), "--animate", "--frames", "3", "--quiet", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "phong: worst RMSE" in printed and "wrote" in printed
+    frames = [np.asarray(f.convert("RGB")).astype(int) for f in ImageSequence.Iterator(Image.open(out))]
+    assert len(frames) == 3
+    assert frames[0].shape == (30 + 14, 4 * 36 + 3 * 2, 3)  # label rows; flat | Gouraud | Phong | truth
+    truth = [f[14:, 3 * 38:] for f in frames]
+    assert np.abs(truth[0] - truth[2]).max() > 20  # the light moved
+    # the light straight in front turned -60 and +60 degrees about the camera's up axis: the first
+    # and last truth frames mirror each other (up to the GIF's palette)
+    assert np.abs(truth[0] - truth[2][:, ::-1]).mean() < 4

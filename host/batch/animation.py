@@ -115,3 +115,28 @@ def _set(d: dict, path: str, value) -> None:
         node[name][int(index[:-1])] = value
     else:
         node[name] = value
+
+
+def light_sweep(scene: Scene, frames: int = 24, degrees: float = 120.0) -> Scene:
+    """``scene`` with an [animation] turning its first light ``degrees`` about the camera's up axis,
+    from -degrees/2 to +degrees/2 (a point light about the camera's target): the highlight moves across
+    the object. A scene with an [animation] of its own is returned as it is."""
+    from polyshade.scene.format import Animation, Track
+
+    if scene.animation is not None:
+        return scene
+    if not scene.lights:
+        raise InputError(f"{scene.source}: --animate moves the first light; the scene has none")
+    light, cam = scene.lights[0], scene.camera
+    up = np.asarray(cam.up, np.float64)
+    keys = []
+    for i in range(frames):
+        angle = math.radians(degrees * (i / max(1, frames - 1) - 0.5))
+        if light.type == "directional":
+            keys.append((i, [float(x) for x in rotate(np.asarray(light.direction, np.float64), up, angle)]))
+        else:
+            centre = np.asarray(cam.target, np.float64)
+            p = centre + rotate(np.asarray(light.position, np.float64) - centre, up, angle)
+            keys.append((i, [float(x) for x in p]))
+    key = "light[0].direction" if light.type == "directional" else "light[0].position"
+    return scene.replace(animation=Animation(frames=frames, fps=12.0, track=[Track(key=key, keys=keys)]))

@@ -36,6 +36,11 @@ def add_parser(subparsers):
     p.add_argument("--interpolation", help="perspective | screen")
     p.add_argument("--lighting", help="lighting model: phong, blinn-phong, a .glsl file (twin beside it) or module:name")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
+    p.add_argument("--animate", action="store_true", help="an animated GIF (or .mp4) of the flat | Gouraud | Phong | "
+                                                          "truth strip over the scene's [animation], or else as its "
+                                                          "first light sweeps across the object")
+    p.add_argument("--frames", type=int, default=24, help="--animate without an [animation]: frames of the sweep")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("-f", "--force", action="store_true", help="overwrite an existing output file")
     return p
 
@@ -46,6 +51,8 @@ def run(args) -> int:
 
     scene = Scene.load(args.scene)
     inputs = [Path(args.scene)] + [Path(o.mesh) for o in scene.objects if o.mesh]
+    if args.animate:
+        return _animate(args, scene, inputs)
     out = check_output(args.output or Path(args.scene).with_suffix("").name + "_compare.png", "-o", args.force, inputs)
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
                           interpolation=args.interpolation, lighting=args.lighting)
@@ -55,6 +62,38 @@ def run(args) -> int:
         if n.get("rmse") is not None:
             print(f"{name}: RMSE {n['rmse']:.5f} against {n['against']}")
     print(f"wrote {out}")
+    return 0
+
+
+def _animate(args, scene, inputs) -> int:
+    """compare --animate: one strip a frame, to a GIF or MP4 (polyshade.batch.strip)."""
+    from polyshade.batch import media
+    from polyshade.batch.animation import frames, light_sweep
+    from polyshade.batch.strip import strips
+    from polyshade.cli.output import check_output
+    from polyshade.cli.progress import Progress
+    from polyshade.errors import InputError
+    from polyshade.files import publish
+    from polyshade.render.renderer import Renderer
+
+    out = check_output(args.output or Path(args.scene).with_suffix("").name + "_compare.gif", "-o", args.force, inputs)
+    if out.suffix.lower() not in media.MOVIES:
+        raise InputError(f"-o {out}: --animate writes a .gif or .mp4")
+    if not 1 <= args.frames <= 10000:
+        raise InputError(f"--frames {args.frames}: must be in 1..10000")
+    scene = light_sweep(scene.replace(width=args.width, height=args.height, precision=args.precision,
+                                      interpolation=args.interpolation, lighting=args.lighting), args.frames)
+    images, worst = [], {}
+    with Renderer(device=args.device) as r, Progress(frames(scene), "compare --animate", args.quiet) as progress:
+        for _, image, rmse in strips(r, scene, progress):
+            images.append(image)
+            for m, e in rmse.items():
+                worst[m] = max(worst.get(m, 0.0), e or 0.0)
+    data = media.encode(out.suffix.lower(), images, scene.animation.fps)
+    publish(out, data, force=args.force, flag="-o")
+    for m, e in worst.items():
+        print(f"{m}: worst RMSE {e:.5f} against the truth over {len(images)} frames")
+    print(f"wrote {out} ({len(images)} frames, {len(data) / 1024:.0f} KiB)")
     return 0
 
 
