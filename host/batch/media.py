@@ -23,7 +23,7 @@ def gif(frames: list, fps: float) -> bytes:
     buf = io.BytesIO()
     # GIF delays are in hundredths of a second
     images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=max(20, round(1000 / fps)),
-                   loop=0, optimize=False, disposal=1)
+                   loop=0, optimize=True, disposal=1)
     return buf.getvalue()
 
 
