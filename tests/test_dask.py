@@ -92,21 +92,20 @@ def test_a_worker_killed_mid_batch_loses_and_repeats_nothing(client, batch, capf
 
     def kill_the_other(job, result):
         if not killed and len(seen) >= 3:
-            other = next(p for p in pids.values() if p != int(result.worker.split(":")[1]))
+            address, other = next((a, p) for a, p in pids.items() if p != int(result.worker.split(":")[1]))
+            busy = client.processing(workers=[address])[address]
             os.kill(other, signal.SIGKILL)
-            killed.append(other)
+            killed.append((other, busy))
         seen.append(job.index)
 
     seen = []
     there = outputs("killed")
     manifest = Manifest(there[0].parent / "manifest.jsonl")
     summary = run(jobs, there, manifest, executor=client, group_size=2, on_result=kill_the_other)
-    assert killed
+    assert killed and killed[0][1], killed  # the killed worker had a task of frames in hand
     assert sorted(seen) == list(range(20))  # every frame exactly once
     assert summary.rendered == 20 and len(manifest.load().records) == 20
     for a, b in zip(here, there):
         assert a.read_bytes() == b.read_bytes(), b.name
-    workers = {r.worker for r in summary.results.values()}
-    assert f"{os.uname().nodename}:{killed[0]}" in workers or len(workers) >= 2
     err = capfd.readouterr().err
     assert "Traceback" not in err and "WARNING" not in err.upper().replace("WARNINGS", ""), err[-2000:]

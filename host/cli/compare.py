@@ -84,7 +84,7 @@ def _animate(args, scene, inputs) -> int:
     scene = light_sweep(scene.replace(width=args.width, height=args.height, precision=args.precision,
                                       interpolation=args.interpolation, lighting=args.lighting), args.frames)
     images, worst = [], {}
-    with Renderer(device=args.device) as r, Progress(frames(scene), "compare --animate", args.quiet) as progress:
+    with Renderer(device=args.device) as r, Progress(frames(scene), "compare --animate", args.quiet, unit="frame") as progress:
         for _, image, rmse in strips(r, scene, progress):
             images.append(image)
             for m, e in rmse.items():

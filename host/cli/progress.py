@@ -14,14 +14,14 @@ class Progress:
 
     PLAIN_EVERY_S = 5.0  # a plain line at most this often, and at the end
 
-    def __init__(self, total: int, what: str, quiet: bool = False):
+    def __init__(self, total: int, what: str, quiet: bool = False, unit: str = "run"):
         self.total, self.what, self.quiet = int(total), what, quiet
         self.done, self.t0, self.last = 0, time.perf_counter(), 0.0
         self.bar = None
         if not quiet and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self.bar = tqdm(total=self.total, desc=what, unit="run", file=sys.stderr, leave=False,
+            self.bar = tqdm(total=self.total, desc=what, unit=unit, file=sys.stderr, leave=False,
                             dynamic_ncols=True)
 
     def update(self, n: int = 1):

@@ -125,7 +125,7 @@ def run(args) -> int:
             movies[job.sequence][2][job.fields["frame"]] = media.decode_png(result.png)
 
     def go(executor):
-        with Progress(len(jobs), "render", args.quiet) as progress:
+        with Progress(len(jobs), "render", args.quiet, unit="frame") as progress:
             if movie_only:
                 stream = results_dask(executor, jobs, options) if executor else results_here(jobs, None, options)
                 for result in stream:

@@ -42,6 +42,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
+import sys
 import time
 from pathlib import Path
 
@@ -312,6 +314,9 @@ def add_parser(subparsers):
                    help="lighting model: phong (default), blinn-phong, a .glsl file (twin beside it) or module:name")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--workers", type=int, help="measure on a Dask LocalCluster of N worker processes (the GPU "
+                                               "times then share the cores: compare them within one run only)")
+    p.add_argument("--scheduler", help="measure on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
     return p
 
@@ -347,8 +352,11 @@ def run(args) -> int:
         print("raster scanline:", scan or "available")
         surfaces, runs = plan(args.quick, scan is None)
         sweep = Sweep(r, frames, surfaces, lighting=lighting)
+        dask = args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER")
         with Progress(len(runs), "tradeoff", args.quiet) as progress:
-            for block, cfg in runs:
+            if dask:
+                _on_dask(args, runs, frames, surfaces, lighting, sweep, progress)
+            for block, cfg in [] if dask else runs:
                 try:
                     sweep.measure(block, **cfg)
                 except PolyshadeError as e:  # one configuration the renderer cannot do: say so, go on
@@ -369,6 +377,8 @@ def run(args) -> int:
         meta = {"machine": _machine(info), "lighting": lighting, "device": info.name, "driver": info.driver, "quick": bool(args.quick),
                 "frames": frames, "raster_scanline": scan or "available", "target_rmse": TARGET,
                 "sweep_seconds": time.perf_counter() - t0, "central": CENTRAL,
+                "on": (f"Dask, {args.scheduler or os.environ.get('POLYSHADE_SCHEDULER')}" if dask and not args.workers
+                       else f"Dask LocalCluster, {args.workers} workers" if dask else "one process"),
                 "surfaces": {k: {"primitive": v[0], "transform": v[1], "levels": v[2]} for k, v in surfaces.items()},
                 "setups": {s: [dataclasses.asdict(lt) for lt in lights(s)] for s in SETUPS},
                 "material": dataclasses.asdict(MATERIAL), "eye": EYE.tolist()}
@@ -379,6 +389,54 @@ def run(args) -> int:
     print(f"{len(sweep.results)} configurations in {meta['sweep_seconds']:.0f} s; wrote "
           + ", ".join(str(p) for p in paths.values()))
     return 0
+
+
+_SWEEPS: dict = {}  # on a Dask worker: (frames, lighting, surfaces) -> Sweep, its truth images kept
+
+
+def _measure_group(group: list, frames: int, surfaces: dict, lighting: str, options: dict) -> list:
+    """On a Dask worker: measure ``group`` [(index, block, cfg), ...]; [(index, record or failure, ok)]."""
+    from polyshade.batch.worker import renderer
+
+    key = (frames, lighting, repr(surfaces), repr(sorted(options.items())))
+    if key not in _SWEEPS:
+        _SWEEPS[key] = Sweep(renderer(options), frames, surfaces, log=lambda *a: None, lighting=lighting)
+    sweep = _SWEEPS[key]
+    out = []
+    for index, block, cfg in group:
+        try:
+            out.append((index, sweep.measure(block, **cfg), True))
+        except PolyshadeError as e:
+            out.append((index, {"block": block, **cfg, "error": f"{type(e).__name__}: {e}"}, False))
+        sweep.results.clear()
+    return out
+
+
+def _on_dask(args, runs, frames, surfaces, lighting, sweep, progress) -> None:
+    """The sweep's measurements on Dask: a task per surface, light set-up, size and samples (the
+    configurations that share a truth image), their records put back in the sweep's order."""
+    from distributed import as_completed
+
+    from polyshade.batch.cluster import connect
+
+    groups: dict = {}
+    for index, (block, cfg) in enumerate(runs):
+        c = {**CENTRAL, **cfg}
+        groups.setdefault((c["surface"], c["setup"], c["size"], c["samples"]), []).append((index, block, cfg))
+    options = {"device": args.device} if args.device else {}
+    done = {}
+    with connect(args.workers, args.scheduler,
+                 announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
+        futures = [client.submit(_measure_group, g, frames, surfaces, lighting, options, pure=False)
+                   for g in sorted(groups.values(), key=len, reverse=True)]
+        for future in as_completed(futures):
+            for index, rec, ok in future.result():
+                if index not in done:
+                    done[index] = (rec, ok)
+                    progress.update()
+    for index in sorted(done):
+        rec, ok = done[index]
+        (sweep.results if ok else sweep.failed).append(rec)
 
 
 def _finite(o):

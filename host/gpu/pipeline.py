@@ -8,6 +8,7 @@ the code as ``#define``s, per-dispatch values as push constants.
 
 from __future__ import annotations
 
+import hashlib
 import struct
 
 from polyshade.gpu.shaders import compile_glsl
@@ -29,45 +30,17 @@ class ComputePass:
             "texel": vk.VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER,
         }
         self._types = {b: kinds[k] for b, k in self.bindings.items()}
-        layout_bindings = [
-            vk.VkDescriptorSetLayoutBinding(
-                binding=b, descriptorType=t, descriptorCount=1, stageFlags=vk.VK_SHADER_STAGE_COMPUTE_BIT
-            )
-            for b, t in sorted(self._types.items())
-        ]
-        self.set_layout = vk.vkCreateDescriptorSetLayout(
-            dev, vk.VkDescriptorSetLayoutCreateInfo(pBindings=layout_bindings), None
-        )
-        ranges = (
-            [vk.VkPushConstantRange(stageFlags=vk.VK_SHADER_STAGE_COMPUTE_BIT, offset=0, size=push_size)]
-            if push_size
-            else []
-        )
-        self.layout = vk.vkCreatePipelineLayout(
-            dev, vk.VkPipelineLayoutCreateInfo(pSetLayouts=[self.set_layout], pPushConstantRanges=ranges), None
-        )
-        self.module = vk.vkCreateShaderModule(
-            dev, vk.VkShaderModuleCreateInfo(codeSize=len(spirv), pCode=spirv), None
-        )
-        spec_info = None
-        spec = spec or {}
-        if spec:
-            entries, data = [], b""
-            for i, (cid, value) in enumerate(sorted(spec.items())):
-                fmt = "f" if isinstance(value, float) else ("?" if isinstance(value, bool) else "I")
-                raw = struct.pack("<I", int(value)) if fmt == "?" else struct.pack("<" + fmt, value)
-                entries.append(vk.VkSpecializationMapEntry(constantID=cid, offset=4 * i, size=4))
-                data += raw
-            self._spec_data = vk.ffi.new("char[]", data)  # must stay alive until pipeline creation returns
-            spec_info = vk.VkSpecializationInfo(
-                pMapEntries=entries, dataSize=len(data), pData=self._spec_data
-            )
-        stage = vk.VkPipelineShaderStageCreateInfo(
-            stage=vk.VK_SHADER_STAGE_COMPUTE_BIT, module=self.module, pName="main",
-            pSpecializationInfo=spec_info,
-        )
-        info = vk.VkComputePipelineCreateInfo(stage=stage, layout=self.layout)
-        self.pipeline = vk.vkCreateComputePipelines(dev, ctx.pipeline_cache, 1, [info], None)[0]
+        # passes of the same variant (scenes that differ only in their data: the frames of an
+        # animation) share one pipeline, made once: lavapipe compiles at pipeline creation
+        self._key = (hashlib.sha256(bytes(spirv)).hexdigest(), tuple(sorted(self.bindings.items())), push_size,
+                     tuple(sorted((spec or {}).items())))
+        shared = _shared(ctx)
+        if self._key in shared:
+            entry = shared[self._key]
+        else:
+            entry = shared[self._key] = self._make(ctx, spirv, push_size, spec)
+        entry[4] += 1
+        self.set_layout, self.layout, self.module, self.pipeline = entry[:4]
         # one descriptor set per chunk of the scene (a chunk's own buffers)
         pool_sizes = {}
         for t in self._types.values():
@@ -84,6 +57,50 @@ class ComputePass:
             dev, vk.VkDescriptorSetAllocateInfo(descriptorPool=self.pool, pSetLayouts=[self.set_layout] * sets)
         ))
         self.set = self.sets[0]
+
+    def _make(self, ctx, spirv, push_size, spec) -> list:
+        """[set layout, pipeline layout, shader module, pipeline, users] of this pass's variant."""
+        vk, dev = ctx.vk, ctx.device
+        layout_bindings = [
+            vk.VkDescriptorSetLayoutBinding(
+                binding=b, descriptorType=t, descriptorCount=1, stageFlags=vk.VK_SHADER_STAGE_COMPUTE_BIT
+            )
+            for b, t in sorted(self._types.items())
+        ]
+        set_layout = vk.vkCreateDescriptorSetLayout(
+            dev, vk.VkDescriptorSetLayoutCreateInfo(pBindings=layout_bindings), None
+        )
+        ranges = (
+            [vk.VkPushConstantRange(stageFlags=vk.VK_SHADER_STAGE_COMPUTE_BIT, offset=0, size=push_size)]
+            if push_size
+            else []
+        )
+        layout = vk.vkCreatePipelineLayout(
+            dev, vk.VkPipelineLayoutCreateInfo(pSetLayouts=[set_layout], pPushConstantRanges=ranges), None
+        )
+        module = vk.vkCreateShaderModule(
+            dev, vk.VkShaderModuleCreateInfo(codeSize=len(spirv), pCode=spirv), None
+        )
+        spec_info = None
+        spec = spec or {}
+        if spec:
+            entries, data = [], b""
+            for i, (cid, value) in enumerate(sorted(spec.items())):
+                fmt = "f" if isinstance(value, float) else ("?" if isinstance(value, bool) else "I")
+                raw = struct.pack("<I", int(value)) if fmt == "?" else struct.pack("<" + fmt, value)
+                entries.append(vk.VkSpecializationMapEntry(constantID=cid, offset=4 * i, size=4))
+                data += raw
+            spec_data = vk.ffi.new("char[]", data)  # must stay alive until pipeline creation returns
+            spec_info = vk.VkSpecializationInfo(
+                pMapEntries=entries, dataSize=len(data), pData=spec_data
+            )
+        stage = vk.VkPipelineShaderStageCreateInfo(
+            stage=vk.VK_SHADER_STAGE_COMPUTE_BIT, module=module, pName="main",
+            pSpecializationInfo=spec_info,
+        )
+        info = vk.VkComputePipelineCreateInfo(stage=stage, layout=layout)
+        pipeline = vk.vkCreateComputePipelines(dev, ctx.pipeline_cache, 1, [info], None)[0]
+        return [set_layout, layout, module, pipeline, 0]
 
     def bind(self, resources: dict, index: int = 0):
         """Point each binding of set ``index`` at a Buffer or StorageImage (``{binding: resource}``)."""
@@ -116,8 +133,20 @@ class ComputePass:
             return
         vk, dev = self.ctx.vk, self.ctx.device
         vk.vkDestroyDescriptorPool(dev, self.pool, None)
-        vk.vkDestroyPipeline(dev, self.pipeline, None)
-        vk.vkDestroyShaderModule(dev, self.module, None)
-        vk.vkDestroyPipelineLayout(dev, self.layout, None)
-        vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None)
+        shared = _shared(self.ctx)
+        entry = shared[self._key]
+        entry[4] -= 1
+        if entry[4] == 0:  # the variant's last pass
+            del shared[self._key]
+            vk.vkDestroyPipeline(dev, self.pipeline, None)
+            vk.vkDestroyShaderModule(dev, self.module, None)
+            vk.vkDestroyPipelineLayout(dev, self.layout, None)
+            vk.vkDestroyDescriptorSetLayout(dev, self.set_layout, None)
         self.pipeline = None
+
+
+def _shared(ctx) -> dict:
+    """The context's pipelines in use, by variant: {key: [set layout, layout, module, pipeline, users]}."""
+    if not hasattr(ctx, "_shared_pipelines"):
+        ctx._shared_pipelines = {}
+    return ctx._shared_pipelines

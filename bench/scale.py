@@ -1,0 +1,162 @@
+"""Frames a second against Dask workers and lavapipe threads, the scheduler's cost per task, where a
+frame's time goes, and a throughput model for N machines -> docs/scale.md (section bench:scale).
+
+    python bench/scale.py [--frames 48] [--size 256] [--write]
+
+Every configuration runs in its own process (LP_NUM_THREADS is read once, when
+lavapipe starts), one after the other in one run, so the ratios between them
+are comparable; the absolute numbers swing with the machine's load.
+Each configuration renders the same animation twice: "cold" includes starting
+the workers' Vulkan contexts and compiling the variant, "warm" is the steady
+rate of a batch already under way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+SCENE = """
+[image]
+width = {size}
+height = {size}
+[[light]]
+type = "point"
+position = [-2.0, 1.0, 2.5]
+[[object]]
+primitive = "icosphere"
+subdivisions = 4
+[object.material]
+ks = 0.6
+[animation]
+frames = {frames}
+orbit = 90.0
+[[animation.track]]
+key = "light[0].position"
+keys = [[0, [-2.0, 1.0, 2.5]], [{last}, [2.0, 1.0, 2.5]]]
+"""
+
+# (label, workers (0: in this process), lavapipe threads each)
+CONFIGS = [("in process", 0, 2), ("in process", 0, 1), ("Dask", 1, 2), ("Dask", 1, 1), ("Dask", 2, 1),
+           ("Dask", 2, 2)]
+
+
+def one(workers: int, threads: int, frames: int, size: int) -> dict:
+    """Run in a child process: the batch twice (cold, warm) in this configuration."""
+    from polyshade.batch.jobs import plan
+    from polyshade.batch.manifest import Manifest
+    from polyshade.batch.run import run
+    from polyshade.batch.template import expand
+    from polyshade.scene.format import Scene
+
+    tmp = Path(tempfile.mkdtemp(prefix="polyshade-scale-"))
+    (tmp / "a.toml").write_text(SCENE.format(size=size, frames=frames, last=frames - 1))
+    jobs = plan([Scene.load(tmp / "a.toml")], ["phong"], names=["a"])
+    out = {"workers": workers, "threads": threads}
+    passes = []
+
+    def batch(name, executor=None, renderer=None):
+        (tmp / name).mkdir()
+        outputs = expand(str(tmp / name / "{frame:04d}.png"), [j.fields for j in jobs])
+        t = time.perf_counter()
+        s = run(jobs, outputs, Manifest(tmp / name / "manifest.jsonl"), executor=executor, renderer=renderer)
+        wall = time.perf_counter() - t
+        recs = s.records
+        split = {k: sum(r["host_ms"].get(k, 0.0) for r in recs) / len(recs)
+                 for k in ("prepare", "compile", "render", "encode", "other")}
+        split["write (caller)"] = sum(r["write_ms"] for r in recs) / len(recs)
+        split["gpu"] = sum(r["gpu_ms"] for r in recs) / len(recs)
+        passes.append({"pass": name, "wall_s": wall, "fps": len(recs) / wall, "per_frame_ms": split,
+                       "bytes": statistics.mean(r["bytes"] for r in recs),
+                       "workers_used": len({r["worker"] for r in recs})})
+
+    if workers == 0:
+        from polyshade.render.renderer import Renderer
+
+        t = time.perf_counter()
+        with Renderer() as r:
+            out["startup_s"] = time.perf_counter() - t
+            batch("cold", renderer=r)
+            batch("warm", renderer=r)
+    else:
+        from polyshade.batch.cluster import connect
+
+        t = time.perf_counter()
+        with connect(workers, threads=threads, announce=lambda line: None) as client:
+            out["startup_s"] = time.perf_counter() - t
+            batch("cold", executor=client)
+            batch("warm", executor=client)
+            if workers == 2 and threads == 1:
+                out["scheduler"] = scheduler_cost(client)
+    out["passes"] = passes
+    return out
+
+
+def _noop(x):
+    return x
+
+
+def scheduler_cost(client) -> dict:
+    """Seconds a task costs the scheduler: many no-op tasks at once, and one at a time (round trip)."""
+    n = 2000
+    t = time.perf_counter()
+    futures = client.map(_noop, range(n), pure=False)
+    client.gather(futures)
+    many = (time.perf_counter() - t) / n
+    del futures
+    trips = []
+    for i in range(100):
+        t = time.perf_counter()
+        client.submit(_noop, i, pure=False).result()
+        trips.append(time.perf_counter() - t)
+    payload = b"x" * 200_000
+    t = time.perf_counter()
+    client.gather(client.map(_noop, [payload] * 200, pure=False))
+    per_mb = (time.perf_counter() - t) / (200 * 2 * len(payload) / 1e6)  # there and back
+    return {"per_task_s": many, "round_trip_s": statistics.median(trips), "transfer_s_per_mb": per_mb}
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--frames", type=int, default=48)
+    p.add_argument("--size", type=int, default=256)
+    p.add_argument("--write", action="store_true", help="write docs/scale.md's measured section")
+    p.add_argument("--one", nargs=2, type=int, help=argparse.SUPPRESS)
+    args = p.parse_args()
+    if args.one:
+        print(json.dumps(one(args.one[0], args.one[1], args.frames, args.size)))
+        return
+    rows = []
+    for label, workers, threads in CONFIGS:
+        env = dict(os.environ, LP_NUM_THREADS=str(threads))
+        proc = subprocess.run([sys.executable, __file__, "--one", str(workers), str(threads), "--frames",
+                               str(args.frames), "--size", str(args.size)], capture_output=True, text=True, env=env)
+        if proc.returncode != 0:
+            sys.exit(proc.stderr)
+        r = json.loads(proc.stdout.strip().splitlines()[-1])
+        r["label"] = label
+        rows.append(r)
+        w = {x["pass"]: x for x in r["passes"]}
+        print(f"{label:10s} workers {workers} x {threads} threads: startup {r['startup_s']:.2f} s, "
+              f"cold {w['cold']['fps']:.1f} frames/s, warm {w['warm']['fps']:.1f} frames/s", flush=True)
+    result = {"frames": args.frames, "size": args.size, "rows": rows}
+    from polyshade.render.renderer import Renderer
+    from polyshade.science.report import machine
+
+    with Renderer() as r:
+        result["machine"] = machine(r.ctx.info)
+    (ROOT / "bench" / f"scale_{args.size}.json").write_text(json.dumps(result, indent=1))
+    print(json.dumps(result, indent=1)[:3000])
+
+
+if __name__ == "__main__":
+    main()
