@@ -15,7 +15,7 @@ import logging
 import os
 import warnings
 
-from polyshade.errors import InputError
+from polyshade.errors import DeviceError, InputError
 
 QUIET = {"distributed": "error", "distributed.nanny": "critical", "distributed.scheduler": "error",
          "distributed.worker": "error", "distributed.core": "critical", "distributed.comm": "critical",
@@ -77,8 +77,12 @@ def connect(workers: int | None = None, scheduler: str | None = None, threads: i
                          "VK_DRIVER_FILES", "VK_LAYER_PATH"):
                 if name in os.environ:
                     env[name] = os.environ[name]
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                   silence_logs=logging.ERROR, env=env, scheduler_port=0)
+            try:
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                       silence_logs=logging.ERROR, env=env, scheduler_port=0)
+            except RuntimeError as exc:  # e.g. a script without `if __name__ == "__main__":` (spawned workers)
+                raise DeviceError(f"dask: the worker processes failed to start ({exc}); from a script, start them "
+                                  f"under `if __name__ == \"__main__\":`") from None
             client = Client(cluster)
             announce(f"dask: LocalCluster of {n} worker process(es) x {lp} lavapipe thread(s), "
                      f"dashboard {client.dashboard_link}")
