@@ -35,6 +35,7 @@ class ComputePass:
         self._key = (hashlib.sha256(bytes(spirv)).hexdigest(), tuple(sorted(self.bindings.items())), push_size,
                      tuple(sorted((spec or {}).items())))
         shared = _shared(ctx)
+        self.reused = self._key in shared  # made (and compiled) already, for another scene of the variant
         if self._key in shared:
             entry = shared[self._key]
         else:

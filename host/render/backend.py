@@ -42,6 +42,11 @@ class Backend(Protocol):
         """The passes a frame runs, in order (compute: vertex, facet, ... shade; graphics: its pipelines)."""
 
     @property
+    def compiled(self) -> bool:
+        """Whether every pipeline it runs was made and run already, for another scene of the same variant
+        (its first submit then compiles nothing, and needs no warm-up)."""
+
+    @property
     def buffer_sizes(self) -> dict:
         """Every device buffer this scene holds, by name, in bytes (chunks' buffers summed)."""
 

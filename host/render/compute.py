@@ -459,6 +459,11 @@ class ComputeScene:
         return [dict(self.shared, **ch.buffers) for ch in self.chunk_list]
 
     @property
+    def compiled(self) -> bool:
+        scan = self.scanline.passes.values() if self.prep.raster == "scanline" else ()
+        return all(p.reused for p in [*self.passes.values(), *scan])
+
+    @property
     def pass_names(self) -> list:
         names = [n for n in ("vertex", "facet", "setup", "clip", "raster_large", "shade") if n in self.passes]
         if self.prep.raster == "scanline":

@@ -429,6 +429,10 @@ class GraphicsScene:
         return out
 
     @property
+    def compiled(self) -> bool:
+        return False  # its pipelines are its own
+
+    @property
     def pass_names(self) -> list:
         return [f"draw ({'cull ' + ('none' if two else 'back')})" for two in sorted(self.pipelines)]
 

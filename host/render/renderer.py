@@ -121,7 +121,8 @@ class Renderer:
         """
         if gs.compile_ms is not None:
             return 0.0
-        if not self.warm_up:
+        if not self.warm_up or gs.compiled:
+            # (every pipeline already made and run for another scene of the variant: nothing to compile)
             gs.compile_ms = gs.build_ms
             return gs.compile_ms
         cold = sum(gs.run_band(0)[3].values())
