@@ -125,13 +125,87 @@ def scheduler_cost(client) -> dict:
     return {"per_task_s": many, "round_trip_s": statistics.median(trips), "transfer_s_per_mb": per_mb}
 
 
+def report(result: dict) -> str:
+    """The measured section of docs/scale.md: the tables and the model, from one run's figures."""
+    from polyshade.science.report import markdown_table
+
+    rows, speed = [], []
+    for r in result["rows"]:
+        w = {x["pass"]: x for x in r["passes"]}
+        where = "this process" if r["workers"] == 0 else f"{r['workers']} worker(s)"
+        rows.append([r["label"], where, r["threads"], r["startup_s"], w["cold"]["fps"], w["warm"]["fps"],
+                     w["warm"]["workers_used"]])
+        split = w["warm"]["per_frame_ms"]
+        speed.append([f"{r['label']}, {where} x {r['threads']}"] +
+                     [split[k] for k in ("prepare", "compile", "render", "gpu", "encode", "other", "write (caller)")])
+    base = next(r for r in result["rows"] if r["workers"] == 1 and r["threads"] == 2)
+    sched = next(r["scheduler"] for r in result["rows"] if "scheduler" in r)
+    best = max(x["fps"] for r in result["rows"] for x in r["passes"] if x["pass"] == "warm")
+    wbase = {x["pass"]: x for x in base["passes"]}["warm"]
+    frame_bytes = wbase["bytes"]
+    worker_ms = sum(wbase["per_frame_ms"][k] for k in ("prepare", "compile", "render", "encode", "other"))
+    write_ms = wbase["per_frame_ms"]["write (caller)"]
+    group = 8
+    f_sched = group / sched["per_task_s"]
+    caller_s = write_ms / 1e3 + frame_bytes / 1e6 * sched["transfer_s_per_mb"] / 2
+    f_caller = 1.0 / caller_s
+    limit = min(f_sched, f_caller)
+    n_star = limit / best
+    lines = [
+        f"Measured {result['machine']}; {result['frames']} frames of an icosphere of 5,120 faces, "
+        f"{result['size']}x{result['size']}, Phong, every frame a new scene (an orbit and a moving light); "
+        f"each configuration in its own process, one after the other in one run.",
+        "",
+        "Frames a second (cold: starting the workers' Vulkan contexts and compiling the variant included, "
+        "the cluster's own start-up apart; warm: the same batch again on the same workers):",
+        "",
+        markdown_table(["", "where", "lavapipe threads each", "start-up s", "cold frames/s", "warm frames/s",
+                        "workers used"], rows),
+        "",
+        "Where a frame's time goes (warm pass, milliseconds a frame, on the machine that rendered it; "
+        "gpu is part of render; write is the caller's atomic write with fsync):",
+        "",
+        markdown_table(["", "prepare", "compile", "render", "gpu", "encode PNG", "other", "write (caller)"], speed),
+        "",
+        "The scheduler (2-worker LocalCluster): "
+        f"{1e3 * sched['per_task_s']:.2f} ms a task with 2,000 no-op tasks in flight, "
+        f"{1e3 * sched['round_trip_s']:.1f} ms for one task's round trip, "
+        f"{1e3 * sched['transfer_s_per_mb']:.1f} ms a MB sent to a worker and back.",
+        "",
+        "### A model for N machines",
+        "",
+        f"- One machine renders at most F_m = {best:.1f} frames/s here (the best warm rate above); a frame "
+        f"costs a worker {worker_ms:.0f} ms of host time.",
+        f"- The scheduler spends c = {1e3 * sched['per_task_s']:.2f} ms a task; with tasks of G = {group} frames "
+        f"it can hand out G / c = {f_sched:,.0f} frames/s, whatever the number of workers.",
+        f"- The caller receives each frame ({frame_bytes / 1e3:.1f} KB of PNG) and writes it: "
+        f"{write_ms:.1f} ms of write and fsync plus {1e3 * frame_bytes / 1e6 * sched['transfer_s_per_mb'] / 2:.2f} "
+        f"ms of transfer, so it keeps up with at most {f_caller:,.0f} frames/s.",
+        f"- Throughput(N) = min(N x F_m, G / c, caller) = min({best:.1f} N, {f_sched:,.0f}, {f_caller:,.0f}) "
+        f"frames/s: linear up to N* = {n_star:.0f} machines like this one, after which the "
+        f"{'caller writing to storage' if f_caller < f_sched else 'scheduler'} is the limit. Past that, "
+        f"workers writing to a shared output path themselves (each frame still through publish) take the "
+        f"writes off the caller, and larger tasks (G) the load off the scheduler.",
+    ]
+    return "\n".join(lines)
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--frames", type=int, default=48)
     p.add_argument("--size", type=int, default=256)
     p.add_argument("--write", action="store_true", help="write docs/scale.md's measured section")
     p.add_argument("--one", nargs=2, type=int, help=argparse.SUPPRESS)
+    p.add_argument("--report", action="store_true", help="only rewrite the report from bench/scale_SIZE.json")
     args = p.parse_args()
+    if args.report:
+        from polyshade.science.report import write_section
+
+        text = report(json.loads((ROOT / "bench" / f"scale_{args.size}.json").read_text()))
+        print(text)
+        if args.write:
+            write_section(ROOT / "docs" / "scale.md", f"scale-{args.size}", text, title="# Scale\n")
+        return
     if args.one:
         print(json.dumps(one(args.one[0], args.one[1], args.frames, args.size)))
         return
@@ -155,7 +229,12 @@ def main():
     with Renderer() as r:
         result["machine"] = machine(r.ctx.info)
     (ROOT / "bench" / f"scale_{args.size}.json").write_text(json.dumps(result, indent=1))
-    print(json.dumps(result, indent=1)[:3000])
+    text = report(result)
+    print(text)
+    if args.write:
+        from polyshade.science.report import write_section
+
+        write_section(ROOT / "docs" / "scale.md", f"scale-{args.size}", text, title="# Scale\n")
 
 
 if __name__ == "__main__":
