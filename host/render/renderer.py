@@ -229,9 +229,10 @@ class Renderer:
         """Yield one Frame for each item of ``scenes``, in order: a Scene or Prepared, or a
         ``(scene, {overrides})`` pair; ``overrides`` apply to every item (an item's own win).
 
-        Frames of one variant (the same shader defines and light counts) reuse
-        its pipelines: a scene made ready again after another of its variant
-        builds its pipelines from the Vulkan pipeline cache, and the last
+        Frames of one variant (the same shader defines and light counts) share
+        its pipelines (polyshade.gpu.pipeline): a scene that differs from the
+        previous one only in its data (an animation's next frame) makes its
+        buffers and records its commands, and compiles nothing; the last
         ``keep_scenes`` scenes keep everything.
         """
         for item in scenes:
