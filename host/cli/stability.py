@@ -36,8 +36,37 @@ def add_parser(subparsers):
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable)")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--workers", type=int, help="run the cases on a Dask LocalCluster of N worker processes")
+    p.add_argument("--scheduler", help="run the cases on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
     add_define_option(p)
     return p
+
+
+def _measure_case(name: str, size: int, options: dict) -> list:
+    """On a Dask worker: every mode and precision of the case ``name``, with the worker's Renderer."""
+    from polyshade.batch.worker import renderer
+    from polyshade.science import extremes as X
+
+    case = next(c for c in X.CASES if c.name == name)
+    r, refs = renderer(options), {}
+    return [X.measure(r, case, m, p, size, refs) for m in case.modes for p in case.precisions]
+
+
+def _on_dask(args, cases, size, progress) -> list:
+    """The cases' results on Dask, a task a case, in the catalogue's order."""
+    from distributed import as_completed
+
+    from polyshade.batch.cluster import connect
+
+    options = {k: v for k, v in (("device", args.device), ("shader_defines", shader_defines(args.define))) if v}
+    by_name = {}
+    with connect(args.workers, args.scheduler,
+                 announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
+        futures = {client.submit(_measure_case, c.name, size, options, pure=False): c.name for c in cases}
+        for future in as_completed(futures):
+            by_name[futures[future]] = future.result()
+            progress.update(len(by_name[futures[future]]))
+    return [r for c in cases for r in by_name[c.name]]
 
 
 def _fmt(x: float) -> str:
@@ -86,7 +115,13 @@ def run(args) -> int:
         info = r.ctx.info
         depth = [] if args.quick or args.case else [
             (n, f, *X.depth_separation(r, n, f)) for n, f in ((1e-3, 1e3), (1e-2, 1e4), (0.1, 100.0))]
-        for c in cases:
+        import os
+
+        if args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"):
+            results = _on_dask(args, cases, size, progress)
+            if not args.json:
+                print("\n".join(table(results)), flush=True)
+        for c in cases if not results else ():
             for m in c.modes:
                 for p in c.precisions:
                     results.append(X.measure(r, c, m, p, size, refs))
