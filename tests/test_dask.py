@@ -111,28 +111,30 @@ def test_a_worker_killed_mid_batch_loses_and_repeats_nothing(client, batch, capf
     assert "Traceback" not in err and "WARNING" not in err.upper().replace("WARNINGS", ""), err[-2000:]
 
 
-def test_the_command_line_on_two_workers_says_only_what_it_did(tmp_path):
+def test_the_command_line_on_two_workers_says_only_what_it_did(tmp_path, renderer):
     """`polyshade render A B --mode all --workers 2`: the dashboard's address and the progress on stderr,
-    no Dask log line or warning; the files are those of the same batch in one process."""
+    no Dask log line or warning; each file the image of its scene and mode rendered here."""
     import subprocess
     import sys
+
+    import numpy as np
+    from PIL import Image
 
     for name, sub in (("a", 1), ("b", 2)):
         (tmp_path / f"{name}.toml").write_text(textwrap.dedent(SCENE).split("[animation]")[0]
                                                .replace("subdivisions = 2", f"subdivisions = {sub}"))
     env = dict(os.environ, POLYSHADE_VALIDATION="1")
-    outs = {}
-    for where, extra in (("one", []), ("two", ["--workers", "2"])):
-        (tmp_path / where).mkdir()
-        r = subprocess.run([sys.executable, "-m", "polyshade", "render", str(tmp_path / "a.toml"),
-                            str(tmp_path / "b.toml"), "--mode", "all", "-o", str(tmp_path / where / "{scene}_{mode}.png"),
-                            *extra], capture_output=True, text=True, env=env, timeout=300)
-        assert r.returncode == 0, r.stderr
-        outs[where] = {p.name: p.read_bytes() for p in (tmp_path / where).glob("*.png")}
-        lines = [line for line in r.stderr.splitlines() if line.strip()]
-        if where == "two":
-            assert lines[0].startswith("dask: LocalCluster of 2 worker process(es)") and "dashboard http://" in lines[0]
-            lines = lines[1:]
-        assert all(line.startswith("render: ") for line in lines), r.stderr
-        assert "rendered 6 frame(s)" in r.stdout
-    assert len(outs["one"]) == 6 and outs["one"] == outs["two"]
+    (tmp_path / "out").mkdir()
+    r = subprocess.run([sys.executable, "-m", "polyshade", "render", str(tmp_path / "a.toml"), str(tmp_path / "b.toml"),
+                        "--mode", "all", "-o", str(tmp_path / "out" / "{scene}_{mode}.png"), "--workers", "2"],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert lines[0].startswith("dask: LocalCluster of 2 worker process(es)") and "dashboard http://" in lines[0]
+    assert all(line.startswith("render: ") for line in lines[1:]), r.stderr
+    assert "rendered 6 frame(s)" in r.stdout and "on Dask" in r.stdout
+    for name in ("a", "b"):
+        for mode in ("flat", "gouraud", "phong"):
+            got = np.asarray(Image.open(tmp_path / "out" / f"{name}_{mode}.png").convert("RGB"))
+            want = renderer.render(Scene.load(tmp_path / f"{name}.toml"), mode=mode).image
+            assert np.array_equal(got, want), (name, mode)
