@@ -402,6 +402,21 @@ def _measure_group(group: list, frames: int, surfaces: dict, lighting: str, opti
     if key not in _SWEEPS:
         _SWEEPS[key] = Sweep(renderer(options), frames, surfaces, log=lambda *a: None, lighting=lighting)
     sweep = _SWEEPS[key]
+    sweep._truth.clear()  # a task is one truth image's configurations: keep none beyond it
+    # the 1024-pixel truth images take ~7 GB: one such task at a time on the whole cluster
+    large = any({**CENTRAL, **cfg}["size"] * {**CENTRAL, **cfg}["samples"] >= LARGE_PX for _, _, cfg in group)
+    if large:
+        from distributed import Semaphore
+
+        with Semaphore(max_leases=1, name="polyshade-tradeoff-large"):
+            return _measure(sweep, group)
+    return _measure(sweep, group)
+
+
+LARGE_PX = 1024  # image side (size x samples) from which a task holds the cluster's one large lease
+
+
+def _measure(sweep, group) -> list:
     out = []
     for index, block, cfg in group:
         try:
