@@ -131,7 +131,7 @@ def test_the_command_line_on_two_workers_says_only_what_it_did(tmp_path, rendere
     assert r.returncode == 0, r.stderr
     lines = [line for line in r.stderr.splitlines() if line.strip()]
     assert lines[0].startswith("dask: LocalCluster of 2 worker process(es)") and "dashboard http://" in lines[0]
-    assert all(line.startswith("render: ") for line in lines[1:]), r.stderr
+    assert all(line.startswith("render: ") for line in lines[1:]), r.stderr[-3000:]
     assert "rendered 6 frame(s)" in r.stdout and "on Dask" in r.stdout
     for name in ("a", "b"):
         for mode in ("flat", "gouraud", "phong"):

@@ -26,7 +26,8 @@ def quiet_logging() -> None:
     """Dask's loggers at error (worker deaths it recovers from are not the user's concern)."""
     import dask
 
-    dask.config.set({"logging": QUIET, "distributed.admin.system-monitor.gil.enabled": False})
+    dask.config.set({"logging": QUIET, "distributed.admin.system-monitor.gil.enabled": False,
+                     "distributed.admin.tick.limit": "1h"})
     for name, level in QUIET.items():
         logging.getLogger(name).setLevel(getattr(logging, level.upper()))
 
@@ -72,7 +73,11 @@ def connect(workers: int | None = None, scheduler: str | None = None, threads: i
             if n < 1:
                 raise InputError(f"--workers {n}: must be >= 1")
             lp = lavapipe_threads(n, threads)
-            env = {"LP_NUM_THREADS": str(lp), "PYTHONWARNINGS": "ignore"}
+            # worker processes read Dask's logging settings at import, before the nanny hands them the
+            # caller's: their own environment keeps them quiet too (no "event loop was unresponsive"
+            # while a worker compiles its shaders)
+            env = {"LP_NUM_THREADS": str(lp), "PYTHONWARNINGS": "ignore", "DASK_LOGGING__DISTRIBUTED": "error",
+                   "DASK_DISTRIBUTED__ADMIN__TICK__LIMIT": "1h"}
             for name in ("POLYSHADE_CACHE_DIR", "POLYSHADE_DEVICE", "POLYSHADE_VALIDATION", "VK_ICD_FILENAMES",
                          "VK_DRIVER_FILES", "VK_LAYER_PATH"):
                 if name in os.environ:
