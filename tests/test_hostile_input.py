@@ -104,6 +104,22 @@ def test_memory_limit_reads_mem_available(monkeypatch):
     assert limits.check_memory("s", 1000, 0, 100) == limits.BASE_BYTES + 1000 * 450 + 100 * 200
 
 
+def test_banded_images_count_a_band_at_full_cost(monkeypatch):
+    # a 16384 x 16384 image is drawn in bands of at most 8,388,608 pixels; the rest only held:
+    # 200 MiB + 44 bytes x 12 + 200 x 8,388,608 + 32 x (268,435,456 - 8,388,608)
+    # = 209,715,200 + 528 + 1,677,721,600 + 8,321,499,136 = 10,208,936,464 bytes (9.5 GiB)
+    monkeypatch.setattr(limits, "_mem_available", lambda: 16 << 30)
+    monkeypatch.setattr(limits, "_max_memory", None)
+    monkeypatch.delenv("POLYSHADE_MAX_MEMORY", raising=False)
+    assert limits.check_memory("s", 0, 44, 16384 * 16384) == 10_208_936_464
+
+
+def test_max_memory_ends_with_its_command(folder):
+    # --max-memory bounds the command it was given to, not later work in the same process
+    run_case(folder, SMALL + '[[object]]\nprimitive = "box"\n', extra=("--max-memory", "1G"))
+    assert limits._max_memory is None
+
+
 @pytest.mark.parametrize("key,value", [("[[light]]\ntype = \"point\"\nintensity", "[1e308, 1, 1]"),
                                        ("[image]\nbackground", "[1e308, 0, 0]"),
                                        ("[[object]]\nprimitive = \"box\"\nscale", "1e300"),

@@ -53,6 +53,14 @@ def add_parser(sub):
 
 
 def run(args) -> int:
+    limits.set_max_memory(args.max_memory)
+    try:
+        return _run(args)
+    finally:
+        limits.set_max_memory(None)  # the limit is this command's, not the process's (main() may be called again)
+
+
+def _run(args) -> int:
     import numpy as np
 
     from polyshade.scene.demo import DEMO_MODES, demo_scene
@@ -60,7 +68,6 @@ def run(args) -> int:
     from polyshade.render.renderer import Renderer
     from polyshade.scene.format import Scene
 
-    limits.set_max_memory(args.max_memory)
     if render_batch.wanted(args):
         return render_batch.run(args)
     args.scene = args.scene[0] if args.scene else None

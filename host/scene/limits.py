@@ -36,7 +36,12 @@ MAX_FACES = 100_000_000  # triangles of a scene, all objects together
 # the memory estimate: bytes of host + lavapipe memory per triangle (its vertices included: a
 # closed mesh has about half as many vertices as faces), per output pixel and per mesh-file byte
 BYTES_PER_FACE = 450
-BYTES_PER_PIXEL = 200
+BYTES_PER_PIXEL = 200  # a pixel of the band being drawn: device buffers, readback and the frame
+# Images past one band are drawn band by band (a band's colour fits one 128 MiB storage
+# buffer: 8,388,608 pixels of 16 bytes); their other pixels cost only what the finished frame
+# holds (float colour, 8-bit image, visibility, depth).
+BAND_PIXELS = 1 << 23
+BYTES_PER_HELD_PIXEL = 32
 BYTES_PER_FILE_BYTE = 12
 BASE_BYTES = 200 << 20  # the process, the Vulkan driver and the shader compiler
 
@@ -204,14 +209,15 @@ def check_memory(source: str, faces: int, file_bytes: int, pixels: int, images: 
     """
     if faces > MAX_FACES:
         raise InputError(f"{source}: the scene asks for {faces:,} triangles, more than the limit of {MAX_FACES:,}")
-    need = (BASE_BYTES + BYTES_PER_FACE * faces + BYTES_PER_FILE_BYTE * file_bytes
-            + BYTES_PER_PIXEL * pixels * images)
+    held = pixels * images
+    pixel_bytes = BYTES_PER_PIXEL * min(held, BAND_PIXELS) + BYTES_PER_HELD_PIXEL * max(0, held - BAND_PIXELS)
+    need = BASE_BYTES + BYTES_PER_FACE * faces + BYTES_PER_FILE_BYTE * file_bytes + pixel_bytes
     limit, where = memory_limit()
     if limit is not None and need > limit:
         parts = [f"{faces:,} triangles {gib(BYTES_PER_FACE * faces)}"] if faces else []
         if file_bytes:
             parts.append(f"mesh files {gib(BYTES_PER_FILE_BYTE * file_bytes)}")
-        parts.append(f"{pixels * images:,} pixels {gib(BYTES_PER_PIXEL * pixels * images)}")
+        parts.append(f"{held:,} pixels {gib(pixel_bytes)}")
         hint = "" if where.startswith("available") else " or set a higher --max-memory"
         raise InputError(f"{source}: needs about {gib(need)} of memory ({', '.join(parts)}), more than the "
                          f"{gib(limit)} of {where}; lower the sizes{hint}")
