@@ -8,6 +8,12 @@ over the pixels both draw with the same triangle, NaN/Inf pixels in the GPU
 image, NaN/Inf and negative values the twin itself returned (before the
 clamp), and pixels whose visible triangle differs. Exit status 1 if any case
 passes the tolerance or shows NaN/Inf or a coverage difference.
+
+With ``--workers N`` / ``--scheduler`` (or POLYSHADE_SCHEDULER) the cases run
+on Dask, a task per case (scene or extreme case: all its modes and precisions);
+each worker loads the model from its files (the same paths) or, for a built-in
+or ``module:name`` model, by that name, and the rows come back to the caller,
+which prints the table and writes the document as in one process.
 """
 
 from __future__ import annotations
@@ -46,6 +52,11 @@ def add_parser(sub):
     p.add_argument("-f", "--force", action="store_true", help="overwrite the output file")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
+    p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable; "
+                                                   "the example scenes are named scene:NAME)")
+    p.add_argument("--workers", type=int, help="run the cases on a Dask LocalCluster of N worker processes")
+    p.add_argument("--scheduler", help="run the cases on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
+    p.add_argument("--threads", type=int, help="lavapipe threads per Dask worker (default: the cores shared out)")
 
 
 class _Watch:
@@ -83,7 +94,94 @@ def _scene_cases(names, size):
     return out
 
 
+def _model_spec(model, arg: str, twin: str | None):
+    """How a worker finds ``model``: a built-in name, ``module:name``, or its two files' paths."""
+    from polyshade.shading import models
+
+    if models.registered().get(model.name) is model and Path(model.glsl).parent == models.GLSL_DIR / "lighting":
+        return ("name", model.name)
+    if ":" in arg and "/" not in arg and not arg.endswith(".glsl"):
+        return ("name", arg)
+    twin_file = getattr(model.twin, "__file__", None)
+    if twin_file is None:
+        raise InputError(f"lighting model {model.name!r}: its twin has no file, so Dask workers cannot load it; "
+                         f"run without --workers/--scheduler")
+    return ("files", str(model.glsl), str(Path(twin_file).resolve()), model.name)
+
+
+def _load_model(spec):
+    """On a worker: the model ``spec`` (from _model_spec) names."""
+    from polyshade.shading.models import from_files, resolve
+
+    if spec[0] == "name":
+        return resolve(spec[1])
+    _, glsl, twin, name = spec
+    return from_files(glsl, twin, name=name)
+
+
+def _case(name: str, size: int):
+    """The case called ``name``: an example scene (scene:NAME) or an extreme case of the catalogue."""
+    from polyshade.science import extremes as X
+
+    if name.startswith("scene:"):
+        stem = name[len("scene:"):]
+        (_, prep), = _scene_cases((stem,), size)
+        return X.Case(name, "scene", (lambda n, p=prep: p), f"scenes/{stem}.toml")
+    return next(c for c in X.CASES if c.name == name)
+
+
+def _rows(r, c, modes, precisions, size, refs, model, tolerance, each=None) -> list:
+    """The rows of case ``c``: each of its modes and precisions among ``modes`` and ``precisions``."""
+    from polyshade.science import extremes as X
+
+    rows = []
+    for mode in (m for m in c.modes if m in modes):
+        watch = _Watch(model.twin)  # counts over the mode's precisions so far, as each row says
+        watched = dataclasses.replace(model, twin=watch)
+        for precision in (p for p in c.precisions if p in precisions):
+            res = X.measure(r, c, mode, precision, size, refs, lighting=model, reference_lighting=watched)
+            bound = tolerance if tolerance is not None else res.bound
+            row = {"case": c.name, "mode": mode, "precision": precision, "max_error": res.max_error,
+                   "rms_error": res.rms_error, "gpu_nonfinite": res.nonfinite, "twin_nonfinite": watch.nonfinite,
+                   "twin_negative": watch.negative, "coverage_mismatches": res.coverage_mismatches,
+                   "tolerance": bound, "error": res.error}
+            row["ok"] = (not res.error and res.nonfinite == 0 and watch.nonfinite == 0
+                         and res.coverage_mismatches == 0 and res.max_error <= bound)
+            rows.append(row)
+            if each is not None:  # progress row by row in one process
+                each(row)
+    return rows
+
+
+def _measure_case(name, modes, precisions, size, spec, tolerance, options) -> list:
+    """On a Dask worker: the rows of case ``name`` with the worker's Renderer and the model ``spec``."""
+    from polyshade.batch.worker import renderer
+
+    return _rows(renderer(options), _case(name, size), modes, precisions, size, {}, _load_model(spec), tolerance)
+
+
+def _on_dask(args, names, modes, precisions, size, spec, emit) -> None:
+    """The cases on Dask, a task a case; ``emit`` gets each case's rows in the catalogue's order."""
+    from distributed import as_completed
+
+    from polyshade.batch.cluster import connect
+
+    options = {"device": args.device} if args.device else {}
+    done, nxt = {}, 0
+    with connect(args.workers, args.scheduler, args.threads,
+                 announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
+        futures = {client.submit(_measure_case, n, modes, precisions, size, spec, args.tolerance, options,
+                                 pure=False): i for i, n in enumerate(names)}
+        for future in as_completed(futures):
+            done[futures[future]] = future.result()
+            while nxt in done:  # streamed in order: a case's rows as soon as those before it are in
+                emit(done.pop(nxt))
+                nxt += 1
+
+
 def run(args) -> int:
+    import os
+
     from polyshade.render.renderer import Renderer
     from polyshade.science import extremes as X
     from polyshade.science.report import machine as describe
@@ -96,33 +194,34 @@ def run(args) -> int:
         raise InputError(f"--size {size}: between 1 and 1024")
     modes = tuple(args.mode or MODE_NAMES)
     precisions = tuple(args.precision or PRECISIONS)
+    dask = bool(args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"))
+    spec = _model_spec(model, args.model, args.twin) if dask else None
 
     cases = [X.Case(f"scene:{name}", "scene", (lambda n, p=prep: p), f"scenes/{name}.toml")
              for name, prep in _scene_cases(QUICK_SCENES if args.quick else (), size)]
     cases += [c for c in X.CASES if not args.quick or c.name in QUICK_CASES]
+    cases = [c for c in cases if not args.case or any(s in c.name for s in args.case)]
+    if not cases:
+        raise InputError(f"--case {' '.join(args.case)}: no case's name contains it")
     rows, refs = [], {}
     total = sum(len([m for m in c.modes if m in modes]) * len([p for p in c.precisions if p in precisions])
                 for c in cases)
     with Renderer(device=args.device) as r, Progress(total, "check-model", args.quiet or args.json) as progress:
         machine = describe(r.device_info)
-        for c in cases:
-            for mode in (m for m in c.modes if m in modes):
-                watch = _Watch(model.twin)
-                watched = dataclasses.replace(model, twin=watch)
-                for precision in (p for p in c.precisions if p in precisions):
-                    res = X.measure(r, c, mode, precision, size, refs, lighting=model, reference_lighting=watched)
-                    bound = args.tolerance if args.tolerance is not None else res.bound
-                    row = {"case": c.name, "mode": mode, "precision": precision, "max_error": res.max_error,
-                           "rms_error": res.rms_error, "gpu_nonfinite": res.nonfinite, "twin_nonfinite": watch.nonfinite,
-                           "twin_negative": watch.negative, "coverage_mismatches": res.coverage_mismatches,
-                           "tolerance": bound, "error": res.error}
-                    row["ok"] = (not res.error and res.nonfinite == 0 and watch.nonfinite == 0
-                                 and res.coverage_mismatches == 0 and res.max_error <= bound)
-                    rows.append(row)
-                    progress.update()
-                    if not args.json:
-                        print(_line(row), flush=True) if len(rows) > 1 else print("\n".join(_header() + [_line(row)]),
-                                                                                  flush=True)
+
+        def emit(new):
+            for row in new:
+                rows.append(row)
+                progress.update()
+                if not args.json:
+                    print(_line(row), flush=True) if len(rows) > 1 else print("\n".join(_header() + [_line(row)]),
+                                                                              flush=True)
+
+        if dask:
+            _on_dask(args, [c.name for c in cases], modes, precisions, size, spec, emit)
+        else:
+            for c in cases:
+                _rows(r, c, modes, precisions, size, refs, model, args.tolerance, each=lambda row: emit([row]))
     bad = [row for row in rows if not row["ok"]]
     if args.json:
         json.dump(rows, sys.stdout, indent=1)

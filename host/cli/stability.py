@@ -42,6 +42,7 @@ def add_parser(subparsers):
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--workers", type=int, help="run the cases on a Dask LocalCluster of N worker processes")
     p.add_argument("--scheduler", help="run the cases on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
+    p.add_argument("--threads", type=int, help="lavapipe threads per Dask worker (default: the cores shared out)")
     add_define_option(p)
     return p
 
@@ -67,7 +68,7 @@ def _on_dask(args, cases, sizes, progress) -> list:
 
     options = {k: v for k, v in (("device", args.device), ("shader_defines", shader_defines(args.define))) if v}
     by_name = {}
-    with connect(args.workers, args.scheduler,
+    with connect(args.workers, args.scheduler, args.threads,
                  announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
         futures = {client.submit(_measure_case, c.name, size, options, pure=False): (size, c.name)
                    for size in sizes for c in cases}
