@@ -194,6 +194,8 @@ def run(args) -> int:
         raise InputError(f"--size {size}: between 1 and 1024")
     modes = tuple(args.mode or MODE_NAMES)
     precisions = tuple(args.precision or PRECISIONS)
+    if args.threads is not None and args.threads < 1:  # before the work starts
+        raise InputError(f"--threads {args.threads}: must be >= 1")
     dask = bool(args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"))
     spec = _model_spec(model, args.model, args.twin) if dask else None
 

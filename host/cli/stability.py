@@ -20,6 +20,7 @@ from pathlib import Path
 from polyshade.cli.output import add_define_option, check_output, shader_defines
 from polyshade.files import publish
 from polyshade.cli.progress import Progress
+from polyshade.errors import InputError
 
 DOC = Path("docs") / "stability.md"  # under the current folder, as tradeoff writes docs/tradeoff.md
 # --quick: one or two cases of each group, every mode and precision
@@ -133,6 +134,8 @@ def run(args) -> int:
     from polyshade.science import extremes as X
     from polyshade.render.renderer import Renderer
 
+    if args.threads is not None and args.threads < 1:  # before the work starts
+        raise InputError(f"--threads {args.threads}: must be >= 1")
     out = args.output or (None if args.quick or args.case else str(DOC))
     if out:  # the fast first answer, before the work (publish checks again as the file takes its name)
         check_output(out, "--output", args.force)
