@@ -13,19 +13,28 @@ import os
 from dataclasses import dataclass
 
 from polyshade.errors import DeviceError, ValidationError
+from polyshade.gpu.cache import cache_dir, notice, unwrap_pipeline_cache, wrap_pipeline_cache, write_entry
+from polyshade.gpu.objects import CountingVk
 
 VALIDATION_LAYER = "VK_LAYER_KHRONOS_validation"
 DEFAULT_DEVICE = "llvmpipe"
 
 
+_counting = None
+
+
 def _vk():
-    try:
-        import vulkan
-    except OSError as exc:  # the binding dlopens libvulkan.so.1 on import
-        raise DeviceError(
-            f"cannot load the Vulkan loader ({exc}); install the Debian package libvulkan1"
-        ) from None
-    return vulkan
+    """The ``vulkan`` binding, seen through polyshade.gpu.objects' counters of made and destroyed objects."""
+    global _counting
+    if _counting is None:
+        try:
+            import vulkan
+        except OSError as exc:  # the binding dlopens libvulkan.so.1 on import
+            raise DeviceError(
+                f"cannot load the Vulkan loader ({exc}); install the Debian package libvulkan1"
+            ) from None
+        _counting = CountingVk(vulkan)
+    return _counting
 
 
 @dataclass(frozen=True)
@@ -128,8 +137,6 @@ class Context:
     def __init__(self, device: str | None = None, validation: bool | None = None):
         # Mesa's own shader cache goes beside polyshade's SPIR-V cache (it is
         # read when the driver loads, so before the instance exists)
-        from polyshade.gpu.shaders import cache_dir
-
         os.environ.setdefault("MESA_SHADER_CACHE_DIR", str(cache_dir() / "mesa"))
         self.vk = vk = _vk()
         self._closed = False
@@ -236,18 +243,30 @@ class Context:
         ]
 
     def _pipeline_cache_path(self):
-        from polyshade.gpu.shaders import cache_dir
-
         tag = hashlib.sha256(f"{self.info.name}|{self.info.driver_version}".encode()).hexdigest()[:16]
         return cache_dir() / f"pipelines-{tag}.bin"
 
     def _open_pipeline_cache(self):
-        """A VkPipelineCache primed from disk, so pipeline creation is paid once per machine."""
+        """A VkPipelineCache primed from disk, so pipeline creation is paid once per machine.
+
+        The file is checked first (our checksum trailer, then Vulkan's header
+        against this device: polyshade.gpu.cache.unwrap_pipeline_cache); one
+        that fails is not given to the driver, and is replaced at close.
+        """
         vk = self.vk
+        path = self._pipeline_cache_path()
         try:
-            data = self._pipeline_cache_path().read_bytes()
-        except OSError:
-            data = b""
+            blob = path.read_bytes()
+        except FileNotFoundError:
+            blob = b""
+        except OSError as exc:
+            notice("pipelines", f"pipeline cache {path} unreadable ({exc.strerror}); starting an empty one")
+            blob = b""
+        props = vk.vkGetPhysicalDeviceProperties(self.physical)
+        uuid = bytes(vk.ffi.buffer(props.pipelineCacheUUID))
+        data, why = unwrap_pipeline_cache(blob, props.vendorID, props.deviceID, uuid)
+        if why is not None:
+            notice("pipelines", f"pipeline cache {path} refused ({why}); starting an empty one")
         if data:
             self._cache_seed = vk.ffi.new("char[]", data)
             info = vk.VkPipelineCacheCreateInfo(initialDataSize=len(data), pInitialData=self._cache_seed)
@@ -262,13 +281,8 @@ class Context:
         vk.lib.vkGetPipelineCacheData(self.device, self.pipeline_cache, size, vk.ffi.NULL)
         buf = vk.ffi.new("char[]", size[0])
         vk.lib.vkGetPipelineCacheData(self.device, self.pipeline_cache, size, buf)
-        path = self._pipeline_cache_path()
-        tmp = path.with_suffix(f".{os.getpid()}")
-        try:
-            tmp.write_bytes(vk.ffi.buffer(buf, size[0])[:])
-            os.replace(tmp, path)
-        except OSError:
-            pass  # a read-only cache directory costs speed, not correctness
+        # a cache folder that cannot be written costs speed, not correctness (one line, then on)
+        write_entry(self._pipeline_cache_path(), wrap_pipeline_cache(vk.ffi.buffer(buf, size[0])[:]))
 
     # -- use ----------------------------------------------------------------
 

@@ -3,8 +3,10 @@
 A compiled shader is stored under a key that hashes the compiler's version,
 the full argument list (defines included) and the entry file. Next to the
 SPIR-V lies the list of every file the compiler read (its ``--depfile``)
-with their hashes; a cached binary is used only while all of them are
-unchanged, so an edited include can never serve a stale binary.
+with their hashes, and the size and SHA-256 of the binary itself; a cached
+binary is used only while all of them are unchanged and the binary matches
+its record, so an edited include can never serve a stale binary and a
+damaged, truncated or swapped file is compiled again (polyshade.gpu.cache).
 """
 
 from __future__ import annotations
@@ -17,27 +19,17 @@ import re
 import shutil
 import subprocess
 import tempfile
-import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from polyshade.errors import DeviceError, ModelCompileError, ShaderCompileError
+from polyshade.gpu.cache import cache_dir, check_spirv, notice, spirv_record, write_entry
 
 # installed: glsl/ is the package polyshade.glsl; in the repository it sits beside host/
 GLSL_DIR = Path(__file__).resolve().parents[1] / "glsl"
 if not GLSL_DIR.is_dir():
     GLSL_DIR = Path(__file__).resolve().parents[2] / "glsl"
 INCLUDE_DIR = GLSL_DIR / "include"
-
-
-def cache_dir() -> Path:
-    """The user cache directory (``POLYSHADE_CACHE_DIR``, else XDG, else ~/.cache)."""
-    root = os.environ.get("POLYSHADE_CACHE_DIR")
-    if not root:
-        root = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "polyshade")
-    path = Path(root)
-    path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 @functools.lru_cache(maxsize=1)
@@ -82,11 +74,17 @@ def _model_include_dir(model: Path) -> Path:
     data = model.read_bytes()
     folder = cache_dir() / "models" / hashlib.sha256(data).hexdigest()[:24]
     target = folder / MODEL_INCLUDE
-    if not target.is_file() or target.read_bytes() != data:
-        folder.mkdir(parents=True, exist_ok=True)
-        tmp_path = target.with_suffix(f".{os.getpid()}.{threading.get_ident()}")
-        tmp_path.write_bytes(data)
-        os.replace(tmp_path, target)
+    try:
+        same = target.is_file() and target.read_bytes() == data
+    except OSError:
+        same = False
+    if not same:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise DeviceError(f"cannot make {folder} in the cache folder: {exc.strerror}") from None
+        if not write_entry(target, data):
+            raise DeviceError(f"cannot write {target}, which the shader compiler reads")
     return folder
 
 
@@ -113,15 +111,10 @@ def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "
         args.append(f"-D{name}" if value is None else f"-D{name}={value}")
     key = hashlib.sha256(json.dumps([version, args, str(path), _sha(path)]).encode()).hexdigest()[:32]
     store = cache_dir() / "spirv"
-    store.mkdir(exist_ok=True)
     spv_path, deps_path = store / f"{key}.spv", store / f"{key}.deps.json"
-    if spv_path.exists() and deps_path.exists():
-        try:
-            deps = json.loads(deps_path.read_text())
-            if all(Path(p).is_file() and _sha(Path(p)) == h for p, h in deps.items()):
-                return spv_path.read_bytes()
-        except (OSError, ValueError):
-            pass  # a damaged cache entry is rebuilt below
+    cached = _load_verified(key, spv_path, deps_path)
+    if cached is not None:
+        return cached
     with tempfile.TemporaryDirectory() as tmp:
         out, dep = Path(tmp) / "out.spv", Path(tmp) / "out.d"
         proc = subprocess.run(
@@ -140,12 +133,54 @@ def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "
         files = _parse_depfile(dep.read_text()) if dep.exists() else []
     deps = {str(Path(p).resolve()): _sha(Path(p)) for p in files + [str(path)] if Path(p).is_file()}
     deps[str(model_path)] = _sha(model_path)  # its copy is keyed by content, but the cache is checked against it
-    # write-then-rename so a concurrent reader never sees half a file
-    for target, data in ((spv_path, spirv), (deps_path, json.dumps(deps).encode())):
-        tmp_path = target.with_suffix(target.suffix + f".{os.getpid()}.{threading.get_ident()}")
-        tmp_path.write_bytes(data)
-        os.replace(tmp_path, target)
+    # the binary first, then its index: a reader sees an index only once its binary is in place, and
+    # each is written to a temporary file and renamed, so concurrent writers never show half a file
+    index = {"key": key, "spirv": spirv_record(spirv), "deps": deps}
+    if write_entry(spv_path, spirv):
+        write_entry(deps_path, json.dumps(index).encode())
     return spirv
+
+
+def _load_verified(key: str, spv_path: Path, deps_path: Path) -> bytes | None:
+    """The cached SPIR-V for ``key`` if its entry is whole and current; None to compile it (again).
+
+    A missing entry, or one whose sources changed, is an ordinary miss; an
+    entry that is damaged (unreadable index, binary of another size or hash,
+    not SPIR-V, another key's binary) is a miss with one line on stderr.
+    """
+    try:
+        index_text = deps_path.read_bytes()
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        notice("damaged", f"SPIR-V cache entry {deps_path} unreadable ({exc.strerror}); compiling it again")
+        return None
+    try:
+        index = json.loads(index_text)
+        if isinstance(index, dict) and "key" not in index and all(isinstance(v, str) for v in index.values()):
+            return None  # an index of the earlier layout (sources only): compiled again, nothing is wrong
+        if not isinstance(index, dict) or index.get("key") != key or not isinstance(index.get("deps"), dict):
+            raise ValueError("not this entry's index")
+    except ValueError:
+        notice("damaged", f"SPIR-V cache entry {deps_path} is damaged (its index); compiling it again")
+        return None
+    try:
+        spirv = spv_path.read_bytes()
+    except FileNotFoundError:
+        spirv = b""
+    except OSError as exc:
+        notice("damaged", f"SPIR-V cache entry {spv_path} unreadable ({exc.strerror}); compiling it again")
+        return None
+    why = check_spirv(spirv, index.get("spirv"))
+    if why is not None:
+        notice("damaged", f"SPIR-V cache entry {spv_path} is damaged ({why}); compiling it again")
+        return None
+    try:
+        if all(Path(p).is_file() and _sha(Path(p)) == h for p, h in index["deps"].items()):
+            return spirv
+    except OSError:
+        pass
+    return None  # a source changed: an ordinary miss
 
 
 def compile_many(jobs: list, model: str | Path | None = None) -> list[bytes]:

@@ -6,17 +6,25 @@
 A scene is prepared (polyshade.scene.prepare), made ready on its backend
 (a Backend: polyshade.render.compute or polyshade.render.graphics) once,
 and kept: rendering it again is a submit and a readback.
+
+A Renderer may be shared by threads: one lock (``Renderer.lock``) covers
+every use of its device (upload, submit, readback, freeing scenes, close),
+so renders from several threads run one after another, each with the image
+a single thread gets; ``close()`` waits for the render in progress, and a
+render after it is refused. For work in parallel, give each thread its own
+Renderer (docs/reliability.md, "Threads").
 """
 
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections import OrderedDict
 
 import numpy as np
 
-from polyshade.errors import InputError
+from polyshade.errors import DeviceError, InputError
 from polyshade.gpu.commands import CommandPool
 from polyshade.gpu.context import Context
 from polyshade.render.backend import Backend
@@ -61,6 +69,34 @@ class Renderer:
         self._scenes: OrderedDict = OrderedDict()  # key -> (Backend, the scene it was made from)
         self._keep = keep_scenes
         self._closed = False
+        # one device, one queue, one command pool: every use of them holds this lock (re-entrant, so
+        # render may call upload and render_bands); a scene whose bands are being yielded is pinned, so
+        # that another thread's uploads cannot free it between two bands
+        self.lock = threading.RLock()
+        self._pins: dict = {}  # id(backend) -> bands generators using it
+        self._retired: list = []  # backends dropped from the kept scenes while pinned
+
+    def _check_open(self):
+        if self._closed:
+            raise DeviceError("this Renderer is closed; make a new one")
+
+    def _drop(self, backend):
+        if self._pins.get(id(backend)):
+            self._retired.append(backend)  # freed when its last bands generator lets go
+        else:
+            backend.destroy()
+
+    def _unpin(self, backend):
+        with self.lock:
+            n = self._pins.get(id(backend), 0) - 1
+            if n > 0:
+                self._pins[id(backend)] = n
+                return
+            self._pins.pop(id(backend), None)
+            if any(b is backend for b in self._retired):
+                self._retired = [b for b in self._retired if b is not backend]
+                if not self._closed:
+                    backend.destroy()
 
     @property
     def device_name(self) -> str:
@@ -93,6 +129,11 @@ class Renderer:
         Overrides as for ``render``; the result is the Backend the render
         runs, with its buffers, plan and byte counts (read only).
         """
+        with self.lock:
+            self._check_open()
+            return self._upload(scene, max_band_rows, overrides)
+
+    def _upload(self, scene, max_band_rows, overrides) -> Backend:
         overrides = {k: v for k, v in overrides.items() if v is not None}
         options = {k: overrides.pop(k) for k in BACKEND_OPTIONS if k in overrides}
         key = (id(scene) if isinstance(scene, Prepared) else repr(scene), tuple(sorted(overrides.items())),
@@ -110,7 +151,7 @@ class Renderer:
         self._scenes[key] = (backend, scene)  # the scene stays alive while its id() is a key
         while len(self._scenes) > self._keep:
             _, (old, _) = self._scenes.popitem(last=False)
-            old.destroy()
+            self._drop(old)
         return backend
 
     def _warm(self, gs) -> float:
@@ -131,9 +172,10 @@ class Renderer:
 
     def forget(self) -> None:
         """Free every kept scene's device objects now (they are made again when next rendered)."""
-        for backend, _ in reversed(list(self._scenes.values())):
-            backend.destroy()
-        self._scenes.clear()
+        with self.lock:
+            for backend, _ in reversed(list(self._scenes.values())):
+                self._drop(backend)
+            self._scenes.clear()
 
     def render_bands(self, scene, *, max_band_rows: int | None = None, **overrides):
         """Yield ``(y0, Frame)`` band by band, top to bottom, without assembling the image.
@@ -141,12 +183,22 @@ class Renderer:
         Each band's Frame holds only its rows; for images far larger than
         memory should hold at once.
         """
-        gs = self.upload(scene, max_band_rows=max_band_rows, **overrides)
-        compile_ms = self._warm(gs)
+        with self.lock:
+            gs = self.upload(scene, max_band_rows=max_band_rows, **overrides)
+            compile_ms = self._warm(gs)
+            self._pins[id(gs)] = self._pins.get(id(gs), 0) + 1
+        try:
+            yield from self._bands(gs, compile_ms)
+        finally:
+            self._unpin(gs)
+
+    def _bands(self, gs, compile_ms):
         for band in range(len(gs.bands)):
             t0 = time.perf_counter()
-            y0, color, keys, ms = gs.run_band(band)
-            self.ctx.check_validation()
+            with self.lock:  # one band at a time holds the device; other threads render between bands
+                self._check_open()
+                y0, color, keys, ms = gs.run_band(band)
+                self.ctx.check_validation()
             common = dict(srgb=gs.prep.srgb, timings=ms, wall_ms=1e3 * (time.perf_counter() - t0),
                           compile_ms=compile_ms if band == 0 else 0.0)
             if gs.output == "rgba8":  # the band's 8-bit image only
@@ -176,6 +228,11 @@ class Renderer:
         ``on_band(done, total)`` is called after each band of an image drawn
         in several (a progress display for long renders).
         """
+        with self.lock:
+            self._check_open()
+            return self._render(scene, mode, on_band, overrides)
+
+    def _render(self, scene, mode, on_band, overrides) -> Frame:
         t0 = time.perf_counter()
         overrides = {k: v for k, v in dict(overrides, mode=mode).items() if v is not None}
         wanted = overrides.get("mode") or (scene.mode if isinstance(scene, Prepared) else scene.render.mode)
@@ -265,12 +322,17 @@ class Renderer:
         return frame
 
     def close(self):
-        if self._closed:
-            return
-        self._closed = True
-        self.forget()
-        self.pool.destroy()
-        self.ctx.close()
+        """Free everything; waits for a render in progress in another thread. Idempotent."""
+        with self.lock:
+            if self._closed:
+                return
+            self.forget()
+            for backend in self._retired:
+                backend.destroy()
+            self._retired.clear()
+            self._closed = True
+            self.pool.destroy()
+            self.ctx.close()
 
     def __enter__(self):
         return self
