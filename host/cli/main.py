@@ -20,7 +20,8 @@ import sys
 from polyshade import __version__
 from polyshade.errors import InputError, PolyshadeError
 
-COMMANDS = ("render", "devices", "plan", "compare", "tradeoff", "stability", "check-model", "bench", "schema")
+COMMANDS = ("render", "devices", "plan", "compare", "tradeoff", "stability", "check-model", "bench", "schema",
+            "soak")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -160,7 +160,7 @@ def unwrap_pipeline_cache(blob: bytes, vendor_id: int, device_id: int, uuid: byt
     version, or from another vendor, device or driver build (UUID).
     """
     if not blob:
-        return b"", None
+        return b"", "an empty file"  # we never write one: the trailer alone is 48 bytes
     if len(blob) < TRAILER.size + VK_HEADER.size:
         return b"", f"{len(blob)} bytes, too short"
     magic, length, digest = TRAILER.unpack_from(blob, len(blob) - TRAILER.size)

@@ -255,18 +255,20 @@ class Context:
         """
         vk = self.vk
         path = self._pipeline_cache_path()
+        data = b""
         try:
             blob = path.read_bytes()
         except FileNotFoundError:
-            blob = b""
+            blob = None  # a cold cache
         except OSError as exc:
             notice("pipelines", f"pipeline cache {path} unreadable ({exc.strerror}); starting an empty one")
-            blob = b""
-        props = vk.vkGetPhysicalDeviceProperties(self.physical)
-        uuid = bytes(vk.ffi.buffer(props.pipelineCacheUUID))
-        data, why = unwrap_pipeline_cache(blob, props.vendorID, props.deviceID, uuid)
-        if why is not None:
-            notice("pipelines", f"pipeline cache {path} refused ({why}); starting an empty one")
+            blob = None
+        if blob is not None:
+            props = vk.vkGetPhysicalDeviceProperties(self.physical)
+            uuid = bytes(vk.ffi.buffer(props.pipelineCacheUUID))
+            data, why = unwrap_pipeline_cache(blob, props.vendorID, props.deviceID, uuid)
+            if why is not None:
+                notice("pipelines", f"pipeline cache {path} refused ({why}); starting an empty one")
         if data:
             self._cache_seed = vk.ffi.new("char[]", data)
             info = vk.VkPipelineCacheCreateInfo(initialDataSize=len(data), pInitialData=self._cache_seed)
