@@ -11,8 +11,11 @@ so uploads, pipeline creation and teardown are soaked too.
 After each round it samples the resident memory (RSS), the open file
 descriptors and the live Vulkan objects (polyshade.gpu.objects). It fails
 (exit 1) on any mismatch or render error, on Vulkan objects left alive once a
-round's scenes are freed, on file descriptors above the count after the first
-round plus FD_SLACK, or on RSS above the first round's plus RSS_SLACK_MIB.
+round's scenes are freed or a Renderer is closed, on open file descriptors
+above the warm-up's peak plus FD_SLACK, or on RSS above the warm-up's peak plus
+RSS_SLACK_MIB (the warm-up: WARMUP_ROUNDS rounds or the first tenth of the
+run, whichever is longer; the caches, the driver's threads and the
+allocator's arenas settle in it).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from polyshade.cli.progress import Progress
 from polyshade.errors import InputError
 
 RSS_SLACK_MIB = 64.0  # growth of resident memory past the first round that is still allowed
+WARMUP_ROUNDS = 3  # rounds (or a tenth of the run, if more) whose peak RSS and fds are the baseline
 FD_SLACK = 4  # open file descriptors past the first round's count that are still allowed
 MODES = ("flat", "gouraud", "phong")
 SIZES = ((48, 40), (96, 72), (160, 120))
@@ -50,6 +54,16 @@ def add_parser(sub):
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("-f", "--force", action="store_true", help="overwrite the --json file")
+
+
+def _slope(x, y) -> float:
+    """Least-squares slope of y over x (0 for fewer than two distinct x)."""
+    n = len(x)
+    if n < 2:
+        return 0.0
+    mx, my = sum(x) / n, sum(y) / n
+    sxx = sum((a - mx) ** 2 for a in x)
+    return sum((a - mx) * (b - my) for a, b in zip(x, y)) / sxx if sxx > 0 else 0.0
 
 
 def rss_mib() -> float:
@@ -220,24 +234,33 @@ def run(args) -> int:
     end_objects = {k: v - base_objects.get(k, 0) for k, v in objects.live().items() if v != base_objects.get(k, 0)}
     made, destroyed = objects.totals()
     first = samples[0]
-    rss_bound = first[3] + RSS_SLACK_MIB
-    fd_bound = first[4] + FD_SLACK
+    # warm-up: the first WARMUP_ROUNDS rounds, or the first tenth of the run if longer; what the caches,
+    # the driver's threads and the allocator take then is the baseline, and growth past it is the leak
+    warm = samples[: max(WARMUP_ROUNDS, len(samples) // 10)]
+    rss_warm = max(s[3] for s in warm)
+    fds_warm = max(s[4] for s in warm)
+    rss_bound = rss_warm + RSS_SLACK_MIB
+    fd_bound = fds_warm + FD_SLACK
     rss_max = max(s[3] for s in samples)
     fds_max = max(s[4] for s in samples)
+    after = samples[len(warm):]
+    slope = _slope([s[1] for s in after], [s[3] for s in after]) * 3600 if len(after) > 2 else 0.0
     problems = list(leaks[:5])
     if rss_max > rss_bound:
-        problems.append(f"RSS grew to {rss_max:.0f} MiB, past the first round's {first[3]:.0f} + {RSS_SLACK_MIB:.0f}")
+        problems.append(f"RSS grew to {rss_max:.0f} MiB, past the warm-up's {rss_warm:.0f} + {RSS_SLACK_MIB:.0f}")
     if fds_max > fd_bound:
-        problems.append(f"open file descriptors grew to {fds_max}, past the first round's {first[4]} + {FD_SLACK}")
+        problems.append(f"open file descriptors grew to {fds_max}, past the warm-up's {fds_warm} + {FD_SLACK}")
     if end_objects:
         problems.append(f"Vulkan objects alive after every Renderer closed: {end_objects}")
     figures = {
         "minutes": round(elapsed / 60, 2), "rounds": len(samples), "cases": len(mix), "frames": soak.frames,
         "mismatches": soak.mismatches, "errors": soak.errors, "validation": bool(args.validation),
+        "warmup_rounds": len(warm),
         "rss_mib": {"start": round(rss0, 1), "after_first_round": round(first[3], 1),
-                    "end": round(samples[-1][3], 1), "max": round(rss_max, 1), "bound": round(rss_bound, 1)},
-        "fds": {"start": fds0, "after_first_round": first[4], "end": samples[-1][4], "max": fds_max,
-                "bound": fd_bound},
+                    "warmup_max": round(rss_warm, 1), "end": round(samples[-1][3], 1), "max": round(rss_max, 1),
+                    "bound": round(rss_bound, 1), "slope_after_warmup_mib_per_hour": round(slope, 1)},
+        "fds": {"start": fds0, "after_first_round": first[4], "warmup_max": fds_warm, "end": samples[-1][4],
+                "max": fds_max, "bound": fd_bound},
         "vulkan_objects": {"renderer_own": own, "max_live_after_round": max(s[5] for s in samples),
                            "made": made, "destroyed": destroyed, "alive_at_end": sum(end_objects.values())},
         # (round, seconds, frames, RSS MiB, fds, live Vulkan objects) after each round, at most 200 of them
@@ -246,8 +269,9 @@ def run(args) -> int:
     }
     print(f"soak: {figures['frames']} frames in {figures['rounds']} rounds of {len(mix)} cases, "
           f"{elapsed / 60:.1f} min; mismatches {soak.mismatches}, errors {soak.errors}")
-    print(f"  RSS MiB: start {rss0:.0f}, after round 1 {first[3]:.0f}, end {samples[-1][3]:.0f}, "
-          f"max {rss_max:.0f} (bound {rss_bound:.0f})")
+    print(f"  RSS MiB: start {rss0:.0f}, after round 1 {first[3]:.0f}, warm-up max {rss_warm:.0f} "
+          f"({len(warm)} rounds), end {samples[-1][3]:.0f}, max {rss_max:.0f} (bound {rss_bound:.0f}), "
+          f"after warm-up {slope:+.0f} MiB/h")
     print(f"  open fds: start {fds0}, after round 1 {first[4]}, end {samples[-1][4]}, max {fds_max} (bound {fd_bound})")
     print(f"  Vulkan objects: {made} made, {destroyed} destroyed, {own} held by an idle Renderer, "
           f"{sum(end_objects.values())} alive at the end")
