@@ -137,6 +137,28 @@ def test_threads_with_more_scenes_than_kept():
         assert r._retired == [] and r._pins == {}  # the pinned scene was freed when its bands ended
 
 
+def test_a_renderer_per_thread_in_parallel(renderer):
+    # the other way to use threads: each its own Renderer (own device and queue), no lock shared
+    jobs = [(SCENES[0], {"mode": "phong"}), (SCENES[1], {"mode": "gouraud"})]
+    expected = alone(renderer, jobs)
+    got, errors = {}, []
+
+    def work(i):
+        try:
+            with Renderer(validation=True) as own:
+                got[i] = [key(own.render(jobs[i][0], **jobs[i][1])) for _ in range(2)]
+        except Exception as exc:
+            errors.append(repr(exc))
+
+    pool = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for t in pool:
+        t.start()
+    for t in pool:
+        t.join()
+    assert errors == []
+    assert got == {i: [expected[i]] * 2 for i in range(2)}
+
+
 def test_close_waits_for_the_render_in_progress_and_later_renders_are_refused():
     r = Renderer(validation=True)
     s = SCENES[0]
