@@ -30,11 +30,13 @@ from pathlib import Path
 
 from polyshade.cli.progress import Progress
 from polyshade.errors import InputError
+from polyshade.shading.modes import MODES as _MODE_TABLE
 
-RSS_SLACK_MIB = 64.0  # growth of resident memory past the first round that is still allowed
+MODES = tuple(sorted(_MODE_TABLE, key=lambda m: _MODE_TABLE[m].cost))  # flat, gouraud, phong
+
+RSS_SLACK_MIB = 64.0  # growth of resident memory past the warm-up's peak that is still allowed
 WARMUP_ROUNDS = 3  # rounds (or a tenth of the run, if more) whose peak RSS and fds are the baseline
-FD_SLACK = 4  # open file descriptors past the first round's count that are still allowed
-MODES = ("flat", "gouraud", "phong")
+FD_SLACK = 4  # open file descriptors past the warm-up's peak that are still allowed
 SIZES = ((48, 40), (96, 72), (160, 120))
 BACKENDS = ("compute", "graphics")
 THREADS = (1, 2, 4)
