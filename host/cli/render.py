@@ -5,22 +5,26 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from polyshade.cli import render_batch
 from polyshade.cli.output import add_define_option, check_output, number_or_text, shader_defines
 from polyshade.cli.progress import Progress, Ticker
 from polyshade.errors import InputError
-from polyshade.render.images import FORMATS, quantize16, write_exr, write_png
+from polyshade.files import publish_all
+import polyshade.scene.limits as limits
+from polyshade.render.images import FORMATS, exr_bytes, npy_bytes, png_bytes, quantize16
 from polyshade.science import auto
 from polyshade.shading.modes import AUTO
 
 
 def add_parser(sub):
     r = sub.add_parser("render", help="render a scene file (or the built-in demo) to PNG")
-    r.add_argument("scene", nargs="?", help="scene TOML file; none renders the built-in demo")
+    r.add_argument("scene", nargs="*", help="scene TOML file(s); none renders the built-in demo; several, --mode all "
+                                            "or an [animation] make a batch (docs/batch.md)")
     r.add_argument("-o", "--output", help="image to write: .png (8-bit, or 16 with --png16) or .exr (linear float32) "
                                           "(default: SCENE.png, or demo.png)")
     r.add_argument("--png16", action="store_true", help="write the PNG with 16 bits a channel")
     r.add_argument("--raw", help="also write the linear float32 colours (H, W, 3) to this .npy")
-    r.add_argument("--mode", help="flat | gouraud | phong | auto")
+    r.add_argument("--mode", help="flat | gouraud | phong | auto | all (every mode, a batch)")
     r.add_argument("--tolerance", help="mode auto: largest error, linear (0.004) or 8-bit steps ('1 steps')")
     r.add_argument("--width", type=int)
     r.add_argument("--height", type=int)
@@ -28,6 +32,7 @@ def add_parser(sub):
     r.add_argument("--interpolation", help="perspective | screen")
     r.add_argument("--samples", type=int, help="k: k x k supersampling with a box filter (anti-aliasing), 1..16")
     r.add_argument("--raster", help="barycentric | scanline")
+    r.add_argument("--rasterizer", help="atomic | tiled: how visibility is found (the same bits either way)")
     r.add_argument("--backend", help="compute | graphics")
     r.add_argument("--lighting", help="lighting model: phong (default), another registered name, "
                                       "a .glsl file (its numpy twin the .py beside it) or module:name")
@@ -41,7 +46,10 @@ def add_parser(sub):
                                                     "an eye (keeping its direction)")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr for long renders")
     r.add_argument("--strict", action="store_true", help="exit 2 where nothing, or not every object, reaches the image")
+    r.add_argument("--max-memory", metavar="SIZE", help="refuse a scene estimated to need more memory than this "
+                                                        "(e.g. 2G; default: the memory available)")
     r.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
+    render_batch.add_options(r)
 
 
 def run(args) -> int:
@@ -52,6 +60,10 @@ def run(args) -> int:
     from polyshade.render.renderer import Renderer
     from polyshade.scene.format import Scene
 
+    limits.set_max_memory(args.max_memory)
+    if render_batch.wanted(args):
+        return render_batch.run(args)
+    args.scene = args.scene[0] if args.scene else None
     inputs = []
     if args.scene:
         scene = Scene.load(args.scene)
@@ -75,6 +87,7 @@ def run(args) -> int:
         raise InputError(f"--raw {args.raw}: same file as -o")
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
                           interpolation=args.interpolation, mode=args.mode, raster=args.raster,
+                          rasterizer=args.rasterizer,
                           tolerance=number_or_text(args.tolerance),
                           backend=args.backend, lighting=args.lighting, lighting_twin=args.lighting_twin,
                           fit=True if args.fit else None, samples=args.samples)
@@ -91,18 +104,20 @@ def run(args) -> int:
     if problems and args.strict:
         raise InputError(f"--strict: {problems[0]}; nothing written")
     color = np.concatenate([f.color for f in frames], axis=1)
+    # every file made in memory first, then written together (polyshade.files.publish_all): a failure
+    # leaves none of them, and the existence check is made again as each takes its name
     if out.suffix.lower() == ".exr":
-        write_exr(out, {"RGB": color})  # linear float32, as rendered
+        items = [(out, exr_bytes({"RGB": color}), "-o")]  # linear float32, as rendered
     else:
-        write_png(out, quantize16(color, scene.image.srgb) if args.png16 else quantize(color, scene.image.srgb))
+        items = [(out, png_bytes(quantize16(color, scene.image.srgb) if args.png16
+                                 else quantize(color, scene.image.srgb)), "-o")]
     if raw is not None:
-        np.save(raw, color.astype(np.float32))
+        items.append((raw, npy_bytes(color.astype(np.float32)), "--raw"))
     for name, path in aovs.items():  # the first frame's (the demo's: flat)
         value = np.ascontiguousarray(getattr(frames[0], AOVS[name]))
-        if path.suffix == ".exr":
-            write_exr(path, {AOV_CHANNELS[name]: value})
-        else:
-            np.save(path, value)
+        data = exr_bytes({AOV_CHANNELS[name]: value}) if path.suffix == ".exr" else npy_bytes(value)
+        items.append((path, data, "--aov"))
+    written = publish_all(items, force=args.force)
     for m, f in zip(modes, frames):
         if f.auto is not None:
             print(f.auto.summary())
@@ -110,8 +125,7 @@ def run(args) -> int:
         passes = ", ".join(f"{k} {v:.2f}" for k, v in f.timings.items())
         compiled = f", {f.compile_ms:.0f} ms compiling first" if f.compile_ms else ""
         print(f"{m}: {f.width}x{f.height}, {f.gpu_ms:.2f} ms GPU ({passes}), {f.wall_ms:.1f} ms wall{compiled}")
-    written = [str(out)] + ([str(raw)] if raw else []) + [str(p) for p in aovs.values()]
-    print(f"wrote {', '.join(written)} on {device}")
+    print(f"wrote {', '.join(str(p) for p in written)} on {device}")
     return 0
 
 

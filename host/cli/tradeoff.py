@@ -42,6 +42,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
+import sys
 import time
 from pathlib import Path
 
@@ -312,6 +314,9 @@ def add_parser(subparsers):
                    help="lighting model: phong (default), blinn-phong, a .glsl file (twin beside it) or module:name")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--workers", type=int, help="measure on a Dask LocalCluster of N worker processes (the GPU "
+                                               "times then share the cores: compare them within one run only)")
+    p.add_argument("--scheduler", help="measure on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
     return p
 
@@ -347,8 +352,11 @@ def run(args) -> int:
         print("raster scanline:", scan or "available")
         surfaces, runs = plan(args.quick, scan is None)
         sweep = Sweep(r, frames, surfaces, lighting=lighting)
+        dask = args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER")
         with Progress(len(runs), "tradeoff", args.quiet) as progress:
-            for block, cfg in runs:
+            if dask:
+                _on_dask(args, runs, frames, surfaces, lighting, sweep, progress)
+            for block, cfg in [] if dask else runs:
                 try:
                     sweep.measure(block, **cfg)
                 except PolyshadeError as e:  # one configuration the renderer cannot do: say so, go on
@@ -364,21 +372,89 @@ def run(args) -> int:
             surface, level, setup = shots[name]
             compare_figure(r, build_scene(surface, level, setup, size, surfaces if surface in surfaces else SURFACES,
                                           lighting=lighting),
-                           paths[name], title=f"{surface}, level {level}, light {setup}")
+                           paths[name], title=f"{surface}, level {level}, light {setup}", force=args.force)
         info = r.ctx.info
         meta = {"machine": _machine(info), "lighting": lighting, "device": info.name, "driver": info.driver, "quick": bool(args.quick),
                 "frames": frames, "raster_scanline": scan or "available", "target_rmse": TARGET,
                 "sweep_seconds": time.perf_counter() - t0, "central": CENTRAL,
+                "on": (f"Dask, {args.scheduler or os.environ.get('POLYSHADE_SCHEDULER')}" if dask and not args.workers
+                       else f"Dask LocalCluster, {args.workers} workers" if dask else "one process"),
                 "surfaces": {k: {"primitive": v[0], "transform": v[1], "levels": v[2]} for k, v in surfaces.items()},
                 "setups": {s: [dataclasses.asdict(lt) for lt in lights(s)] for s in SETUPS},
                 "material": dataclasses.asdict(MATERIAL), "eye": EYE.tolist()}
     data = {"meta": meta, "results": sweep.results, "failed": sweep.failed}
-    paths["tradeoff.json"].write_text(json.dumps(_finite(data), indent=1))
-    pareto_plot(data, paths["tradeoff_pareto.png"])
-    paths["tradeoff.md"].write_text(report(data, [n for n in pictures]))
+    from polyshade.files import publish_all
+
+    # the data, its plot and its report written together: a failure leaves none of the three
+    publish_all([(paths["tradeoff.json"], json.dumps(_finite(data), indent=1), "-o"),
+                 (paths["tradeoff_pareto.png"], pareto_plot(data), "-o"),
+                 (paths["tradeoff.md"], report(data, [n for n in pictures]), "-o")], force=args.force)
     print(f"{len(sweep.results)} configurations in {meta['sweep_seconds']:.0f} s; wrote "
           + ", ".join(str(p) for p in paths.values()))
     return 0
+
+
+_SWEEPS: dict = {}  # on a Dask worker: (frames, lighting, surfaces) -> Sweep, its truth images kept
+
+
+def _measure_group(group: list, frames: int, surfaces: dict, lighting: str, options: dict) -> list:
+    """On a Dask worker: measure ``group`` [(index, block, cfg), ...]; [(index, record or failure, ok)]."""
+    from polyshade.batch.worker import renderer
+
+    key = (frames, lighting, repr(surfaces), repr(sorted(options.items())))
+    if key not in _SWEEPS:
+        _SWEEPS[key] = Sweep(renderer(options), frames, surfaces, log=lambda *a: None, lighting=lighting)
+    sweep = _SWEEPS[key]
+    sweep._truth.clear()  # a task is one truth image's configurations: keep none beyond it
+    # the 1024-pixel truth images take ~7 GB: one such task at a time on the whole cluster
+    large = any({**CENTRAL, **cfg}["size"] * {**CENTRAL, **cfg}["samples"] >= LARGE_PX for _, _, cfg in group)
+    if large:
+        from distributed import Semaphore
+
+        with Semaphore(max_leases=1, name="polyshade-tradeoff-large"):
+            return _measure(sweep, group)
+    return _measure(sweep, group)
+
+
+LARGE_PX = 1024  # image side (size x samples) from which a task holds the cluster's one large lease
+
+
+def _measure(sweep, group) -> list:
+    out = []
+    for index, block, cfg in group:
+        try:
+            out.append((index, sweep.measure(block, **cfg), True))
+        except PolyshadeError as e:
+            out.append((index, {"block": block, **cfg, "error": f"{type(e).__name__}: {e}"}, False))
+        sweep.results.clear()
+    return out
+
+
+def _on_dask(args, runs, frames, surfaces, lighting, sweep, progress) -> None:
+    """The sweep's measurements on Dask: a task per surface, light set-up, size and samples (the
+    configurations that share a truth image), their records put back in the sweep's order."""
+    from distributed import as_completed
+
+    from polyshade.batch.cluster import connect
+
+    groups: dict = {}
+    for index, (block, cfg) in enumerate(runs):
+        c = {**CENTRAL, **cfg}
+        groups.setdefault((c["surface"], c["setup"], c["size"], c["samples"]), []).append((index, block, cfg))
+    options = {"device": args.device} if args.device else {}
+    done = {}
+    with connect(args.workers, args.scheduler,
+                 announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
+        futures = [client.submit(_measure_group, g, frames, surfaces, lighting, options, pure=False)
+                   for g in sorted(groups.values(), key=len, reverse=True)]
+        for future in as_completed(futures):
+            for index, rec, ok in future.result():
+                if index not in done:
+                    done[index] = (rec, ok)
+                    progress.update()
+    for index in sorted(done):
+        rec, ok = done[index]
+        (sweep.results if ok else sweep.failed).append(rec)
 
 
 def _finite(o):
@@ -657,8 +733,8 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
     return front
 
 
-def pareto_plot(data, path, dpi: int = 72):
-    """GPU ms against RMSE, one curve per mode (tessellation rising along it), one panel per surface."""
+def pareto_plot(data, dpi: int = 72) -> bytes:
+    """GPU ms against RMSE, one curve per mode (tessellation rising along it), one panel per surface: PNG bytes."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -693,5 +769,11 @@ def pareto_plot(data, path, dpi: int = 72):
     for ax in axes.ravel()[n:]:
         ax.set_axis_off()
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    import io
+
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+    return buf.getvalue()

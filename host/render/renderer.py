@@ -37,7 +37,7 @@ from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import AUTO
 
 BACKENDS = {"compute": ComputeScene, "graphics": GraphicsScene}
-PREPARED_OVERRIDES = ("mode", "interpolation", "precision", "raster", "backend", "lighting")
+PREPARED_OVERRIDES = ("mode", "interpolation", "precision", "raster", "rasterizer", "backend", "lighting")
 # options of the scene made ready on the device, as opposed to overrides of the scene itself
 BACKEND_OPTIONS = ("specialize", "color_target", "max_chunk_faces", "output", "shade_run")
 
@@ -162,7 +162,8 @@ class Renderer:
         """
         if gs.compile_ms is not None:
             return 0.0
-        if not self.warm_up:
+        if not self.warm_up or gs.compiled:
+            # (every pipeline already made and run for another scene of the variant: nothing to compile)
             gs.compile_ms = gs.build_ms
             return gs.compile_ms
         cold = sum(gs.run_band(0)[3].values())
@@ -280,6 +281,20 @@ class Renderer:
         frame.submit_ms, frame.readback_ms = submit_ms, copy_ms
         frame.prep = gs.prep
         return frame
+
+    def render_many(self, scenes, **overrides):
+        """Yield one Frame for each item of ``scenes``, in order: a Scene or Prepared, or a
+        ``(scene, {overrides})`` pair; ``overrides`` apply to every item (an item's own win).
+
+        Frames of one variant (the same shader defines and light counts) share
+        its pipelines (polyshade.gpu.pipeline): a scene that differs from the
+        previous one only in its data (an animation's next frame) makes its
+        buffers and records its commands, and compiles nothing; the last
+        ``keep_scenes`` scenes keep everything.
+        """
+        for item in scenes:
+            scene, own = item if isinstance(item, tuple) else (item, {})
+            yield self.render(scene, **{**overrides, **own})
 
     # samples drawn per band of a supersampled frame: memory stays bounded whatever the size
     SUPERSAMPLE_BAND_SAMPLES = 1 << 22

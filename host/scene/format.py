@@ -24,9 +24,10 @@ from pathlib import Path
 from typing import Any
 
 from polyshade.errors import InputError
+import polyshade.scene.limits as limits
 from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
 from polyshade.shading import models
-from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERS
+from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERIZERS, RASTERS
 
 Vec3 = tuple[float, float, float]
 
@@ -124,6 +125,7 @@ class RenderSettings:
     interpolation: str = "perspective"
     precision: str = "fp32"
     raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
+    rasterizer: str = "atomic"  # atomic | tiled: how visibility is found (docs/rasterization.md)
     tolerance: float = 1.0 / 255.0  # mode = "auto": largest error allowed, linear intensity
     backend: str = "compute"  # compute | graphics (lavapipe's own vertex + fragment pipeline)
     # a directional light along the view direction, for scenes with no lights of their own
@@ -135,6 +137,36 @@ class RenderSettings:
     lighting_twin: str | None = None  # the model's numpy twin, where it is not the .py beside the .glsl
 
 
+ANIMATION_INTERPOLATIONS = ("linear", "smooth", "step")
+MAX_FRAMES = 100_000
+
+
+@dataclass
+class Track:
+    """One animated key: ``key`` is its path in the scene file ("light[0].position",
+    "object[0].material.shininess", "object[0].subdivisions", "camera.eye", "render.mode"),
+    ``keys`` its (frame, value) keyframes in frame order; between them the value is interpolated
+    (linear, smooth: a cubic through every key that eases in and out at the ends, step: held).
+    Text and true/false values are always held; integers are interpolated, then rounded."""
+
+    key: str
+    keys: list = field(default_factory=list)  # [(frame, value), ...]
+    interpolation: str = "linear"
+
+
+@dataclass
+class Animation:
+    """``[animation]``: frames 0 .. frames-1; the camera turns ``orbit`` degrees about its up axis
+    through its target over the whole animation (a turntable: frame i at orbit * i / frames);
+    ``track`` lists the keyed values (polyshade.batch.animation evaluates them)."""
+
+    frames: int = 1
+    fps: float = 12.0  # frames a second of the GIF or MP4
+    orbit: float = 0.0  # degrees over the animation; 360: a full turn that loops
+    interpolation: str = "linear"  # the tracks' default
+    track: list = field(default_factory=list)  # [Track, ...]
+
+
 @dataclass
 class Scene:
     image: Image = field(default_factory=Image)
@@ -143,6 +175,7 @@ class Scene:
     lights: list[Light] = field(default_factory=list)
     objects: list[Object] = field(default_factory=list)
     render: RenderSettings = field(default_factory=RenderSettings)
+    animation: Animation | None = None  # [animation]: the scene as a sequence of frames
     source: str = "scene"  # what error messages start with (the file name)
     base_dir: str = "."  # relative mesh paths are relative to this
     # repr of the scene as last validated: a scene read by Scene.load (or made by replace from
@@ -155,18 +188,25 @@ class Scene:
     def load(cls, path: str | os.PathLike) -> Scene:
         """Read and validate a TOML scene file; mesh paths are relative to it."""
         source = os.fspath(path)
+        # a regular file of at most limits.MAX_SCENE_BYTES (a device such as /dev/zero is refused at once)
+        raw = limits.read_limited(path, source, limits.MAX_SCENE_BYTES, "scene file")
+        if raw.startswith(b"\xef\xbb\xbf"):
+            raw = raw[3:]  # a UTF-8 byte-order mark, as some editors write
         try:
-            with open(path, "rb") as f:
-                data = tomllib.load(f)
-        except FileNotFoundError:
-            raise InputError(f"{source}: scene file not found") from None
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise InputError(f"{source}: not UTF-8 text: {e}") from None
+        depth, line = limits.toml_depth(text)
+        if depth:
+            raise InputError(f"{source}: line {line}: arrays or inline tables nested more than "
+                             f"{limits.MAX_TOML_DEPTH} deep")
+        try:
+            data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             # the message already says "(at line L, column C)"
             raise InputError(f"{source}: TOML syntax error: {e}") from None
-        except UnicodeDecodeError as e:
-            raise InputError(f"{source}: not UTF-8 text: {e}") from None
-        except OSError as e:
-            raise InputError(f"{source}: cannot read: {e.strerror or e}") from None
+        except RecursionError:  # the scan above should have refused it first
+            raise InputError(f"{source}: arrays or inline tables nested too deeply") from None
         return cls.from_dict(data, Path(path).resolve().parent, source=source)
 
     @classmethod
@@ -187,7 +227,7 @@ class Scene:
         for light in self.lights:
             keys = LIGHT_KEYS.get(light.type, ("type",))
             lights.append({k: getattr(light, k) for k in keys})
-        return {
+        d = {
             "image": dataclasses.asdict(self.image),
             "camera": dataclasses.asdict(self.camera),
             "ambient": {"intensity": self.ambient},
@@ -195,6 +235,12 @@ class Scene:
             "object": objects,
             "render": dataclasses.asdict(self.render),
         }
+        if self.animation is not None:
+            a = self.animation
+            d["animation"] = {"frames": a.frames, "fps": a.fps, "orbit": a.orbit, "interpolation": a.interpolation,
+                              "track": [{"key": t.key, "keys": [list(k) for k in t.keys],
+                                         "interpolation": t.interpolation} for t in a.track]}
+        return d
 
     def validate(self) -> Scene:
         """This scene checked (raises InputError naming the key): itself if it was checked as it is."""
@@ -225,6 +271,8 @@ class Scene:
                 render[key] = p.choice(value, opt, PRECISIONS)
             elif key == "raster":
                 render[key] = p.choice(value, opt, RASTERS)
+            elif key == "rasterizer":
+                render[key] = p.choice(value, opt, RASTERIZERS)
             elif key == "tolerance":
                 render[key] = p.tolerance(value, opt)
             elif key == "backend":
@@ -242,7 +290,7 @@ class Scene:
             elif key == "samples":
                 render[key] = p.integer(value, opt, 1, MAX_SAMPLES)
             elif key == "background":
-                image[key] = p.vec3(value, opt, minimum=0.0)
+                image[key] = p.vec3(value, opt, minimum=0.0, photometric=True)
             elif key in {f.name for f in dataclasses.fields(self)}:
                 top[key] = value
             else:
@@ -283,8 +331,9 @@ class _Parser:
 
     # -- scalars ---------------------------------------------------------------
 
-    def number(self, v, key, minimum=None, above=None, below=None) -> float:
-        """A finite float (ints accepted, bools not) within the given bounds."""
+    def number(self, v, key, minimum=None, above=None, below=None, photometric=False) -> float:
+        """A finite float (ints accepted, bools not) within the given bounds and limits.number_problem's range
+        (``photometric``: a colour, intensity or coefficient)."""
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             self.fail(key, f"must be a number, got {_fmt(v)}")
         if isinstance(v, int):
@@ -296,6 +345,9 @@ class _Parser:
             x = v
         if not math.isfinite(x):
             self.fail(key, f"must be a finite number, got {v!r}")
+        problem = limits.number_problem(x, photometric)
+        if problem:
+            self.fail(key, problem)
         if minimum is not None and x < minimum:
             self.fail(key, f"must be >= {minimum:g}, got {v!r}")
         if above is not None and x <= above:
@@ -335,10 +387,10 @@ class _Parser:
             self.fail(key, f"must be one of {', '.join(choices)}; got {v!r}")
         return v
 
-    def vec3(self, v, key, minimum=None, nonzero=False) -> Vec3:
+    def vec3(self, v, key, minimum=None, nonzero=False, photometric=False) -> Vec3:
         if not isinstance(v, (list, tuple)) or len(v) != 3:
             self.fail(key, f"must be a list of 3 numbers, got {_fmt(v)}")
-        out = tuple(self.number(x, f"{key}[{i}]", minimum=minimum) for i, x in enumerate(v))
+        out = tuple(self.number(x, f"{key}[{i}]", minimum=minimum, photometric=photometric) for i, x in enumerate(v))
         if nonzero and not any(out):
             self.fail(key, f"must not be all zero, got {list(v)!r}")
         return out
@@ -362,7 +414,7 @@ class _Parser:
     # -- sections --------------------------------------------------------------
 
     def scene(self, d) -> Scene:
-        self.table(d, "", ("image", "camera", "ambient", "light", "object", "render"))
+        self.table(d, "", ("image", "camera", "ambient", "light", "object", "render", "animation"))
         ambient = self.table(d.get("ambient", {}), "ambient", ("intensity",))
         lights = self.array_of_tables(d.get("light", []), "light")
         objects = self.array_of_tables(d.get("object", []), "object")
@@ -376,15 +428,84 @@ class _Parser:
         scene = Scene(
             image=self.image(d.get("image", {})),
             camera=camera,
-            ambient=self.vec3(ambient.get("intensity", Scene.ambient), "ambient.intensity", minimum=0.0),
+            ambient=self.vec3(ambient.get("intensity", Scene.ambient), "ambient.intensity", minimum=0.0,
+                              photometric=True),
             lights=[self.light(x, f"light[{i}]") for i, x in enumerate(lights)],
             objects=[self.object(x, f"object[{i}]") for i, x in enumerate(objects)],
             render=render,
             source=self.source,
             base_dir=self.base_dir,
         )
+        if "animation" in d:
+            scene.animation = self.animation(d["animation"], scene)
         scene._checked = repr(scene)
         return scene
+
+    def animation(self, d, scene: Scene) -> Animation:
+        keys = [f.name for f in dataclasses.fields(Animation)]
+        d = {**dataclasses.asdict(Animation()), **self.table(d, "animation", keys)}
+        frames = self.integer(d["frames"], "animation.frames", 1, MAX_FRAMES)
+        default = self.choice(d["interpolation"], "animation.interpolation", ANIMATION_INTERPOLATIONS)
+        tracks = []
+        shape = scene.to_dict()
+        for i, t in enumerate(self.array_of_tables(d["track"], "animation.track")):
+            where = f"animation.track[{i}]"
+            t = self.table(t, where, [f.name for f in dataclasses.fields(Track)])
+            if "key" not in t or not isinstance(t["key"], str):
+                self.fail(f"{where}.key", "missing: the animated key's path, e.g. \"light[0].position\"")
+            current = self.key_value(shape, t["key"], f"{where}.key")
+            how = self.choice(t.get("interpolation", default), f"{where}.interpolation", ANIMATION_INTERPOLATIONS)
+            raw = t.get("keys")
+            if not isinstance(raw, list) or not raw:
+                self.fail(f"{where}.keys", "must be a list of [frame, value] pairs, at least one")
+            pairs, last = [], -1
+            for j, pair in enumerate(raw):
+                at = f"{where}.keys[{j}]"
+                if not isinstance(pair, list) or len(pair) != 2:
+                    self.fail(at, f"must be a [frame, value] pair, got {_fmt(pair)}")
+                frame = self.integer(pair[0], f"{at}[0]", 0, frames - 1)
+                if frame <= last:
+                    self.fail(f"{at}[0]", f"frames must increase from key to key, got {frame} after {last}")
+                last = frame
+                pairs.append((frame, self.like(pair[1], current, f"{at}[1]")))
+            tracks.append(Track(key=t["key"], keys=pairs, interpolation=how))
+        return Animation(frames=frames, fps=self.number(d["fps"], "animation.fps", above=0.0, below=1000.0),
+                         orbit=self.number(d["orbit"], "animation.orbit"), interpolation=default, track=tracks)
+
+    def key_value(self, shape: dict, path: str, key: str):
+        """The value at a scene file's key path ("light[0].position") in ``shape`` (Scene.to_dict())."""
+        node = shape
+        for part in path.split("."):
+            name, _, index = part.partition("[")
+            if not isinstance(node, dict) or name not in node:
+                self.fail(key, f"{path!r}: the scene has no key {name!r} there")
+            node = node[name]
+            if index:
+                if not index.endswith("]") or not index[:-1].isdigit():
+                    self.fail(key, f"{path!r}: {part!r} is not name[index]")
+                n = int(index[:-1])
+                if not isinstance(node, list) or n >= len(node):
+                    self.fail(key, f"{path!r}: the scene has no {name}[{n}]")
+                node = node[n]
+        if isinstance(node, (dict, list)) and not (isinstance(node, (list, tuple)) and len(node) == 3):
+            self.fail(key, f"{path!r}: is a table, not a value")
+        return node
+
+    def like(self, v, current, key):
+        """A keyframe's value, of the animated key's kind (three numbers, a number, text, true/false)."""
+        if isinstance(current, bool):
+            return self.boolean(v, key)
+        if isinstance(current, str):
+            if not isinstance(v, str):
+                self.fail(key, f"must be text, got {_fmt(v)}")
+            return v
+        if isinstance(current, (tuple, list)):
+            return self.vec3(v, key)
+        if isinstance(current, int):
+            if isinstance(v, bool) or not isinstance(v, int):
+                self.fail(key, f"must be an integer, got {_fmt(v)}")
+            return v
+        return self.number(v, key)
 
     def image(self, d) -> Image:
         keys = [f.name for f in dataclasses.fields(Image)]
@@ -392,7 +513,7 @@ class _Parser:
         return Image(
             width=self.integer(d["width"], "image.width", 1, MAX_IMAGE_SIZE),
             height=self.integer(d["height"], "image.height", 1, MAX_IMAGE_SIZE),
-            background=self.vec3(d["background"], "image.background", minimum=0.0),
+            background=self.vec3(d["background"], "image.background", minimum=0.0, photometric=True),
             srgb=self.boolean(d["srgb"], "image.srgb"),
         )
 
@@ -452,12 +573,12 @@ class _Parser:
             return Light(
                 type=kind,
                 direction=self.vec3(d.get("direction", base.direction), f"{key}.direction", nonzero=True),
-                intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0),
+                intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0, photometric=True),
             )
         return Light(
             type=kind,
             position=self.vec3(d.get("position", base.position), f"{key}.position"),
-            intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0),
+            intensity=self.vec3(d.get("intensity", base.intensity), f"{key}.intensity", minimum=0.0, photometric=True),
             attenuation=self.vec3(d.get("attenuation", base.attenuation), f"{key}.attenuation", minimum=0.0, nonzero=True),
         )
 
@@ -465,11 +586,11 @@ class _Parser:
         keys = [f.name for f in dataclasses.fields(Material)]
         d = {**dataclasses.asdict(Material()), **self.table(d, key, keys)}
         return Material(
-            color=self.vec3(d["color"], f"{key}.color", minimum=0.0),
-            specular_color=self.vec3(d["specular_color"], f"{key}.specular_color", minimum=0.0),
-            ka=self.number(d["ka"], f"{key}.ka", minimum=0.0),
-            kd=self.number(d["kd"], f"{key}.kd", minimum=0.0),
-            ks=self.number(d["ks"], f"{key}.ks", minimum=0.0),
+            color=self.vec3(d["color"], f"{key}.color", minimum=0.0, photometric=True),
+            specular_color=self.vec3(d["specular_color"], f"{key}.specular_color", minimum=0.0, photometric=True),
+            ka=self.number(d["ka"], f"{key}.ka", minimum=0.0, photometric=True),
+            kd=self.number(d["kd"], f"{key}.kd", minimum=0.0, photometric=True),
+            ks=self.number(d["ks"], f"{key}.ks", minimum=0.0, photometric=True),
             shininess=self.number(d["shininess"], f"{key}.shininess", minimum=0.0),
         )
 
@@ -516,8 +637,12 @@ class _Parser:
             ext = _mesh_extension(mesh)
             if ext not in MESH_FORMATS:
                 self.fail(f"{key}.mesh", f"unsupported format {ext or '(none)'!r} (one of: {', '.join(MESH_FORMATS)})")
-            if not os.path.isfile(mesh):
+            if os.path.isdir(mesh):
+                self.fail(f"{key}.mesh", f"is a directory, not a mesh file: {d['mesh']}")
+            if not os.path.exists(mesh):
                 self.fail(f"{key}.mesh", f"file not found: {d['mesh']}")
+            if not os.path.isfile(mesh):
+                self.fail(f"{key}.mesh", f"not a regular file (a device or pipe): {d['mesh']}")
 
         normals = self.choice(d.get("normals", "average"), f"{key}.normals", NORMAL_METHODS)
         if normals == "file" and primitive is not None:
@@ -566,6 +691,7 @@ class _Parser:
             interpolation=self.choice(d["interpolation"], "render.interpolation", INTERPOLATIONS),
             precision=self.choice(d["precision"], "render.precision", PRECISIONS),
             raster=self.choice(d["raster"], "render.raster", RASTERS),
+            rasterizer=self.choice(d["rasterizer"], "render.rasterizer", RASTERIZERS),
             tolerance=self.tolerance(d["tolerance"], "render.tolerance"),
             backend=self.choice(d["backend"], "render.backend", BACKENDS),
             lighting=self.lighting(d["lighting"], "render.lighting"),
@@ -592,8 +718,10 @@ class _Parser:
         path = Path(value)
         if not path.is_absolute() and self.base_dir is not None:
             path = Path(self.base_dir) / path
+        if path.is_dir():
+            self.fail(key, f"is a directory, not a file: {path}")
         if not path.is_file():
-            self.fail(key, f"file not found: {path}")
+            self.fail(key, f"file not found: {path}" if not path.exists() else f"not a regular file: {path}")
         return str(path.resolve())
 
 

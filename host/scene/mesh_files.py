@@ -484,6 +484,13 @@ def _ply_header(data: bytes):
             raise MeshFileError(f"line {n}: unknown header line {line.strip()!r}")
     if fmt is None:
         raise MeshFileError("the header has no 'format' line")
+    # every row takes at least one byte: a count past the bytes after the header is refused here,
+    # before arrays of that many rows are made (the readers name a smaller shortfall themselves)
+    body = len(data) - m.end()
+    for name, count, _ in elements:
+        if count > body + 1:  # + 1: an ASCII file's last row may end without a newline
+            raise MeshFileError(f"element {name} declares {count:,} rows, more than the {body:,} bytes after "
+                                f"the header could hold (the file is truncated or its header is wrong)")
     return fmt, elements, m.end(), len(lines) + 1
 
 
