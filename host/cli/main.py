@@ -21,7 +21,7 @@ from polyshade import __version__
 from polyshade.errors import InputError, PolyshadeError
 
 COMMANDS = ("render", "devices", "plan", "compare", "tradeoff", "stability", "check-model", "bench", "schema",
-            "serve")
+            "serve", "soak")
 
 
 class _Parser(argparse.ArgumentParser):
