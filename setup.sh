@@ -5,7 +5,9 @@
 # into it with its test extras. Safe to run again.
 set -euo pipefail
 cd "$(dirname "$0")"
-packages=(python3 python3-venv python3-pip mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers)
+# libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri: OpenGL on llvmpipe through EGL, the peer of `polyshade bench`
+packages=(python3 python3-venv python3-pip mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers
+          libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri)
 missing=()
 for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,4 +1,6 @@
-"""``polyshade bench``: the quick run prints every expected row and writes only its own section.
+"""``polyshade bench``: the quick run prints every expected row of every peer (compute, lavapipe's
+graphics pipeline, OpenGL on llvmpipe), passes its image check, measures the roofline, and writes
+only its own section, through polyshade.files.publish.
 
 No timing is asserted: the machine's speed swings and CI runners differ.
 """
@@ -46,6 +48,8 @@ def test_quick_bench_prints_every_row(tmp_path):
         assert re.fullmatch(r"\w+ \d+\.\d\d(, \w+ \d+\.\d\d)*", row[9])  # GPU ms per pass
         if row[4] == "graphics":
             assert [p.split()[0] for p in row[9].split(", ")] == ["clear", "draw", "copy"]
+        elif row[4] == "opengl":
+            assert [p.split()[0] for p in row[9].split(", ")] == ["draw", "read"]
         else:
             assert [p.split()[0] for p in row[9].split(", ")] == ["clear", "vertex", "facet", "raster", "shade"]
         assert all(float(p.split()[1]) >= 0 for p in row[9].split(", "))
@@ -57,32 +61,73 @@ def test_quick_bench_prints_every_row(tmp_path):
         # Python and copy are measured inside the wall time, after and around the submit
         python, copy = float(row[11]), float(row[12])
         assert python >= 0 and copy >= 0 and float(row[8]) >= python + copy - 0.02
-    ratios = table_rows(r.stdout, "scene", 11)
+    header = next(ln for ln in r.stdout.splitlines() if ln.startswith("| scene | triangles | size | mode | compute GPU"))
+    columns = [c.strip() for c in header.strip("|").split("|")]
+    # every peer has its columns: times and ratios, GPU and wall
+    for peer in ("graphics", "OpenGL"):
+        for what in ("GPU ms", "wall ms"):
+            assert f"{peer} {what}" in columns
+        for what in ("GPU", "wall"):
+            assert f"{peer} / compute {what}" in columns
+    ratios = table_rows(r.stdout, "scene", len(columns))
     assert {(row[0], row[3]) for row in ratios} == {(s, m) for s in QUICK_SCENES for m in MODES}
+    col = {name: i for i, name in enumerate(columns)}
     for row in ratios:
         # the ratio is of the unrounded medians; the table prints each time to
         # 0.01 ms, so a ratio recomputed from the printed times can be off by
-        # ratio * (0.005/compute + 0.005/graphics), plus the ratio's own 0.005
-        compute, graphics, ratio = float(row[4]), float(row[5]), float(row[6])
-        slack = ratio * (0.005 / compute + 0.005 / graphics) + 0.005 + 1e-9
-        assert abs(ratio - graphics / compute) <= slack * 1.01
-        assert row[10] != "-"  # the reference is timed at the quick size
+        # ratio * (0.005/compute + 0.005/peer), plus the ratio's own 0.005
+        for peer in ("graphics", "OpenGL"):
+            for what in ("GPU", "wall"):
+                compute, other = float(row[col[f"compute {what} ms"]]), float(row[col[f"{peer} {what} ms"]])
+                ratio = float(row[col[f"{peer} / compute {what}"]])
+                slack = ratio * (0.005 / compute + 0.005 / other) + 0.005 + 1e-9
+                assert abs(ratio - other / compute) <= slack * 1.01
+        # the peers did the same work: OpenGL's image within 1e-3 of polyshade's on the interior pixels
+        verdict, interior, _slash, every = row[col["OpenGL image match"]].split()
+        assert verdict == "ok" and float(interior) >= 0.999 and float(every) >= 0.98
+        assert row[col["reference ms"]] != "-"  # the reference is timed at the quick size
+    assert "image check: passed" in r.stdout
+    # the roofline: the device's rates, and every compute pass against its floor
+    roof = {row[0]: row[1] for row in table_rows(r.stdout.split("## roofline", 1)[1], "measure", 3)}
+    assert float(roof["fp32 FMA rate"].split()[0]) > 0 and roof["fp32 FMA rate"].endswith("GFLOP/s")
+    for name in ("storage-buffer copy", "storage-buffer read", "storage-buffer write", "memory roof"):
+        assert float(roof[name].split()[0]) > 0 and roof[name].endswith("GB/s")
+    floors = table_rows(r.stdout.split("## passes against the roofline", 1)[1], "scene", 9)
+    assert {(row[0], row[1], row[2]) for row in floors} == {
+        (s, m, p) for s in QUICK_SCENES for m in MODES for p in ("clear", "vertex", "facet + raster", "shade", "frame")}
+    assert all(float(row[6]) > 0 for row in floors if row[2] != "vertex")  # a floor ms of work done
     # the quick run writes nothing by default (the committed results stay)
     assert not (tmp_path / "docs").exists()
     assert sorted(p.name for p in (tmp_path / "data").iterdir()) == ["rock_small.ply", "soup200.ply"]
 
 
-def test_bench_writes_its_section_and_plots(tmp_path):
+def test_bench_writes_its_section_and_plots(tmp_path, monkeypatch, capsys):
+    """In this process, so that every file written can be seen passing through polyshade.files.publish."""
+    import polyshade.files
+    from polyshade.cli.main import main
+
     doc = tmp_path / "benchmarks.md"
     doc.write_text("# polyshade benchmarks\n\n<!-- bench:frame -->\nother table\n<!-- /bench:frame -->\n")
-    r = bench("--scenes", "ico4", "fullscreen", "--modes", "phong", "--out", str(doc), "--data", str(tmp_path),
-              cwd=tmp_path)
-    assert r.returncode == 0, r.stderr
+    published = []
+    real = polyshade.files.publish
+
+    def recording(path, content, **kw):
+        published.append(os.path.basename(path))
+        return real(path, content, **kw)
+
+    monkeypatch.setattr(polyshade.files, "publish", recording)
+    monkeypatch.setenv("POLYSHADE_VALIDATION", "1")
+    status = main(["bench", "--quick", "--scenes", "ico4", "fullscreen", "--modes", "phong", "--out", str(doc),
+                   "--data", str(tmp_path), "--quiet"])
+    assert status == 0, capsys.readouterr().err
+    assert sorted(published) == ["benchmarks.md", "benchmarks_pixels.png", "benchmarks_roofline.png",
+                                 "benchmarks_triangles.png"]
     text = doc.read_text()
+    assert "OpenGL peer: llvmpipe" in text and "image check: passed" in text and "### The machine's limit" in text
     assert "<!-- bench:frame -->\nother table\n<!-- /bench:frame -->" in text
     assert "<!-- bench:bench -->" in text and "<!-- /bench:bench -->" in text
     assert "Machine:" in text and "Mesa" in text  # machine and driver version
-    for name in ("benchmarks_triangles.png", "benchmarks_pixels.png"):
+    for name in ("benchmarks_triangles.png", "benchmarks_pixels.png", "benchmarks_roofline.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"({name})" in text
 
@@ -102,7 +147,7 @@ def test_bench_times_a_users_scene_file(tmp_path):
                            "--modes", "gouraud", "--quiet"], capture_output=True, text=True, cwd=tmp_path, timeout=600)
     assert proc.returncode == 0, proc.stderr
     rows = [line for line in proc.stdout.splitlines() if line.startswith("| mine.toml | 1024 | 40x30 | gouraud")]
-    assert len(rows) == 4  # the ratio row, one row per backend, and the 8-bit output row
+    assert len(rows) == 5  # the ratio row, one row per backend and peer, and the 8-bit output row
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.toml"]
     bad = subprocess.run([sys.executable, "-m", "polyshade", "bench", "missing.toml"], capture_output=True, text=True,
                          cwd=tmp_path, timeout=120)

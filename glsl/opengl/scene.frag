@@ -1,10 +1,10 @@
 // The OpenGL peer's fragment stage: the colour into an RGBA32F attachment.
-#if FLAT
+#if LIGHT_AT_FACET
 flat in vec3 v_front;
 #if TWO_SIDED
 flat in vec3 v_back;
 #endif
-#elif GOURAUD
+#elif LIGHT_AT_VERTEX
 smooth in vec3 v_front;
 #if TWO_SIDED
 smooth in vec3 v_back;
@@ -17,7 +17,7 @@ smooth in vec3 v_normal;
 layout(location = 0) out vec4 out_color;
 
 void main() {
-#if FLAT || GOURAUD
+#if LIGHT_AT_FACET || LIGHT_AT_VERTEX
 #if TWO_SIDED
     out_color = vec4(clamp(gl_FrontFacing ? v_front : v_back, 0.0, 1.0), 1.0);
 #else

@@ -544,11 +544,11 @@ def rgba8_rows(results):
 
 def _save(fig, path: Path) -> Path:
     """A figure as PNG through polyshade.files.publish (atomic; the bench's own output, replaced)."""
-    from polyshade.files import publish
+    import polyshade.files
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
-    return publish(path, buf.getvalue(), force=True)
+    return polyshade.files.publish(path, buf.getvalue(), force=True)
 
 
 def plot(results, out_dir: Path, size_for_triangles: int, roof=None) -> list[Path]:

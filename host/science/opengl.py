@@ -37,9 +37,11 @@ import numpy as np
 
 from polyshade.errors import InputError
 from polyshade.gpu.shaders import GLSL_DIR
-from polyshade.shading.modes import MODES
+from polyshade.shading.modes import MODE_NAMES, MODES
 
 SHADERS = GLSL_DIR / "opengl"
+# the modes glsl/opengl/ draws: those lighting at a facet, a vertex or a pixel, as polyshade's
+DRAWN = tuple(m for m in MODE_NAMES if MODES[m].light_at in ("facet", "vertex", "pixel"))
 
 
 def _environment():
@@ -85,8 +87,8 @@ class GLScene:
 
         p = prep
         mode = MODES[p.mode]
-        if p.mode not in ("flat", "gouraud", "phong"):
-            raise InputError(f"opengl peer: mode {p.mode!r} is not drawn (flat, gouraud, phong)")
+        if p.mode not in DRAWN:
+            raise InputError(f"opengl peer: mode {p.mode!r} is not drawn ({', '.join(DRAWN)})")
         if p.lighting.name != "phong":
             raise InputError(f"opengl peer: lighting {p.lighting.name!r} is not drawn (the Phong model only)")
         if p.n_objects > 1:
@@ -96,7 +98,7 @@ class GLScene:
         self.ctx, self.prep = ctx, p
         W, H = p.width, p.height
         two_sided = bool(p.two_sided[0]) if p.n_objects else False
-        defines = {"FLAT": p.mode == "flat", "GOURAUD": p.mode == "gouraud", "PHONG": p.mode == "phong",
+        defines = {**mode.defines,  # LIGHT_AT_FACET, LIGHT_AT_VERTEX, LIGHT_AT_PIXEL: where the lighting runs
                    "TWO_SIDED": two_sided, "N_DIR": len(p.dir_to_light), "N_POINT": len(p.point_position)}
         vs, fs = _source("scene.vert", defines), _source("scene.frag", defines)
         if p.interpolation == "screen" and mode.weights:
@@ -135,7 +137,7 @@ class GLScene:
             return b
 
         self.n_faces = len(faces)
-        if p.mode == "flat":
+        if mode.light_at == "facet":  # vertex pulling: the first corner reads the other two
             self._storage = [(buf(faces), 0), (buf(pos), 1)]
             self.vao = ctx.vertex_array(self.program, [])
         else:
@@ -190,7 +192,9 @@ class GLPeer:
         _environment()
         import moderngl
 
-        self.ctx = moderngl.create_standalone_context(backend="egl", require=450)
+        # the runtime libraries by soname (glvnd's), so that no -dev package is needed
+        self.ctx = moderngl.create_standalone_context(backend="egl", require=450, libgl="libGL.so.1",
+                                                      libegl="libEGL.so.1")
         self.renderer = self.ctx.info["GL_RENDERER"]
         self.version = self.ctx.info["GL_VERSION"]
         self.keep = keep_scenes

@@ -14,7 +14,7 @@ import platform
 import re
 from pathlib import Path
 
-from polyshade.files import publish
+import polyshade.files
 
 def machine(device_info) -> str:
     cpu = platform.processor() or "unknown CPU"
@@ -48,4 +48,4 @@ def write_section(path: Path, name: str, body: str, title: str = "# polyshade be
     pattern = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
     text = pattern.sub(lambda _m: block, text) if pattern.search(text) else text.rstrip() + "\n\n" + block + "\n"
     path.parent.mkdir(parents=True, exist_ok=True)
-    publish(path, text, force=True)  # atomic: a reader never sees half a file
+    polyshade.files.publish(path, text, force=True)  # atomic: a reader never sees half a file
