@@ -40,3 +40,5 @@ def test_pass_work_by_hand():
     flat = pass_work("flat", vertices=10, faces=4, pixels=10_000, covered=60, n_dir=1, n_point=1)
     assert flat["shade"][0] == 0.0  # flat's colour is the facet's: nothing computed a pixel
     assert flat["facet"][0] == 4 * (roofline.FACET_FLOPS + light)  # lit once a facet
+    # 16 bytes of indices and 48 of weights and box a face, a 32-byte clip position a vertex
+    assert flat["facet"][1] == 4 * (16 + 48) + 10 * 32 == 576

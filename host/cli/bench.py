@@ -407,8 +407,8 @@ def pass_groups(r, roof, frame: bool = True) -> list:
 
 # -- the goals ----------------------------------------------------------------------------------
 
-GOAL_HEADER = ["goal (at the size of the table unless stated)", "scene", "peer", "flat", "gouraud", "phong", "target", "met",
-               "roofline"]
+GOAL_HEADER = ["goal (at the size of the table unless stated)", "scene", "peer", "flat", "gouraud", "phong",
+               "target", "met", "roofline"]
 RATIO_GOALS = (("1.3M triangles of ~1 px: ratio", "ico8", 4.0),
                ("82k triangles: ratio", "ico6", 2.0),
                ("the 113k-triangle rock: ratio", "rock", 2.0),
@@ -457,7 +457,7 @@ def goal_rows(results, roof=None, size: int = 1024):
             if all(v is None for v in values):
                 continue
             ceil = [ceiling(scene, m, peer) for m in MODES]
-            floor = "-" if all(v is None for v in ceil) else "at the floor: " + " / ".join(_fmt(v, 0) for v in ceil)
+            floor = "-" if all(v is None for v in ceil) else "at the floor: " + " / ".join(_fmt(v, 1) for v in ceil)
             rows.append([label, scene, PEER_NAME[peer], *(_fmt(v) for v in values), f">= {target}",
                          _verdict_at_least(values, target), floor])
     # 4096²: every scene; the worst scene per mode
@@ -476,7 +476,7 @@ def goal_rows(results, roof=None, size: int = 1024):
             continue
         rows.append(["4096², every scene: worst ratio", "worst: " + " / ".join(w or "-" for w in where),
                      PEER_NAME[peer], *(_fmt(v) for v in worst), ">= 1.0", _verdict_at_least(worst, 1.0),
-                     "-" if all(v is None for v in ceil) else "at the floor: " + " / ".join(_fmt(v, 0) for v in ceil)])
+                     "-" if all(v is None for v in ceil) else "at the floor: " + " / ".join(_fmt(v, 1) for v in ceil)])
     # Phong under four point lights over every pixel: the compute shade pass against lavapipe's fragment stage
     shade = by.get(("fullscreen4", size, "phong", "compute"))
     draw = by.get(("fullscreen4", size, "phong", "graphics"))
@@ -810,13 +810,14 @@ def run(args) -> int:
                                   f"wall {m['wall']:.2f} ms" + (f", image match {_match_cell(match)}" if match else "")
                                   + f" ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
                     progress.update()
+                    if roof is not None and not s.quick and mode == s.modes[-1]:
+                        # again after each scene and size: the machine is shared, and its limit is what
+                        # it reaches when least disturbed
+                        roof = roof.best(roofline.measure(r.ctx, repeats=3))
                     if size in s.reference_sizes and not user:
                         prep = dataclasses.replace(base, width=size, height=size, mode=mode)
                         reference_ms[(name, size, mode)] = time_reference(prep, runs=1 if s.quick else 3)
             del base
-            if roof is not None and not s.quick:
-                # again after each scene: the machine is shared, its limit is what it reaches least disturbed
-                roof = roof.best(roofline.measure(r.ctx, repeats=3))
 
     matches = [r["match"] for r in results if "match" in r]
     failed = [f"{r['scene']} {_size(r)} {r['mode']}" for r in results if "match" in r and not match_passed(r["match"])]
@@ -954,8 +955,9 @@ amortized).
 Each compute pass at 1024² against the floor its work implies:
 max(flops / FMA rate, bytes / copy bandwidth), with its least work
 counted by `polyshade.science.roofline.pass_work` (clear: 8 bytes a pixel;
-vertex: a float64 position in, a clip position out; facet: three clip
-positions in, the weights and box out; raster: one 64-bit key a covered
+vertex: a float64 position in, a clip position out; facet: the indices
+and each vertex's clip position in, the weights and box out; raster
+(counted with facet, which rasterizes the small triangles): one 64-bit key a covered
 pixel; shade: the key read and 16 bytes of colour written a pixel, the
 interpolation and the lighting model's flops a covered pixel). GPU / floor
 is how far a pass is from the machine's limit.

@@ -242,7 +242,8 @@ def compare(gl_color: np.ndarray, frame, tolerance: float = 1e-3) -> dict:
     """
     a = np.asarray(frame.color, np.float32)
     b = np.asarray(gl_color, np.float32)
-    close = (np.abs(a - b) <= tolerance).all(axis=2)
+    diff = np.abs(a - b).max(axis=2)
+    close = diff <= tolerance
     vis = np.asarray(frame.visibility)
     H, W = vis.shape
     interior = np.zeros_like(vis, bool)
@@ -254,7 +255,6 @@ def compare(gl_color: np.ndarray, frame, tolerance: float = 1e-3) -> dict:
                 same &= vis[1 + dy : H - 1 + dy, 1 + dx : W - 1 + dx] == c
         interior[1:-1, 1:-1] = same
     n_int = int(interior.sum())
-    diff = np.abs(a - b).max(axis=2)
     return {
         "all": float(close.mean()) if close.size else 1.0,
         "interior": float(close[interior].mean()) if n_int else 1.0,

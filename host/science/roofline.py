@@ -150,8 +150,9 @@ def pass_work(mode: str, *, vertices: int, faces: int, pixels: int, covered: int
         "clear": (0.0, 8.0 * pixels),  # the visibility buffer's 8 bytes a pixel, written
         "vertex": (vertices * (VERTEX_FLOPS + (light if mode == "gouraud" else 0)),
                    vertices * (32 + 32 + (16 + 16 if mode == "gouraud" else 0))),  # dvec4 in and out (+ N, colour)
-        "facet": (faces * (FACET_FLOPS + (light if mode == "flat" else 0)),
-                  faces * (16 + 3 * 32 + 48)),  # indices, three clip positions; weights and box out
+        # indices in, weights and box out a face; each vertex's clip position read once (shared corners
+        # come from cache: the least traffic)
+        "facet": (faces * (FACET_FLOPS + (light if mode == "flat" else 0)), faces * (16 + 48) + vertices * 32),
         "raster": (covered * RASTER_FLOPS, 8.0 * covered),  # one 64-bit key a covered pixel
         "shade": (covered * (INTERP_FLOPS[mode] + (light if mode == "phong" else 0)),
                   8.0 * pixels + 16.0 * pixels),  # key read, float colour written
