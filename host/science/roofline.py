@@ -131,16 +131,23 @@ def floor_ms(flops: float, nbytes: float, roof: Roof) -> float:
 
 
 # -- the work of each pass of the compute backend -------------------------------------------
-# Flops per item, counted from the formulas (an fma = 2, a divide, sqrt or
-# inversesqrt = 1, pow = exp2(n log2 x) = 2 + a multiply); float64 counted
-# like float32 (which flatters the floor: lavapipe's fp64 is no faster).
+# Flops per item, counted from the formulas: an add or multiply = 1, an fma
+# = 2, a divide, sqrt or inversesqrt = 1 (one instruction each on AVX2);
+# pow = exp2(n log2 x) = 30, since a CPU has no instruction for either and
+# llvmpipe evaluates each as a range reduction and a polynomial of ~12
+# operations. float64 counted like float32 (which flatters the floor:
+# lavapipe's fp64 is no faster).
 # Bytes: what a pass must read and write at the least (its inputs once, its
 # outputs once), in the widths the contract asks for.
 VERTEX_FLOPS = 28  # a 4 x 4 matrix by a point (fp64 clip position)
 FACET_FLOPS = 150  # face normal, facing, 3 x 3 weights inverse, snapping, bounding box
 RASTER_FLOPS = 12  # three edge functions and the depth plane at a pixel (incremental)
-LIGHT_FLOPS = {"directional": 28, "point": 45}  # N.L, R, R.V, pow, the terms; + distance, divide
-INTERP_FLOPS = {"flat": 0, "gouraud": 24, "phong": 60}  # weights (3 x 3 matrix, normalize) and the attributes
+# one light: N.L 5, R = 2 (N.L) N - L 6, R.V 5, pow 30, the diffuse and specular terms 8, times I and
+# summed 6 = 60; a point light also: L - P 3, its length 6, L normalized 4, the attenuation 9 = 82
+LIGHT_FLOPS = {"directional": 60, "point": 82}
+# the weights: M (dx, dy, 1) 15 and their normalization 6; then Gouraud's colour 15, or Phong's
+# position and normal 30 and the normal normalized 9
+INTERP_FLOPS = {"flat": 0, "gouraud": 36, "phong": 60}
 
 
 def pass_work(mode: str, *, vertices: int, faces: int, pixels: int, covered: int, n_dir: int, n_point: int) -> dict:
