@@ -54,6 +54,11 @@ def ortho(mode):
                  objects=[Object(primitive="icosphere", params={"subdivisions": 1}, material=BLUE)]).replace(mode=mode)
 
 
+def unlit(mode):
+    """No light at all: the ambient term only (the program reads no normal)."""
+    return dataclasses.replace(torus(mode), lights=[])  # a Scene built in code: no headlight unless asked
+
+
 def within(gl_color, ref, tol=1e-3):
     """(fraction of interior pixels within tol, worst interior difference, interior pixel count)."""
     ids = np.asarray(ref.triangle)
@@ -63,7 +68,7 @@ def within(gl_color, ref, tol=1e-3):
 
 
 @pytest.mark.parametrize("mode", MODES)
-@pytest.mark.parametrize("make", [torus, open_sheet, ortho], ids=["torus", "two-sided", "orthographic"])
+@pytest.mark.parametrize("make", [torus, open_sheet, ortho, unlit], ids=["torus", "two-sided", "orthographic", "unlit"])
 def test_peer_matches_the_float64_reference(peer, make, mode):
     prep = prepare(make(mode))
     frac, worst, n = within(peer.render(prep).color, reference.render(prep))

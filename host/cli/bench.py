@@ -730,7 +730,7 @@ def _settings(args):
 
 
 def run(args) -> int:
-    from polyshade.errors import InputError
+    from polyshade.errors import DeviceError, InputError
     from polyshade.scene.prepare import prepare
     from polyshade.render.renderer import Renderer
 
@@ -788,7 +788,7 @@ def run(args) -> int:
                         try:
                             gl.upload(preps["compute"])  # the same Prepared as the compute backend's
                             preps["opengl"] = preps["compute"]
-                        except InputError as exc:
+                        except (InputError, DeviceError) as exc:  # a scene it cannot draw: the row without it
                             notes.append(f"{name} {mode}: {exc}")
                     eight = {"compute rgba8": ("compute", {"output": "rgba8"})}
                     measured = measure(renderers, preps, s.frames, s.warmup, eight, options)

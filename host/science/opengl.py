@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from polyshade.errors import InputError
+from polyshade.errors import DeviceError, InputError
 from polyshade.gpu.shaders import GLSL_DIR
 from polyshade.shading.modes import MODE_NAMES, MODES
 
@@ -103,7 +103,10 @@ class GLScene:
         vs, fs = _source("scene.vert", defines), _source("scene.frag", defines)
         if p.interpolation == "screen" and mode.weights:
             vs, fs = (re.sub(r"\bsmooth\b", "noperspective", s) for s in (vs, fs))
-        self.program = ctx.program(vertex_shader=vs, fragment_shader=fs)
+        try:
+            self.program = ctx.program(vertex_shader=vs, fragment_shader=fs)
+        except moderngl.Error as exc:
+            raise DeviceError(f"opengl peer: the shaders did not compile: {str(exc).strip().splitlines()[-1]}") from None
         R4 = np.eye(4)
         R4[:3, :3] = p.view[:3, :3]
         uniforms = {
@@ -143,8 +146,10 @@ class GLScene:
         else:
             self._storage = []
             nrm = np.ascontiguousarray(p.normals, dtype="f4")
-            self.vao = ctx.vertex_array(self.program, [(buf(pos), "3f", "in_position"), (buf(nrm), "3f", "in_normal")],
-                                        index_buffer=buf(faces), index_element_size=4)
+            # an attribute the program does not read (the normal of an unlit scene) is compiled out
+            attributes = [(buf(a), "3f", name) for a, name in ((pos, "in_position"), (nrm, "in_normal"))
+                          if name in self.program]
+            self.vao = ctx.vertex_array(self.program, attributes, index_buffer=buf(faces), index_element_size=4)
         self.color = ctx.renderbuffer((W, H), components=4, dtype="f4")
         self.depth = ctx.depth_renderbuffer((W, H))
         self.fbo = ctx.framebuffer(color_attachments=[self.color], depth_attachment=self.depth)
