@@ -120,8 +120,13 @@ def test_bench_writes_its_section_and_plots(tmp_path, monkeypatch, capsys):
     status = main(["bench", "--quick", "--scenes", "ico4", "fullscreen", "--modes", "phong", "--out", str(doc),
                    "--data", str(tmp_path), "--quiet"])
     assert status == 0, capsys.readouterr().err
-    assert sorted(published) == ["benchmarks.md", "benchmarks_pixels.png", "benchmarks_roofline.png",
-                                 "benchmarks_triangles.png"]
+    assert sorted(published) == ["benchmarks.json", "benchmarks.md", "benchmarks_pixels.png",
+                                 "benchmarks_roofline.png", "benchmarks_triangles.png"]
+    import json
+
+    figures = json.loads((tmp_path / "benchmarks.json").read_text())
+    assert {(r["scene"], r["backend"]) for r in figures["rows"]} == {
+        (s, b) for s in ("ico4", "fullscreen") for b in ("compute", "graphics", "opengl", "compute rgba8")}
     text = doc.read_text()
     assert "OpenGL peer: llvmpipe" in text and "image check: passed" in text and "### The machine's limit" in text
     assert "<!-- bench:frame -->\nother table\n<!-- /bench:frame -->" in text

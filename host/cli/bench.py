@@ -867,6 +867,16 @@ def run(args) -> int:
     body = _body(s, machine, gl_name, check, notes, goal_table, ratio_table, roof_table, floor_table, result_table,
                  rgba8_table, written, s.out.parent, time.perf_counter() - t_start)
     report.write_section(s.out, "bench", body)
+    # every figure of the run, for comparing runs (before and after a change) without parsing Markdown
+    import json
+
+    import polyshade.files
+
+    figures = {"machine": machine, "opengl": gl_name, "roofline": dataclasses.asdict(roof) if roof else None,
+               "frames": s.frames, "warmup": s.warmup, "rows": results,
+               "reference_ms": [[*k, v] for k, v in reference_ms.items()]}
+    data_path = polyshade.files.publish(s.out.with_suffix(".json"), json.dumps(figures, indent=1) + "\n", force=True)
+    written.append(data_path)
     print(f"wrote {s.out}" + "".join(f", {p}" for p in written), file=sys.stderr)
     return status
 
@@ -876,7 +886,8 @@ def _body(s, machine, gl_name, check, notes, goal_table, ratio_table, roof_table
     skipped = (f" Rows left out (too slow for this run): {', '.join(sorted(s.skip))}." if s.skip else "")
     options = (" Compute backend options: " + ", ".join(f"`{k}={v}`" for k, v in s.compute_options.items()) + "."
                if s.compute_options else "")
-    images = "\n".join(f"![{p.stem}]({os.path.relpath(p, doc_dir)})" for p in plots if p.stem != "benchmarks_roofline")
+    images = "\n".join(f"![{p.stem}]({os.path.relpath(p, doc_dir)})" for p in plots
+                       if p.stem != "benchmarks_roofline")
     roof_image = "\n".join(f"![{p.stem}]({os.path.relpath(p, doc_dir)})" for p in plots
                            if p.stem == "benchmarks_roofline")
     note_lines = "".join(f"\n- {n}" for n in notes)
@@ -905,6 +916,7 @@ the host time after the fence. **Ratios are peer ms / compute ms**: above
 Peak RSS is the process's peak so far (monotone over the run); buffers MB are
 the scene's own buffers and images. The machine is shared and its speed
 swings; compare only within one run. Total run time {seconds / 60:.0f} min.{skipped}{options}
+Every figure is also in `{s.out.with_suffix(".json").name}` beside this file.
 
 Scenes: `ico4`, `ico6`, `ico8` are icospheres of 5k, 82k and 1.3M triangles
 filling most of the image; `soup2k` 2,000 separate triangles of ~500 px each
