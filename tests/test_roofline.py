@@ -42,3 +42,16 @@ def test_pass_work_by_hand():
     assert flat["facet"][0] == 4 * (roofline.FACET_FLOPS + light)  # lit once a facet
     # 16 bytes of indices and 48 of weights and box a face, a 32-byte clip position a vertex
     assert flat["facet"][1] == 4 * (16 + 48) + 10 * 32 == 576
+
+
+def test_bench_roofline_prints_the_limits(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "polyshade", "bench", "--roofline", "--quick"], cwd=tmp_path,
+                       capture_output=True, text=True, env=dict(os.environ, POLYSHADE_VALIDATION="1"), timeout=300)
+    assert r.returncode == 0, r.stderr
+    rows = {ln.split("|")[1].strip(): ln.split("|")[2].strip() for ln in r.stdout.splitlines() if ln.startswith("| ")}
+    assert float(rows["fp32 FMA rate"].split()[0]) > 0 and float(rows["memory roof"].split()[0]) > 0
+    assert list(tmp_path.iterdir()) == []  # nothing written

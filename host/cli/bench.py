@@ -4,6 +4,7 @@
                     [--frames 7] [--warmup 2] [--reference-sizes 256] [--out docs/benchmarks.md]
                     [--plots docs] [--data DIR] [--no-write] [--no-opengl] [--no-roofline]
                     [--compute-option KEY=VALUE ...]
+    polyshade bench --roofline      # the device's limits only
 
 The peers: lavapipe's graphics pipeline (``backend = "graphics"``) and
 OpenGL on llvmpipe through moderngl (``polyshade.science.opengl``: an EGL
@@ -675,6 +676,7 @@ def add_parser(subparsers):
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--no-opengl", action="store_true", help="leave the OpenGL (moderngl, llvmpipe) peer out")
     p.add_argument("--no-roofline", action="store_true", help="do not measure the device's limits")
+    p.add_argument("--roofline", action="store_true", help="measure the device's limits only, print them, and stop")
     p.add_argument("--compute-option", action="append", default=[], metavar="KEY=VALUE",
                    help="a render option for the compute backend's frames only (e.g. a rasterizer choice); "
                         "repeatable")
@@ -735,6 +737,14 @@ def run(args) -> int:
     from polyshade.render.renderer import Renderer
 
     s = _settings(args)
+    if args.roofline:
+        from polyshade.science import roofline
+
+        with Renderer(device=args.device) as r:
+            roof = roofline.measure(r.ctx, repeats=2 if s.quick else 8)
+            print(f"## roofline ({r.ctx.info.name})\n")
+            print(_table(ROOF_HEADER, roof_rows(roof)))
+        return 0
     results, reference_ms, notes = [], {}, []
     t_start = time.perf_counter()
     # the backends' scenes of the row being measured, no more: memory stays that of the row
