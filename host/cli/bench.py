@@ -907,7 +907,7 @@ Machine: {machine}; OpenGL peer: {gl_name or "none"}.
 
 Each row renders one Prepared scene with the compute backend and its two
 peers in the same process, their frames alternating: {s.warmup} warm-up
-frames each, then the median of {s.frames} frames each. The peers:
+frame{"" if s.warmup == 1 else "s"} each, then the median of {s.frames} frames each. The peers:
 lavapipe's graphics pipeline (`backend = "graphics"`, a Vulkan vertex +
 fragment pipeline writing colour and visibility key) and OpenGL 4.5 on
 llvmpipe (the same Mesa's OpenGL driver) through moderngl on a headless
