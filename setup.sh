@@ -7,6 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 # libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri: OpenGL on llvmpipe through EGL, the peer of `polyshade bench`
 packages=(python3 python3-venv python3-pip mesa-vulkan-drivers libvulkan1 glslang-tools vulkan-validationlayers
+          chromium chromium-driver  # chromium: the serve page's browser tests
           libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri)
 missing=()
 for p in "${packages[@]}"; do

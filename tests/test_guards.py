@@ -1,10 +1,11 @@
 """Every guard of glsl/include/guards.glsl earns its place: off, its case goes wrong.
 
-Each test renders the case a guard protects twice, with fresh Renderers:
-once as shipped (the result must be finite and match the float64
-reference, or the documented outcome) and once compiled with
-``-DPOLYSHADE_DISABLE_GUARD_<NAME>=1`` (``Renderer(shader_defines=...)``)
-(the result must then be NaN/Inf or wrong). test_every_guard_has_a_test
+Each guard has two tests, each with a fresh Renderer: the case rendered as
+shipped (the result must be finite and match the float64 reference, or the
+documented outcome; this half always runs and must pass, for every guard)
+and the case compiled with ``-DPOLYSHADE_DISABLE_GUARD_<NAME>=1``
+(``Renderer(shader_defines=...)``) (the result must then be NaN/Inf or
+wrong; only this half is an expected failure for the guards in NOT_SHOWN). test_every_guard_has_a_test
 keeps the list here and the guards in the GLSL from drifting apart.
 """
 
@@ -28,9 +29,9 @@ def render(monkeypatch, prep, mode, precision, disable=None):
         return r.render(prep, mode=mode, precision=precision)
 
 
-def check(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
-    """With the guard: finite and within tol of the reference (and of ``expect``,
-    a colour computed by hand, where given). Without: broken(frame, ref) holds."""
+def check_on(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
+    """With the guard (as shipped): finite and within tol of the reference (and of
+    ``expect``, a colour computed by hand, where given). Returns the reference used."""
     prep = dataclasses.replace(prep, mode=mode)
     ref = reference.render(prep)
     good = render(monkeypatch, prep, mode, precision)
@@ -42,8 +43,18 @@ def check(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
     assert (good.visibility == ref.triangle).all()
     same = good.visibility == ref.triangle
     assert np.abs(good.color - ref.color)[same].max() <= tol
+    return prep, ref
+
+
+def check_off(monkeypatch, guard, prep, mode, precision, tol, broken, expect=None):
+    """Without the guard (compiled out): whether broken(frame, ref) holds."""
+    prep = dataclasses.replace(prep, mode=mode)
+    ref = reference.render(prep)
+    if expect is not None:
+        drawn = ref.triangle >= 0
+        ref = dataclasses.replace(ref, color=np.where(drawn[..., None], np.asarray(expect), ref.color))
     bad = render(monkeypatch, prep, mode, precision, disable=guard)
-    assert broken(bad, ref), f"{guard} off: the case still renders right"
+    return broken(bad, ref)
 
 
 def nonfinite_or_wrong(tol):
@@ -94,12 +105,14 @@ def _huge_with_far_light():
                    near=d / 100, far=d * 10, points=(((X3, X3, d), (0.7, 0.7, 0.7), (1.0, 0.0, 0.0)),))
 
 
-def _fp16_collapsed_triangle():
-    # 0.01 wide at 1000 from the eye: in fp16 (ulp 0.5 there) its corners coincide
-    # (every eye-relative coordinate near 600, so that all of them round together)
+def _collapsed_triangle():
+    # 2e-5 wide at 1000 from the eye: in float32 (ulp 6e-5 there), the type the
+    # corners are stored in, they coincide (every eye-relative coordinate near
+    # 600, so that all of them round together); in float64 they do not, so the
+    # triangle is drawn
     c = np.array([600.0, 600.0, 600.0])
-    v = [tuple(c + d) for d in ((-0.005, 0.003, 0.002), (0.005, -0.003, 0.0), (0.0, 0.005, -0.005))]
-    return X.build(v, [(0, 1, 2)], size=(16, 16), eye=(0, 0, 0), target=tuple(c), fov_y=0.001,
+    v = [tuple(c + d) for d in ((-1e-5, 6e-6, 4e-6), (1e-5, -6e-6, 0.0), (0.0, 1e-5, -1e-5))]
+    return X.build(v, [(0, 1, 2)], size=(16, 16), eye=(0, 0, 0), target=tuple(c), fov_y=2e-6,
                    near=900.0, far=1200.0, two_sided=True)
 
 
@@ -122,8 +135,8 @@ def _near_edge_with_wall():
 
 GUARD_TESTS = {
     "SCALED_NORMALIZE": lambda: (_tiny(), "phong", "fp32", 1e-4, nonfinite_or_wrong(0.01)),
-    # fp16 cannot tell the corners apart: no face normal, ambient only, 0.1 * Cd
-    "ZERO_VECTOR": lambda: (_fp16_collapsed_triangle(), "flat", "fp16", 1.0, nonfinite_or_wrong(0.02),
+    # float32 cannot tell the corners apart: no face normal, ambient only, 0.1 * Cd
+    "ZERO_VECTOR": lambda: (_collapsed_triangle(), "flat", "fp32", 1.0, nonfinite_or_wrong(0.02),
                             (0.08, 0.03, 0.02)),
     "FACE_EDGE_SCALE": lambda: (_tiny(), "flat", "fp32", 1e-4, nonfinite_or_wrong(0.01)),
     "SHORT_NORMAL": lambda: (_zero_normals(), "phong", "fp32", 1e-4, nonfinite_or_wrong(0.01)),
@@ -169,7 +182,31 @@ def test_every_guard_has_a_test():
     assert names == set(GUARD_TESTS)
 
 
-@pytest.mark.parametrize("guard", [pytest.param(g, marks=pytest.mark.xfail(strict=True, reason=NOT_SHOWN[g]))
-                                   if g in NOT_SHOWN else g for g in sorted(GUARD_TESTS)])
-def test_guard(monkeypatch, guard):
-    check(monkeypatch, guard, *GUARD_TESTS[guard]())
+@pytest.mark.parametrize("guard", sorted(GUARD_TESTS))
+def test_guard_on_renders_right(monkeypatch, guard):
+    # every guard, shown or not: as shipped the case must render right
+    check_on(monkeypatch, guard, *GUARD_TESTS[guard]())
+
+
+# Only the one assertion that cannot hold yet is expected to fail: the render
+# without the guard must still succeed, and a case in NOT_SHOWN that starts to
+# show its failure fails here, so that it moves out of NOT_SHOWN.
+@pytest.mark.parametrize("guard", sorted(GUARD_TESTS))
+def test_guard_off_goes_wrong(monkeypatch, guard):
+    shown = check_off(monkeypatch, guard, *GUARD_TESTS[guard]())
+    if guard in NOT_SHOWN:
+        assert not shown, f"{guard} off now shows its failure: take it out of NOT_SHOWN"
+        pytest.xfail(NOT_SHOWN[guard])
+    assert shown, f"{guard} off: the case still renders right"
+
+# the guards that decide coverage and depth, with the tile-binned rasterizer
+@pytest.mark.parametrize("guard", ("GUARD_BAND", "DEPTH_CLAMP"))
+def test_visibility_guard_tiled(monkeypatch, guard):
+    prep, *case = GUARD_TESTS[guard]()
+    prep = dataclasses.replace(prep, rasterizer="tiled")
+    check_on(monkeypatch, guard, prep, *case)
+    shown = check_off(monkeypatch, guard, prep, *case)
+    if guard in NOT_SHOWN:
+        assert not shown, f"{guard} off now shows its failure (tiled): take it out of NOT_SHOWN"
+        pytest.xfail(NOT_SHOWN[guard])
+    assert shown, f"{guard} off (tiled): the case still renders right"

@@ -43,6 +43,10 @@ layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[
 #endif
 
 layout(std430, binding = 17) buffer ClipList { uint clip_list[]; };
+#if TILED
+// rasterizer "tiled": small triangles go to the tile-binned rasterizer's list
+#include "../tiles/append.glsl"
+#endif
 
 DECLARE_PUSH_CONSTANTS;
 
@@ -169,6 +173,10 @@ void emit_snapped(Snapped t, uint key) {
     int64_t area = t.area;
     ivec4 box = t.box;
     if (box.z - box.x < SMALL && box.w - box.y < SMALL) {
+#if TILED
+        tiles_append_small(a, b, c, z, key);
+        return;
+#endif
         if (t.hi.x - t.lo.x < 4096 && t.hi.y - t.lo.y < 4096) {
             raster_small_int32(a, b, c, area, z, key, box, t.lo);
         } else {
@@ -241,7 +249,9 @@ void finish_triangle(uint t, uvec4 f, bool back, uint fan_base) {
 #if LIT
     real3 p0 = TO_REAL3(shade_positions[f.x].xyz), p1 = TO_REAL3(shade_positions[f.y].xyz), p2 = TO_REAL3(shade_positions[f.z].xyz);
     real3 center = CENTROID(p0, p1, p2);
-    real3 N = face_normal(p0, p1, p2);
+    // from the stored corners (fp16: in float64, vectors.glsl), not from their float16 roundings
+    real3 N = stored_face_normal(ireal3(shade_positions[f.x].xyz), ireal3(shade_positions[f.y].xyz),
+                                 ireal3(shade_positions[f.z].xyz));
     if (back) N = -N;
     real3 V = view_vector(-center, dvec4(frame.view_vector));
     real3 c = shade_point(center, N, V, object, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));
