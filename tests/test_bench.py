@@ -95,7 +95,8 @@ def test_quick_bench_prints_every_row(tmp_path):
     floors = table_rows(r.stdout.split("## passes against the roofline", 1)[1], "scene", 9)
     assert {(row[0], row[1], row[2]) for row in floors} == {
         (s, m, p) for s in QUICK_SCENES for m in MODES for p in ("clear", "vertex", "facet + raster", "shade", "frame")}
-    assert all(float(row[6]) > 0 for row in floors if row[2] != "vertex")  # a floor ms of work done
+    assert all(float(row[6]) >= 0 for row in floors)
+    assert all(float(row[6]) > 0 for row in floors if row[2] == "frame")  # a frame's floor: its pixels at least
     # the quick run writes nothing by default (the committed results stay)
     assert not (tmp_path / "docs").exists()
     assert sorted(p.name for p in (tmp_path / "data").iterdir()) == ["rock_small.ply", "soup200.ply"]

@@ -36,7 +36,7 @@ The roofline (``polyshade.science.roofline``): the device's fp32 FMA rate
 and storage-buffer bandwidth, measured by glsl/bench/ first, and each
 compute pass's time at 1024² against the floor its work implies.
 ``--compute-option KEY=VALUE`` passes a render option to the compute
-backend's frames (e.g. a rasterizer choice), the peers unchanged.
+backend's frames (e.g. ``rasterizer=tiled``), the peers unchanged.
 ``--quick`` (CI) renders small variants at 96x96 with 1 + 3 frames and writes
 nothing unless ``--out`` is given; no timing is asserted anywhere.
 """
@@ -384,7 +384,7 @@ def floor_rows(results, roof, size: int = 1024):
             continue
         for label, ms, flops, nbytes, floor in pass_groups(r, roof):
             bound = "flops" if flops / roof.gflops > nbytes / roof.gbs else "memory"
-            rows.append([r["scene"], r["mode"], label, ms, flops / 1e6, nbytes / 1e6, floor,
+            rows.append([r["scene"], r["mode"], label, ms, flops / 1e6, nbytes / 1e6, f"{floor:.3f}",
                          bound if label != "frame" else "-", ms / floor if floor > 0 else "-"])
     return rows
 
