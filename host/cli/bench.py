@@ -56,6 +56,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from polyshade.files import publish
 from polyshade.shading.modes import LABELS, MODE_NAMES
 from polyshade.cli.progress import Progress
 
@@ -98,9 +100,8 @@ def _write_ply(path: Path, vertices: np.ndarray, faces: np.ndarray):
     import trimesh
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.ply")
-    trimesh.Trimesh(vertices, faces, process=False).export(tmp)
-    os.replace(tmp, path)  # a concurrent run never reads half a file
+    data = trimesh.Trimesh(vertices, faces, process=False).export(file_type="ply")
+    publish(path, data, force=True)  # a concurrent run never reads half a file; the same mesh either way
 
 
 def soup_mesh(path: Path, count: int = 2000, seed: int = 6) -> Path:

@@ -6,7 +6,7 @@ Runs every case of ``polyshade.science.extremes`` in every mode and precision it
 applies to, prints one row per (case, mode, precision) -- max and 99.9th
 percentile colour error against the reference, NaN/Inf pixels, coverage
 mismatches, time -- and writes the table with the machine and Mesa version
-to docs/stability.md (full runs, or wherever ``--output`` says). ``--json``
+to docs/stability.md under the current folder (full runs; kept unless ``--force``), or wherever ``--output`` says. ``--json``
 prints the rows as JSON instead. Exit status 1 on any NaN, Inf, crash,
 coverage mismatch or exceeded bound.
 """
@@ -17,10 +17,11 @@ import json
 import sys
 from pathlib import Path
 
-from polyshade.cli.output import add_define_option, shader_defines
+from polyshade.cli.output import add_define_option, check_output, shader_defines
+from polyshade.files import publish
 from polyshade.cli.progress import Progress
 
-DOC = Path(__file__).resolve().parent.parent / "docs" / "stability.md"
+DOC = Path("docs") / "stability.md"  # under the current folder, as tradeoff writes docs/tradeoff.md
 # --quick: one or two cases of each group, every mode and precision
 QUICK = ("zero_area", "subpixel", "huge_3e38", "tiny_1e-20", "near_plane_crossing", "inside_mesh_two_sided",
          "coincident", "cancelling_normals", "light_on_surface", "intensity_1e6", "fp16_squared_distance",
@@ -33,12 +34,47 @@ def add_parser(subparsers):
     p.add_argument("--size", type=int, action="append",
                    help="image size of each case, repeatable (default 32 and 48, quick 16)")
     p.add_argument("--json", action="store_true", help="print the rows as JSON")
-    p.add_argument("--output", help="Markdown file to write (default docs/stability.md on full runs)")
+    p.add_argument("--output", help="Markdown file to write (default docs/stability.md under the current folder, "
+                                    "on full runs); an existing one is kept unless --force")
+    p.add_argument("-f", "--force", action="store_true", help="overwrite an existing --output file")
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable)")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--workers", type=int, help="run the cases on a Dask LocalCluster of N worker processes")
+    p.add_argument("--scheduler", help="run the cases on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
     add_define_option(p)
     return p
+
+
+def _measure_case(name: str, size: int, options: dict) -> list:
+    """On a Dask worker: every mode and precision of the case ``name``, with the worker's Renderer."""
+    from polyshade.batch.worker import renderer
+    from polyshade.science import extremes as X
+
+    case = next(c for c in X.CASES if c.name == name)
+    r, refs = renderer(options), {}
+    out = [X.measure(r, case, m, p, size, refs) for m in case.modes for p in case.precisions]
+    for row in out:
+        row.size = size
+    return out
+
+
+def _on_dask(args, cases, sizes, progress) -> list:
+    """The cases' results on Dask, a task a case and size, in the catalogue's order."""
+    from distributed import as_completed
+
+    from polyshade.batch.cluster import connect
+
+    options = {k: v for k, v in (("device", args.device), ("shader_defines", shader_defines(args.define))) if v}
+    by_name = {}
+    with connect(args.workers, args.scheduler,
+                 announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
+        futures = {client.submit(_measure_case, c.name, size, options, pure=False): (size, c.name)
+                   for size in sizes for c in cases}
+        for future in as_completed(futures):
+            by_name[futures[future]] = future.result()
+            progress.update(len(by_name[futures[future]]))
+    return [r for size in sizes for c in cases for r in by_name[(size, c.name)]]
 
 
 def _fmt(x: float) -> str:
@@ -96,6 +132,9 @@ def run(args) -> int:
     from polyshade.science import extremes as X
     from polyshade.render.renderer import Renderer
 
+    out = args.output or (None if args.quick or args.case else str(DOC))
+    if out:  # the fast first answer, before the work (publish checks again as the file takes its name)
+        check_output(out, "--output", args.force)
     sizes = args.size or ([16] if args.quick else [32, 48])
     cases = [c for c in X.CASES if (not args.quick or c.name in QUICK)
              and (not args.case or any(s in c.name for s in args.case))]
@@ -106,7 +145,13 @@ def run(args) -> int:
         info = r.ctx.info
         depth = [] if args.quick or args.case else [
             (n, f, *X.depth_separation(r, n, f)) for n, f in ((1e-3, 1e3), (1e-2, 1e4), (0.1, 100.0))]
-        for size in sizes:
+        import os
+
+        if args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"):
+            results = _on_dask(args, cases, sizes, progress)
+            if not args.json:
+                print("\n".join(table(results)), flush=True)
+        for size in sizes if not results else ():
             for c in cases:
                 for m in c.modes:
                     for p in c.precisions:
@@ -120,9 +165,8 @@ def run(args) -> int:
         json.dump([dict(r.__dict__, ok=r.ok) for r in results], _sys.stdout, indent=1)
         print()
     bad = [r for r in results if not r.ok]
-    out = args.output or (None if args.quick or args.case else str(DOC))
-    if out:
-        Path(out).write_text(_document(results, info, sizes, depth))
+    if out:  # an existing file, the default one too, is kept unless --force
+        publish(out, _document(results, info, sizes, depth), force=args.force, flag="--output")
     if not args.json:
         print(f"{len(results)} runs, {len(bad)} failed" + (f"; wrote {out}" if out else ""), file=sys.stderr)
     return 1 if bad else 0
