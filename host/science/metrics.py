@@ -87,7 +87,7 @@ def silhouette_error(coverage: np.ndarray, truth_coverage: np.ndarray) -> dict:
     }
 
 
-def _peak(s: np.ndarray) -> tuple[float, tuple[float, float]]:
+def peak(s: np.ndarray) -> tuple[float, tuple[float, float]]:
     """(maximum, (x, y) centroid of the pixels within PLATEAU of it) of an (H, W) image."""
     m = float(s.max())
     jj, ii = np.nonzero(s >= m - PLATEAU)
@@ -104,11 +104,11 @@ def highlight(specular: np.ndarray, truth_specular: np.ndarray, threshold: float
     t = np.asarray(truth_specular, np.float64)
     if s.ndim == 3:
         s, t = luminance(s), luminance(t)
-    t_peak, t_pos = _peak(t)
+    t_peak, t_pos = peak(t)
     if t_peak <= 0:
         keys = ("truth_peak", "peak", "peak_error", "position_error", "truth_area", "area_lost", "area_gained")
         return dict.fromkeys(keys)
-    s_peak, s_pos = _peak(s)
+    s_peak, s_pos = peak(s)
     level = threshold * t_peak
     H_t, H_s = t >= level, s >= level
     area = int(H_t.sum())

@@ -168,8 +168,8 @@ def render_view(renderer, scene, state, truth_cache: dict | None = None, quick: 
                 spec = f.color.astype(np.float64) - nospec.color
                 n["highlight"] = metrics.highlight(spec, tr.specular)
                 if n["highlight"]["peak"] is not None:  # where the peaks are, (x, y) in pixels from the top left
-                    n["highlight"]["peak_at"] = metrics._peak(metrics.luminance(spec))[1]
-                    n["highlight"]["truth_peak_at"] = metrics._peak(metrics.luminance(tr.specular))[1]
+                    n["highlight"]["peak_at"] = metrics.peak(metrics.luminance(spec))[1]
+                    n["highlight"]["truth_peak_at"] = metrics.peak(metrics.luminance(tr.specular))[1]
         numbers[m] = n
         lap("metrics")
 
