@@ -98,8 +98,12 @@ def publish_all(items, *, force: bool = False, mode: int = 0o644) -> list[Path]:
     return [t for t, _ in done]
 
 
-def _stage(target: Path, content: Content, label: str, force: bool, mode: int) -> str:
-    """Checks, then ``content`` written and flushed to a temporary beside ``target``; its path."""
+def check_target(target: Path, label: str, force: bool) -> Path:
+    """The folder ``target`` would be written in, unless writing it is refused (OutputError).
+
+    The same checks a write makes before it starts; commands also call this
+    before their work, as a fast first answer.
+    """
     folder = target.parent if str(target.parent) else Path(".")
     if target.is_dir():
         raise OutputError(f"{label}: is a directory")
@@ -109,6 +113,12 @@ def _stage(target: Path, content: Content, label: str, force: bool, mode: int) -
         raise OutputExists(f"{label}: file exists; pass --force to overwrite it")
     if target.exists() and not target.is_file():
         raise OutputError(f"{label}: not a regular file (a device or pipe); name a file")
+    return folder
+
+
+def _stage(target: Path, content: Content, label: str, force: bool, mode: int) -> str:
+    """Checks, then ``content`` written and flushed to a temporary beside ``target``; its path."""
+    folder = check_target(target, label, force)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=folder)
     except OSError as exc:

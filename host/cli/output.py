@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from polyshade.errors import InputError
+from polyshade.files import check_target
 
 
 def check_output(path: str, flag: str, force: bool, inputs: list[Path] = ()) -> Path:
@@ -19,14 +20,7 @@ def check_output(path: str, flag: str, force: bool, inputs: list[Path] = ()) -> 
     out = Path(path)
     if any(out.resolve() == Path(i).resolve() for i in inputs):
         raise InputError(f"{flag} {path}: that is an input file; refusing to overwrite it")
-    if out.is_dir():
-        raise InputError(f"{flag} {path}: is a directory")
-    if out.exists() and not force:
-        raise InputError(f"{flag} {path}: file exists; pass --force to overwrite it")
-    if out.exists() and not out.is_file():
-        raise InputError(f"{flag} {path}: not a regular file (a device or pipe); name a file")
-    if not out.parent.is_dir():
-        raise InputError(f"{flag} {path}: directory {out.parent} does not exist")
+    check_target(out, f"{flag} {path}", force)
     return out
 
 
