@@ -11,7 +11,6 @@ which is why a batch's files are the same bytes wherever it ran.
 from __future__ import annotations
 
 import hashlib
-import io
 import os
 import socket
 import time
@@ -95,8 +94,7 @@ def plan(scenes: list, modes: list | None = None, overrides: dict | None = None,
 
 def render(renderer, job: Job) -> Result:
     """Draw ``job`` with ``renderer`` and encode its 8-bit PNG; times on the host and the GPU."""
-    from PIL import Image
-
+    from polyshade.render.images import png_bytes
     from polyshade.scene.prepare import prepare
     from polyshade.science import auto
 
@@ -113,14 +111,13 @@ def render(renderer, job: Job) -> Result:
         prep_ms = 1e3 * (time.perf_counter() - t0)
         frame = renderer.render(prep)
     t1 = time.perf_counter()
-    buf = io.BytesIO()
-    Image.fromarray(frame.image, "RGB").save(buf, format="PNG")
+    encoded = png_bytes(frame.image)
     t2 = time.perf_counter()
     compile_ms = frame.compile_ms or 0.0
     total = 1e3 * (t1 - t0)
     host = {"prepare": prep_ms, "compile": compile_ms, "render": frame.wall_ms,
             "other": max(0.0, total - prep_ms - compile_ms - frame.wall_ms), "encode": 1e3 * (t2 - t1)}
-    return Result(index=job.index, png=buf.getvalue(), width=frame.width, height=frame.height,
+    return Result(index=job.index, png=encoded, width=frame.width, height=frame.height,
                   gpu_ms=frame.gpu_ms, timings=dict(frame.timings), host_ms=host,
                   worker=f"{socket.gethostname()}:{os.getpid()}")
 
