@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from polyshade.cli.output import check_output
+from polyshade.cli.output import add_dask_options, check_output, check_threads, cluster, on_dask
 from polyshade.files import publish
 from polyshade.cli.progress import Progress
 from polyshade.errors import InputError
@@ -54,9 +54,7 @@ def add_parser(sub):
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable; "
                                                    "the example scenes are named scene:NAME)")
-    p.add_argument("--workers", type=int, help="run the cases on a Dask LocalCluster of N worker processes")
-    p.add_argument("--scheduler", help="run the cases on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
-    p.add_argument("--threads", type=int, help="lavapipe threads per Dask worker (default: the cores shared out)")
+    add_dask_options(p, "run the cases")
 
 
 class _Watch:
@@ -164,12 +162,9 @@ def _on_dask(args, names, modes, precisions, size, spec, emit) -> None:
     """The cases on Dask, a task a case; ``emit`` gets each case's rows in the catalogue's order."""
     from distributed import as_completed
 
-    from polyshade.batch.cluster import connect
-
     options = {"device": args.device} if args.device else {}
     done, nxt = {}, 0
-    with connect(args.workers, args.scheduler, args.threads,
-                 announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
+    with cluster(args) as client:
         futures = {client.submit(_measure_case, n, modes, precisions, size, spec, args.tolerance, options,
                                  pure=False): i for i, n in enumerate(names)}
         for future in as_completed(futures):
@@ -180,8 +175,6 @@ def _on_dask(args, names, modes, precisions, size, spec, emit) -> None:
 
 
 def run(args) -> int:
-    import os
-
     from polyshade.render.renderer import Renderer
     from polyshade.science import extremes as X
     from polyshade.science.report import machine as describe
@@ -194,9 +187,8 @@ def run(args) -> int:
         raise InputError(f"--size {size}: between 1 and 1024")
     modes = tuple(args.mode or MODE_NAMES)
     precisions = tuple(args.precision or PRECISIONS)
-    if args.threads is not None and args.threads < 1:  # before the work starts
-        raise InputError(f"--threads {args.threads}: must be >= 1")
-    dask = bool(args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"))
+    check_threads(args)  # before the work starts
+    dask = on_dask(args)
     spec = _model_spec(model, args.model, args.twin) if dask else None
 
     cases = [X.Case(f"scene:{name}", "scene", (lambda n, p=prep: p), f"scenes/{name}.toml")

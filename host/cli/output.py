@@ -9,6 +9,8 @@ that appears while a command works is not overwritten either.
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 
 from polyshade.errors import InputError
@@ -49,3 +51,31 @@ def shader_defines(values: list) -> dict:
             raise InputError(f"--define {item}: expected NAME=VALUE, NAME a C identifier")
         out[name] = value
     return out
+
+
+def add_dask_options(parser, what: str, workers_note: str = "", threads: bool = True):
+    """``--workers``, ``--scheduler`` and (with ``threads``) ``--threads``: where ``what`` runs on Dask."""
+    parser.add_argument("--workers", type=int, help=f"{what} on a Dask LocalCluster of N worker processes{workers_note}")
+    parser.add_argument("--scheduler", help=f"{what} on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
+    if threads:
+        parser.add_argument("--threads", type=int, help="lavapipe threads per Dask worker (default: the cores shared out)")
+
+
+def on_dask(args) -> bool:
+    """Whether ``--workers``, ``--scheduler`` or POLYSHADE_SCHEDULER sends the command's work to Dask."""
+    return bool(args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"))
+
+
+def check_threads(args) -> None:
+    """``--threads`` below 1 refused (exit 2), before the work starts."""
+    if args.threads is not None and args.threads < 1:
+        raise InputError(f"--threads {args.threads}: must be >= 1")
+
+
+def cluster(args):
+    """The Dask client of the command's options (polyshade.batch.cluster.connect); its address
+    and dashboard announced on stderr unless ``--quiet``."""
+    from polyshade.batch.cluster import connect
+
+    announce = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+    return connect(args.workers, args.scheduler, getattr(args, "threads", None), announce=announce)

@@ -12,9 +12,9 @@ renders in this process. Every frame written is recorded in the manifest
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
+from polyshade.cli.output import add_dask_options
 from polyshade.errors import InputError
 
 MOVIE_SUFFIXES = (".gif", ".mp4")
@@ -22,10 +22,7 @@ MOVIE_SUFFIXES = (".gif", ".mp4")
 
 def add_options(r) -> None:
     g = r.add_argument_group("batches and animations (docs/batch.md)")
-    g.add_argument("--workers", type=int, help="render on a Dask LocalCluster of N worker processes "
-                                               "(default: in this process)")
-    g.add_argument("--scheduler", help="address of a running Dask scheduler (or POLYSHADE_SCHEDULER)")
-    g.add_argument("--threads", type=int, help="lavapipe threads per worker (default: the cores shared out)")
+    add_dask_options(g, "render", " (default: in this process)")
     g.add_argument("--manifest", help="JSON-lines record of the frames written (default: manifest.jsonl in the "
                                       "outputs' common folder)")
     g.add_argument("--resume", action="store_true", help="skip frames the manifest records whose files still "
@@ -54,7 +51,7 @@ def run(args) -> int:
     from polyshade.batch.manifest import Manifest
     from polyshade.batch.run import check_outputs, results_dask, results_here, run as run_batch
     from polyshade.batch.template import expand, fields_of
-    from polyshade.cli.output import number_or_text, shader_defines
+    from polyshade.cli.output import cluster, number_or_text, on_dask, shader_defines
     from polyshade.cli.progress import Progress
 
     scenes = args.scene or []
@@ -116,7 +113,7 @@ def run(args) -> int:
 
     options = {"device": args.device, "shader_defines": shader_defines(args.define)}
     options = {k: v for k, v in options.items() if v}
-    dask = bool(args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"))
+    dask = on_dask(args)
     if args.workers is not None and args.workers < 0:
         raise InputError(f"--workers {args.workers}: must be >= 0 (0: in this process)")
 
@@ -135,11 +132,8 @@ def run(args) -> int:
             return run_batch(jobs, outputs, manifest, force=args.force, resume=args.resume, executor=executor,
                              renderer_options=options, progress=progress, on_result=keep_frame)
 
-    announce = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     if dask and args.workers != 0:
-        from polyshade.batch.cluster import connect
-
-        with connect(args.workers, args.scheduler, args.threads, announce=announce) as client:
+        with cluster(args) as client:
             summary = go(client)
         where = "on Dask"
     else:

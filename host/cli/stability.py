@@ -17,10 +17,10 @@ import json
 import sys
 from pathlib import Path
 
-from polyshade.cli.output import add_define_option, check_output, shader_defines
+from polyshade.cli.output import (add_dask_options, add_define_option, check_output, check_threads, cluster,
+                                  on_dask, shader_defines)
 from polyshade.files import publish
 from polyshade.cli.progress import Progress
-from polyshade.errors import InputError
 
 DOC = Path("docs") / "stability.md"  # under the current folder, as tradeoff writes docs/tradeoff.md
 # --quick: one or two cases of each group, every mode and precision
@@ -41,9 +41,7 @@ def add_parser(subparsers):
     p.add_argument("--case", action="append", help="only cases whose name contains this (repeatable)")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    p.add_argument("--workers", type=int, help="run the cases on a Dask LocalCluster of N worker processes")
-    p.add_argument("--scheduler", help="run the cases on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
-    p.add_argument("--threads", type=int, help="lavapipe threads per Dask worker (default: the cores shared out)")
+    add_dask_options(p, "run the cases")
     add_define_option(p)
     return p
 
@@ -65,12 +63,9 @@ def _on_dask(args, cases, sizes, progress) -> list:
     """The cases' results on Dask, a task a case and size, in the catalogue's order."""
     from distributed import as_completed
 
-    from polyshade.batch.cluster import connect
-
     options = {k: v for k, v in (("device", args.device), ("shader_defines", shader_defines(args.define))) if v}
     by_name = {}
-    with connect(args.workers, args.scheduler, args.threads,
-                 announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
+    with cluster(args) as client:
         futures = {client.submit(_measure_case, c.name, size, options, pure=False): (size, c.name)
                    for size in sizes for c in cases}
         for future in as_completed(futures):
@@ -134,8 +129,7 @@ def run(args) -> int:
     from polyshade.science import extremes as X
     from polyshade.render.renderer import Renderer
 
-    if args.threads is not None and args.threads < 1:  # before the work starts
-        raise InputError(f"--threads {args.threads}: must be >= 1")
+    check_threads(args)
     out = args.output or (None if args.quick or args.case else str(DOC))
     if out:  # the fast first answer, before the work (publish checks again as the file takes its name)
         check_output(out, "--output", args.force)
@@ -149,9 +143,7 @@ def run(args) -> int:
         info = r.ctx.info
         depth = [] if args.quick or args.case else [
             (n, f, *X.depth_separation(r, n, f)) for n, f in ((1e-3, 1e3), (1e-2, 1e4), (0.1, 100.0))]
-        import os
-
-        if args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"):
+        if on_dask(args):
             results = _on_dask(args, cases, sizes, progress)
             if not args.json:
                 print("\n".join(table(results)), flush=True)

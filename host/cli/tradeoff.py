@@ -43,7 +43,6 @@ import dataclasses
 import json
 import math
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -53,6 +52,7 @@ from polyshade.science import metrics
 from polyshade.science import truth
 from polyshade.errors import DeviceError, InputError, PolyshadeError
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from polyshade.cli.output import add_dask_options, cluster, on_dask
 from polyshade.cli.progress import Progress
 from polyshade.shading import models
 from polyshade.shading.modes import LABELS, MODE_NAMES
@@ -314,9 +314,8 @@ def add_parser(subparsers):
                    help="lighting model: phong (default), blinn-phong, a .glsl file (twin beside it) or module:name")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
-    p.add_argument("--workers", type=int, help="measure on a Dask LocalCluster of N worker processes (the GPU "
-                                               "times then share the cores: compare them within one run only)")
-    p.add_argument("--scheduler", help="measure on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
+    add_dask_options(p, "measure", " (the GPU times then share the cores: compare them within one run only)",
+                     threads=False)
     p.add_argument("-f", "--force", action="store_true", help="overwrite existing output files")
     return p
 
@@ -352,7 +351,7 @@ def run(args) -> int:
         print("raster scanline:", scan or "available")
         surfaces, runs = plan(args.quick, scan is None)
         sweep = Sweep(r, frames, surfaces, lighting=lighting)
-        dask = args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER")
+        dask = on_dask(args)
         with Progress(len(runs), "tradeoff", args.quiet) as progress:
             if dask:
                 _on_dask(args, runs, frames, surfaces, lighting, sweep, progress)
@@ -435,16 +434,13 @@ def _on_dask(args, runs, frames, surfaces, lighting, sweep, progress) -> None:
     configurations that share a truth image), their records put back in the sweep's order."""
     from distributed import as_completed
 
-    from polyshade.batch.cluster import connect
-
     groups: dict = {}
     for index, (block, cfg) in enumerate(runs):
         c = {**CENTRAL, **cfg}
         groups.setdefault((c["surface"], c["setup"], c["size"], c["samples"]), []).append((index, block, cfg))
     options = {"device": args.device} if args.device else {}
     done = {}
-    with connect(args.workers, args.scheduler,
-                 announce=(lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr))) as client:
+    with cluster(args) as client:
         futures = [client.submit(_measure_group, g, frames, surfaces, lighting, options, pure=False)
                    for g in sorted(groups.values(), key=len, reverse=True)]
         for future in as_completed(futures):
