@@ -7,21 +7,31 @@
 #include "raster.glsl"
 #include "common.glsl"
 
+// PAYLOAD 1: C0 and the differences from the payload pass's rows
+// (glsl/passes/payload.comp), three fetches indexed by the triangle;
+// 0: gathered here from the corners (glsl/shade/gather.glsl). The same bits.
+#ifndef PAYLOAD
+#define PAYLOAD 0
+#endif
+#if PAYLOAD
+TEXEL_F4(27, TriColors, tri_colors);
+#else
 TEXEL_U4(1, Faces, faces);
 TEXEL_F4(6, Colors, colors);
-
-ireal3 vertex_color(uint v, uint side) {
-    return ireal3(FETCH(colors, TWO_SIDED != 0 ? 2u * v + side : v).xyz);
-}
+#include "gather.glsl"
+#endif
 
 // C0 and the differences C1 - C0, C2 - C0, with the weights' rows (ireal: real.glsl)
 struct TriangleData { WeightRows w; ireal3 c0, d1, d2; };
 
 TriangleData load_triangle(uint tri, uint fan) {
-    uvec4 f = FETCH(faces, tri);
-    uint side = (FETCH(tri_flags, tri).x >> 1) & 1u;
-    ireal3 c0 = vertex_color(f.x, side);
-    return TriangleData(weight_rows(tri, fan), c0, vertex_color(f.y, side) - c0, vertex_color(f.z, side) - c0);
+#if PAYLOAD
+    return TriangleData(weight_rows(tri, fan), ireal3(FETCH(tri_colors, 3u * tri).xyz),
+                        ireal3(FETCH(tri_colors, 3u * tri + 1u).xyz), ireal3(FETCH(tri_colors, 3u * tri + 2u).xyz));
+#else
+    GouraudCorners c = gather_gouraud(tri);
+    return TriangleData(weight_rows(tri, fan), c.c0, c.d1, c.d2);
+#endif
 }
 
 real3 shade_pixel(TriangleData d, ivec2 pixel) {

@@ -20,38 +20,70 @@
 #include "common.glsl"
 #include "lights.glsl"
 
+// PAYLOAD 1: the triangle's values come from the payload pass's rows
+// (glsl/passes/payload.comp), three fetches a buffer indexed by the
+// triangle; 0: gathered here from its corners (glsl/shade/gather.glsl).
+// The same values either way (polyshade.render.plan payload_for decides).
+#ifndef PAYLOAD
+#define PAYLOAD 0
+#endif
+#if !PAYLOAD || !LIT
 TEXEL_U4(1, Faces, faces);
+#endif
 #if LIT
+#if PAYLOAD
+TEXEL_F4(19, TriPoints, tri_points);
+TEXEL_F4(24, TriNormals, tri_normals);
+#else
 TEXEL_F4(4, ShadePositions, shade_positions);
 TEXEL_F4(5, Normals, normals);
+#include "gather.glsl"
+#endif
 
 // positions and normals as A0 and the halved / plain differences to A1, A2,
-// in the interpolation type (ireal: float32 for fp16, real.glsl)
+// in the interpolation type (ireal: float32 for fp16, real.glsl); for the
+// short-normal fallback the stored face normal (payload) or the corners
 struct TriangleData {
     WeightRows w;
-    ireal3 p0, p1, p2, h1, h2, n0, m1, m2;
+    ireal3 p0, h1, h2, n0, m1, m2;
+#if PAYLOAD
+    real3 face;
+#else
+    ireal3 p1, p2;
+#endif
     uint object;
     bool back;
 };
 
 TriangleData load_triangle(uint tri, uint fan) {
-    uvec4 f = FETCH(faces, tri);
     TriangleData d;
     d.w = weight_rows(tri, fan);
-#if PRECISION == 16
-    d.p0 = FETCH(shade_positions, f.x).xyz; d.p1 = FETCH(shade_positions, f.y).xyz; d.p2 = FETCH(shade_positions, f.z).xyz;
-    d.h1 = 0.5 * d.p1 - 0.5 * d.p0; d.h2 = 0.5 * d.p2 - 0.5 * d.p0;  // halves: never Inf
+#if PAYLOAD
+    sreal4 a0 = sreal4(FETCH(tri_points, 3u * tri)), a1 = sreal4(FETCH(tri_points, 3u * tri + 1u));
+    sreal4 a2 = sreal4(FETCH(tri_points, 3u * tri + 2u));
+    sreal4 n0 = sreal4(FETCH(tri_normals, 3u * tri)), n1 = sreal4(FETCH(tri_normals, 3u * tri + 1u));
+    sreal4 n2 = sreal4(FETCH(tri_normals, 3u * tri + 2u));
+    d.p0 = ireal3(a0.xyz); d.h1 = ireal3(a1.xyz); d.h2 = ireal3(a2.xyz);
+    d.n0 = ireal3(n0.xyz); d.m1 = ireal3(n1.xyz); d.m2 = ireal3(n2.xyz);
+    d.face = real3(n0.w, n1.w, n2.w);
+    d.object = uint(a0.w);
+    d.back = a1.w != 0;
 #else
-    d.p0 = TO_REAL3(FETCH(shade_positions, f.x).xyz); d.p1 = TO_REAL3(FETCH(shade_positions, f.y).xyz);
-    d.p2 = TO_REAL3(FETCH(shade_positions, f.z).xyz);
-    // in halves, guards.glsl HALF_SUB3: huge coordinates must not overflow
-    d.h1 = HALF_SUB3(d.p1, d.p0); d.h2 = HALF_SUB3(d.p2, d.p0);
+    PhongCorners c = gather_phong(tri);
+    d.p0 = c.p0; d.p1 = c.p1; d.p2 = c.p2; d.h1 = c.h1; d.h2 = c.h2;
+    d.n0 = c.n0; d.m1 = c.m1; d.m2 = c.m2;
+    d.object = c.object;
+    d.back = c.back;
 #endif
-    d.n0 = ireal3(FETCH(normals, f.x).xyz);
-    d.m1 = ireal3(FETCH(normals, f.y).xyz) - d.n0; d.m2 = ireal3(FETCH(normals, f.z).xyz) - d.n0;
-    d.object = f.w & 0x7FFFFFFFu;
-    d.back = ((FETCH(tri_flags, tri).x >> 1) & 1u) != 0u;
     return d;
+}
+
+real3 face_normal_of(TriangleData d) {
+#if PAYLOAD
+    return d.face;
+#else
+    return stored_face_normal(d.p0, d.p1, d.p2);
+#endif
 }
 
 real3 shade_pixel(TriangleData d, ivec2 pixel) {
@@ -60,7 +92,7 @@ real3 shade_pixel(TriangleData d, ivec2 pixel) {
     ireal3 Pi = ireal(2) * (ireal(0.5) * d.p0 + b.y * d.h1 + b.z * d.h2);
     ireal3 Ni = d.n0 + b.y * d.m1 + b.z * d.m2;
     ireal len = length(Ni);
-    real3 N = (GUARD_SHORT_NORMAL != 0 && len < ireal(SHORT_NORMAL)) ? stored_face_normal(d.p0, d.p1, d.p2)
+    real3 N = (GUARD_SHORT_NORMAL != 0 && len < ireal(SHORT_NORMAL)) ? face_normal_of(d)
                                                                      : real3(Ni / len);
     if (d.back) N = -N;
     real3 P = TO_REAL3(Pi);

@@ -98,6 +98,10 @@ BINDINGS = {
     "color_out": 16,
     "clip_list": 17,
     "quantize": 18,
+    # the per-triangle shade payload (glsl/passes/payload.comp)
+    "tri_points": 19,
+    "tri_normals": 24,
+    "tri_colors": 27,
     # the tile-binned rasterizer (20 and 21 are the scanline path's)
     "small_tris": 22,
     "tiles": 23,

@@ -1,7 +1,7 @@
 """The compute backend: polyshade's own passes for one prepared scene (the Backend protocol).
 
     clear -> vertex -> facet (+ small-triangle raster) -> setup -> raster_large
-          -> shade/<mode> -> copy to the readback buffer
+          [-> payload] -> shade/<mode> -> copy to the readback buffer
 
 recorded once per scene and resubmitted. Which buffers exist and which
 pass binds what come from the scene plan (polyshade.render.plan) and the
@@ -46,6 +46,10 @@ TEXEL_READ = {
     "colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
     "facet_colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
     "visibility": ("VK_FORMAT_R32G32_UINT", 8),
+    # the per-triangle payload (glsl/passes/payload.comp), where the plan has one
+    "tri_points": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "tri_normals": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "tri_colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
 }
 
 
@@ -134,8 +138,13 @@ class ComputeScene:
         # curve (and linear codes without float64) needs the table of thresholds
         self.quantize_table = self.rgba8 and (bool(p.srgb) or not ctx.info.float64)
         parts = split(p, limit, max_chunk_faces)
+        # the per-triangle shade payload: the plan's rule (payload_for), or
+        # shader_defines={"POLYSHADE_PAYLOAD": 1 or 0} forcing it on or off
+        forced = self.shader_defines.get("POLYSHADE_PAYLOAD")
         self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image,
-                              rgba8=self.rgba8, quantize_table=self.quantize_table, parts=parts)
+                              rgba8=self.rgba8, quantize_table=self.quantize_table, parts=parts,
+                              payload=None if forced is None else bool(int(forced)))
+        self.payload = self.plan.payload
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
         if shade_run is not None:
             if shade_run not in (1, 2, 4, 8, 16):
@@ -189,6 +198,10 @@ class ComputeScene:
         facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters", "clip_list",
                        *(["fan_shade"] if self.screen else []), *extra.get("facet", ()),
                        *(tiles.FACET_BINDS if self.tiled else [])]
+        shade_binds = list(extra.get("shade", ()))
+        if self.payload:  # the payload's rows in place of the corners' gathers
+            shade_binds = [n for n in shade_binds if n not in MODES[p.mode].payload["replaces"]]
+            shade_binds += MODES[p.mode].payload["rows"]
         self._pass_binds = {
             "vertex": ["frame", "positions", "clip", *extra.get("vertex", ())],
             "facet": facet_binds,
@@ -196,8 +209,10 @@ class ComputeScene:
             "setup": ["counters"],
             "raster_large": ["frame", "visibility", "pieces", "counters"],
             "shade": ["frame", "tri_flags", "visibility", "color_out", "quantize",
-                      *(["fan_shade"] if self.screen else []), *extra.get("shade", ())],
+                      *(["fan_shade"] if self.screen else []), *shade_binds],
         }
+        if self.payload:
+            self._pass_binds["payload"] = [*MODES[p.mode].payload["reads"], *MODES[p.mode].payload["rows"]]
         shaders = {
             "vertex": "passes/vertex.comp",
             "facet": "passes/facet.comp",
@@ -206,6 +221,8 @@ class ComputeScene:
             "raster_large": "passes/raster_large.comp",
             "shade": MODES[p.mode].shader,
         }
+        if self.payload:
+            shaders["payload"] = "passes/payload.comp"
         if self.tiled:
             del shaders["raster_large"], self._pass_binds["raster_large"]
             for name, (shader, binds) in tiles.PASSES.items():
@@ -255,7 +272,10 @@ class ComputeScene:
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
                            SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run,
-                           TEXEL_READS=int(self.texel_reads), SUBGROUP_EARLY_OUT=int(self.early_out))
+                           TEXEL_READS=int(self.texel_reads), SUBGROUP_EARLY_OUT=int(self.early_out),
+                           PAYLOAD=int(self.payload))
+        elif name == "payload":
+            variant.update(TEXEL_READS=int(self.texel_reads))
         variant.update(self.shader_defines)
         return variant
 
@@ -267,6 +287,10 @@ class ComputeScene:
         if name == "shade" and self.texel_reads:
             for k in TEXEL_READ:
                 if B[k] in kinds:
+                    kinds[B[k]] = "sampled"
+        if name == "payload" and self.texel_reads:  # it reads the corners as texels, writes its rows
+            for k in MODES[p.mode].payload["reads"]:
+                if k in TEXEL_READ:
                     kinds[B[k]] = "sampled"
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
@@ -314,7 +338,7 @@ class ComputeScene:
             nrm = np.zeros((max(nv, 1), 4), real)
             nrm[:nv, :3] = sub.normals
             b["normals"] = self._upload(nrm, ch.name("normals"), (TEXEL,))
-        for name in ("colors", "tri_shade", "tri_flags", "facet_colors"):
+        for name in ("colors", "tri_shade", "tri_flags", "facet_colors", "tri_points", "tri_normals", "tri_colors"):
             if name in need:
                 b[name] = self._buffer(need[name], (TEXEL,), name=ch.name(name))
         for name, (fmt, _) in TEXEL_READ.items():  # the view's format, where the shade pass reads it as texels
@@ -409,6 +433,11 @@ class ComputeScene:
                                           push[i], set_index=i)
                 rec.barrier()
             rec.mark("raster")
+            if "payload" in P:  # each drawn triangle's record, for this band's shade pass
+                for i, ch in chunks:
+                    rec.dispatch(P["payload"], groups_1d(ch.n_faces), set_index=i)
+                rec.barrier()
+                rec.mark("payload")
             W = self.prep.width
             if self.prep.raster == "scanline":
                 self.scanline.record(rec, push[0], rows)
@@ -531,7 +560,7 @@ class ComputeScene:
 
     @property
     def pass_names(self) -> list:
-        names = [n for n in ("vertex", "facet", "setup", "clip", "raster_large", *tiles.PASSES, "shade")
+        names = [n for n in ("vertex", "facet", "setup", "clip", "raster_large", *tiles.PASSES, "payload", "shade")
                  if n in self.passes]
         if self.prep.raster == "scanline":
             names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]

@@ -94,6 +94,7 @@ class Plan:
     chunks: list = field(default_factory=list)  # [{"first_face", "faces", "vertices", "buffers"}], one if unsplit
     shade_run: int = 1  # consecutive pixels of a row a shade lane colours (shade_run_for)
     clip_pass: bool = True  # some triangle may cross near/far or the guard band (clip_pass_needed)
+    payload: bool = False  # per-triangle shade payload set up once a frame (payload_for)
 
     @property
     def upload_bytes(self) -> int:
@@ -177,7 +178,36 @@ def shade_run_for(pixels: int, faces: int) -> int:
     return 1 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
 
 
-def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limit: int = 128 << 20) -> dict:
+PAYLOAD_PIXELS = 0.0  # pixels per triangle from which the payload is the default (payload_for)
+MAX_PAYLOAD_OBJECTS = 1 << 24  # the payload holds the object index as a float32 number
+
+
+def payload_available(p: Prepared, lit: bool) -> bool:
+    """Whether the scene's shade pass has a payload to read: Gouraud, or Phong with a lit term,
+    drawn by the shade pass (not the scanline path), with fewer than 2^24 objects."""
+    mode = MODES[p.mode]
+    return bool(mode.payload) and (lit or mode.light_at != "pixel") and p.raster == "barycentric" \
+        and p.n_objects < MAX_PAYLOAD_OBJECTS
+
+
+def payload_for(p: Prepared, lit: bool) -> bool:
+    """Whether the shade pass reads a per-triangle payload set up once a frame (the default).
+
+    The payload pass (glsl/passes/payload.comp) stores, for every triangle
+    the facet pass drew, what the shade pass would gather from its corners
+    (faces, then three vertices' colours or positions and normals): the
+    shade pass then loads a triangle with a few fetches indexed by it. The
+    images are the same bits either way; the rule is the measured one of
+    docs/benchmarks.md ("Shade passes"): the payload pays where triangles
+    have pixels enough to share its setup.
+    """
+    if not payload_available(p, lit):
+        return False
+    return p.width * p.height / max(len(p.faces), 1) >= PAYLOAD_PIXELS
+
+
+def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limit: int = 128 << 20,
+                  payload: bool = False) -> dict:
     """Bytes of the buffers one chunk of faces owns (``p``: the chunk; the whole scene when unsplit)."""
     nv, nf = len(p.positions), len(p.faces)
     real = 8 if p.precision == "fp64" else 4
@@ -197,6 +227,9 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
         buffers["colors"] = 4 * real * max(nv, 1) * (2 if two_sided else 1)
     if mode.weights:
         buffers["tri_shade"] = 12 * real * max(nf, 1)
+    if payload:  # three rows a triangle in each of the mode's payload buffers
+        for name in mode.payload["rows"]:
+            buffers[name] = 12 * real * max(nf, 1)
     buffers["tri_flags"] = 4 * max(nf, 1)
     if mode.light_at == "facet":
         buffers["facet_colors"] = 4 * real * max(nf, 1)
@@ -212,7 +245,8 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
 
 def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True,
               color_image: bool = False, limit: int = 128 << 20, max_chunk_faces: int | None = None,
-              rgba8: bool = False, quantize_table: bool | None = None, parts: list | None = None) -> Plan:
+              rgba8: bool = False, quantize_table: bool | None = None, parts: list | None = None,
+              payload: bool | None = None) -> Plan:
     """The plan for ``p`` in its own mode.
 
     ``band_rows``: rows per band (default: as many as keep the visibility
@@ -227,6 +261,8 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     ``specialize=False``: the general variant, which assumes nothing about
     the scene (every term, every buffer, light counts and camera type read
     per frame): the baseline that specialization is measured against.
+    ``payload``: the per-triangle shade payload on or off where the scene's
+    mode has one (default: ``payload_for``).
     """
     mode = MODES[p.mode]
     real_bytes = 8 if p.precision == "fp64" else 4
@@ -296,9 +332,10 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         lit = True
     if parts is None:
         parts = split(p, limit, max_chunk_faces)
+    payload = payload_for(p, lit) if payload is None else bool(payload) and payload_available(p, lit)
     chunks, buffers = [], {}
     for first, sub in parts:
-        sizes = chunk_buffers(sub, lit, screen, band_rows, limit)
+        sizes = chunk_buffers(sub, lit, screen, band_rows, limit, payload)
         chunks.append({"first_face": first, "faces": len(sub.faces), "vertices": len(sub.positions),
                        "buffers": sizes})
         for k, v in sizes.items():
@@ -333,7 +370,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         objects_outside_view=_outside_view(p), varies=varies, exact=exact, stages=stages,
         buffers=buffers, defines=defines, spec=spec,
         counts={"vertices": nv, "faces": nf, "pixels": W * H, "bands": -(-H // band_rows), "chunks": len(chunks)},
-        chunks=chunks, shade_run=shade_run_for(W * H, nf), clip_pass=clip_pass_needed(p),
+        chunks=chunks, shade_run=shade_run_for(W * H, nf), clip_pass=clip_pass_needed(p), payload=payload,
     )
 
 
@@ -345,6 +382,8 @@ def describe(plan: Plan, names: list | None = None) -> str:
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
     out.append(f"shade pass: {plan.shade_run} pixel(s) a lane; clip pass: "
                + ("yes (a triangle may cross near, far or the guard band)" if plan.clip_pass else "not needed"))
+    if plan.payload:
+        out.append("shade payload: yes (the payload pass stores each drawn triangle's corner values once a frame)")
     if len(plan.chunks) > 1:
         out.append(f"{len(plan.chunks)} chunks of faces (each buffer within the storage-buffer limit):")
         for ch in plan.chunks:

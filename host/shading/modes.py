@@ -8,7 +8,7 @@ float64 reference read it from here. Each pass's shader branches on the
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 # Where a lighting model can run; each mode picks one.
 STAGES = ("facet", "vertex", "pixel")
@@ -26,6 +26,10 @@ class ShadingMode:
     binds: dict  # pass -> buffers it binds for this mode, beyond what it binds in every mode
     #             (the vertex, facet and shade passes; the scanline path's spans take the shade pass's)
     cost: int  # rank in the order of cost: the cheapest of the modes a plan proves equal wins
+    # the per-triangle shade payload (glsl/passes/payload.comp), where the mode has one:
+    # "rows": the buffers it writes (three rows a triangle each), "reads": what the payload pass
+    # binds, "replaces": the shade pass's binds it makes unneeded (the corners' gathers)
+    payload: dict = field(default_factory=dict)
 
     @property
     def weights(self) -> bool:
@@ -49,11 +53,14 @@ MODES = {
             "vertex": ("shade_positions", "normals", "colors", "materials", "lights"),
             "facet": ("tri_shade",),
             "shade": ("tri_shade", "faces", "colors"),
-        }, 1),
+        }, 1, {"rows": ("tri_colors",), "reads": ("frame", "faces", "tri_flags", "colors"),
+               "replaces": ("faces", "colors")}),
         ShadingMode("phong", "Phong", "pixel", "shade/phong.comp", "normal and position, renormalize the normal", {
             "facet": ("tri_shade",),
             "shade": ("tri_shade", "faces", "shade_positions", "normals", "materials", "lights"),
-        }, 2),
+        }, 2, {"rows": ("tri_points", "tri_normals"),
+               "reads": ("frame", "faces", "tri_flags", "shade_positions", "normals"),
+               "replaces": ("faces", "shade_positions", "normals")}),
     )
 }
 MODE_NAMES = tuple(sorted(MODES, key=lambda m: MODES[m].cost))  # cheapest first
