@@ -1,7 +1,7 @@
 """Shade-pass GPU milliseconds at 1024², this checkout against another, side by side in one run.
 
     python bench/shade_passes.py [--also DIR] [--variant NAME=VALUE ...] [--rounds 3] [--frames 5]
-                                 [--size 1024] [--no-write]
+                                 [--size 1024] [--scenes NAME ...] [--payload] [--no-write]
 
 Scenes: an icosphere of 81,920 triangles, 2,000 separate triangles of about
 500 px (the soup of `polyshade bench`), and two triangles covering the screen
@@ -10,9 +10,13 @@ its own (its host/ as the package polyshade), the checkouts alternating
 round by round, since this machine's speed swings by up to 2x for minutes
 at a time: compare within one run only. ``--variant NAME=VALUE`` adds a
 column: this checkout compiled with that shader define (e.g.
-POLYSHADE_EARLY_OUT=1, POLYSHADE_NO_TEXEL_READS=1). The figure is the median over
-rounds of each round's median shade-pass time (timestamp queries). Writes
-the "shade passes" section of docs/benchmarks.md unless --no-write.
+POLYSHADE_EARLY_OUT=1, POLYSHADE_NO_TEXEL_READS=1). ``--payload``: the
+columns are this checkout with the per-triangle shade payload forced off and
+forced on (POLYSHADE_PAYLOAD=0 / 1), the payload pass's own time beside the
+shade pass, and the ratio off / on of shade against payload + shade. The
+figure is the median over rounds of each round's median shade-pass time
+(timestamp queries). Writes the "shade passes" section of docs/benchmarks.md
+unless --no-write.
 """
 
 from __future__ import annotations
@@ -57,7 +61,14 @@ gathers they would save are the ones texel reads already make cheap.
 MODES = ("flat", "gouraud", "phong")
 
 
-def worker(size: int, frames: int, data: str, defines: dict) -> None:
+def payload_default(prep) -> bool:
+    """Whether the plan's rule (polyshade.render.plan.payload_for) turns the payload on for ``prep``."""
+    from polyshade.render.plan import make_plan
+
+    return make_plan(prep).payload
+
+
+def worker(size: int, frames: int, data: str, defines: dict, scenes) -> None:
     """Run inside a checkout's process: print {scene/mode: [shade ms of each frame]} as JSON."""
     from polyshade import Renderer
     from polyshade.cli.bench import bench_scene
@@ -65,14 +76,19 @@ def worker(size: int, frames: int, data: str, defines: dict) -> None:
 
     out = {}
     with Renderer(shader_defines=defines) as r:
-        for name in SCENES:
+        for name in scenes:
             base = prepare(bench_scene(name, Path(data), quick=False))
             for mode in MODES:
                 prep = dataclasses.replace(base, mode=mode, width=size, height=size)
                 for _ in range(2):
                     r.render(prep)
                 t0 = resource.getrusage(resource.RUSAGE_SELF)
-                out[f"{name}/{mode}"] = [r.render(prep).timings.get("shade", 0.0) for _ in range(frames)]
+                timings = [r.render(prep).timings for _ in range(frames)]
+                out[f"{name}/{mode}"] = [t.get("shade", 0.0) for t in timings]
+                out[f"{name}/{mode}/payload"] = [t.get("payload", 0.0) for t in timings]
+                out[f"{name}/{mode}/frame"] = [sum(t.values()) for t in timings]  # every pass's GPU ms
+                out[f"{name}/{mode}/default"] = [float(r.upload(prep).plan.payload if not defines else
+                                                       payload_default(prep))]
                 t1 = resource.getrusage(resource.RUSAGE_SELF)
                 # CPU time of the whole frame (every pass, every lavapipe thread): unlike the
                 # timestamps, it does not count the time other processes held the cores
@@ -93,7 +109,8 @@ def run_checkout(root: Path | None, args, tmp: str, defines: dict) -> dict:
         env["PYTHONPATH"] = str(link)
         env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{abs(hash(str(root)))}")
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", str(args.size),
-           "--frames", str(args.frames), "--data", os.path.join(tmp, "data"), "--defines", json.dumps(defines)]
+           "--frames", str(args.frames), "--data", str(ROOT / "bench" / "data"), "--defines", json.dumps(defines),
+           "--scenes", *args.scenes]
     res = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tmp)
     if res.returncode != 0:
         raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
@@ -117,10 +134,15 @@ def main(argv=None) -> int:
     ap.add_argument("--data", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--defines", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--variant", action="append", default=[], help="NAME=VALUE: a column of this checkout with that define")
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES), help=f"bench scenes (default: {' '.join(SCENES)})")
+    ap.add_argument("--payload", action="store_true",
+                    help="columns: the per-triangle shade payload forced off, then on (with the payload pass's ms)")
     args = ap.parse_args(argv)
     if args.worker:
-        worker(args.size, args.frames, args.data, json.loads(args.defines))
+        worker(args.size, args.frames, args.data, json.loads(args.defines), args.scenes)
         return 0
+    if args.payload:
+        return payload_main(args)
 
     import report  # bench/report.py: the machine line and the Markdown section
 
@@ -149,7 +171,7 @@ def main(argv=None) -> int:
     if len(names) >= 2:
         header.append("first / second")
     rows = []
-    for scene in SCENES:
+    for scene in args.scenes:
         for mode in MODES:
             key = f"{scene}/{mode}"
             ms = [statistics.median(per[n][key]) for n in names]
@@ -179,6 +201,48 @@ def main(argv=None) -> int:
         out = ROOT / "docs" / "benchmarks.md"
         report.write_section(out, "shade-passes", body)
         print(f"wrote {out}")
+    return 0
+
+
+PAYLOAD_COLUMNS = {"payload off": {"POLYSHADE_PAYLOAD": 0}, "payload on": {"POLYSHADE_PAYLOAD": 1}}
+
+
+def payload_main(args) -> int:
+    """This checkout with the payload forced off and on, alternating round by round: a table with ratios."""
+    import report
+
+    per = {k: {} for k in PAYLOAD_COLUMNS}
+    machine = ""
+    (ROOT / "bench" / "data").mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for rnd in range(args.rounds):
+            for name, defines in PAYLOAD_COLUMNS.items():
+                res = run_checkout(None, args, tmp, defines)
+                machine = res.pop("_machine")
+                for key, times in res.items():
+                    per[name].setdefault(key, []).append(statistics.median(times))
+                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    off, on = per["payload off"], per["payload on"]
+    header = ["scene", "mode", "off: shade ms", "on: payload ms", "on: shade ms", "shade off / on",
+              "off / on (shade against payload + shade)", "frame GPU ms off / on", "off: frame CPU ms",
+              "on: frame CPU ms", "CPU off / on", "default"]
+    rows = []
+    for scene in args.scenes:
+        for mode in MODES:
+            key = f"{scene}/{mode}"
+            med = statistics.median
+            # each round's ratio first: the rounds share the machine's state of the moment
+            shade_ratio = med(a / b for a, b in zip(off[key], on[key]))
+            whole = med(a / (b + c) for a, b, c in zip(off[key], on[key], on[key + "/payload"]))
+            frame = med(a / b for a, b in zip(off[key + "/frame"], on[key + "/frame"]))
+            default = "on" if on[key + "/default"][0] else "off"
+            rows.append([scene, mode, f"{med(off[key]):.2f}", f"{med(on[key + '/payload']):.2f}", f"{med(on[key]):.2f}",
+                         f"{shade_ratio:.2f}", f"{whole:.2f}",
+                         f"{med(off[key + '/frame']):.1f} / {med(on[key + '/frame']):.1f} = {frame:.2f}",
+                         f"{med(off[key + '/cpu']):.1f}", f"{med(on[key + '/cpu']):.1f}",
+                         f"{med(off[key + '/cpu']) / med(on[key + '/cpu']):.2f}", default])
+    table = report.markdown_table(header, rows)
+    print(f"Machine: {machine}\n\n{table}")
     return 0
 
 

@@ -178,7 +178,7 @@ def shade_run_for(pixels: int, faces: int) -> int:
     return 1 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
 
 
-PAYLOAD_PIXELS = 0.0  # pixels per triangle from which the payload is the default (payload_for)
+PAYLOAD_PIXELS = 32  # pixels per triangle from which the payload is the default (payload_for)
 MAX_PAYLOAD_OBJECTS = 1 << 24  # the payload holds the object index as a float32 number
 
 
