@@ -54,9 +54,11 @@ and tested, but lavapipe compiles a branch as both of its sides under a lane mas
 `if` pushes a mask, it never jumps), so there a vote can only add work: the
 `POLYSHADE_EARLY_OUT=1` column forces them on. They are compiled in on devices other than CPUs.
 
-Not done: per-triangle plane equations of the interpolants set up once. The facet pass would
-write them; at 8 pixels a lane the interpolation is a small part of the Phong pass, and the
-gathers they would save are the ones texel reads already make cheap.
+Per-triangle data set up once a frame: the payload pass (below, "Per-triangle payload") stores
+what the Gouraud and Phong shade passes gathered from a triangle's corners, where triangles are
+large enough to pay for it. Plane equations of the interpolants (colour as an affine function of
+x, y) are not done: they would change the arithmetic, so they could only be an option with its
+error measured.
 """
 MODES = ("flat", "gouraud", "phong")
 
@@ -204,6 +206,9 @@ def main(argv=None) -> int:
     return 0
 
 
+PAYLOAD_NOTES = """\
+PAYLOAD_NOTES_PLACEHOLDER
+"""
 PAYLOAD_COLUMNS = {"payload off": {"POLYSHADE_PAYLOAD": 0}, "payload on": {"POLYSHADE_PAYLOAD": 1}}
 
 
@@ -243,6 +248,21 @@ def payload_main(args) -> int:
                          f"{med(off[key + '/cpu']) / med(on[key + '/cpu']):.2f}", default])
     table = report.markdown_table(header, rows)
     print(f"Machine: {machine}\n\n{table}")
+    if not args.no_write:
+        body = (f"### Per-triangle payload\n\n"
+                f"`python bench/shade_passes.py --payload --scenes {' '.join(args.scenes)}` at "
+                f"{args.size}x{args.size}. Machine: {machine}. This checkout with the payload forced off "
+                f"(POLYSHADE_PAYLOAD=0) and forced on (=1), alternating round by round in one run: median over "
+                f"{args.rounds} rounds of each round's median of {args.frames} frames after 2 warm-up frames; "
+                f"every ratio is the median of the rounds' ratios, off over on (above 1: the payload is faster). "
+                f"Shade and payload ms: GPU milliseconds of those passes (timestamp queries); frame GPU ms: "
+                f"every pass; frame CPU ms: the process's CPU time a frame (every pass, every lavapipe "
+                f"thread), which does not count the time other processes held the cores. The flat rows run "
+                f"the same code in both columns: their spread is the noise. Default: what the rule "
+                f"(`polyshade.render.plan.payload_for`) picks for the scene.\n\n{table}\n\n{PAYLOAD_NOTES}\n")
+        out = ROOT / "docs" / "benchmarks.md"
+        report.write_section(out, "shade-payload", body)
+        print(f"wrote {out}")
     return 0
 
 

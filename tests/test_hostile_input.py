@@ -101,7 +101,8 @@ def test_memory_limit_reads_mem_available(monkeypatch):
     monkeypatch.delenv("POLYSHADE_MAX_MEMORY", raising=False)
     with pytest.raises(limits.InputError, match="available memory"):
         limits.check_memory("s", 1_000_000, 0, 100)
-    assert limits.check_memory("s", 1000, 0, 100) == limits.BASE_BYTES + 1000 * 450 + 100 * 200
+    # 100 pixels hold the shade payload of at most 100 // 32 = 3 triangles, 192 bytes each
+    assert limits.check_memory("s", 1000, 0, 100) == limits.BASE_BYTES + 1000 * 450 + 3 * 192 + 100 * 200
 
 
 def test_banded_images_count_a_band_at_full_cost(monkeypatch):

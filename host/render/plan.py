@@ -26,7 +26,7 @@ import numpy as np
 from polyshade.render import tiles
 from polyshade.render.chunks import split
 from polyshade.scene.prepared import Prepared
-from polyshade.shading.modes import MODES, PRECISION_BITS
+from polyshade.shading.modes import MODES, PAYLOAD_MIN_PIXELS, PRECISION_BITS
 FAN_CAPACITY = 64  # fan-table entries to start with; the renderer grows it on overflow
 
 
@@ -178,7 +178,6 @@ def shade_run_for(pixels: int, faces: int) -> int:
     return 1 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
 
 
-PAYLOAD_PIXELS = 32  # pixels per triangle from which the payload is the default (payload_for)
 MAX_PAYLOAD_OBJECTS = 1 << 24  # the payload holds the object index as a float32 number
 
 
@@ -203,7 +202,7 @@ def payload_for(p: Prepared, lit: bool) -> bool:
     """
     if not payload_available(p, lit):
         return False
-    return p.width * p.height / max(len(p.faces), 1) >= PAYLOAD_PIXELS
+    return p.width * p.height / max(len(p.faces), 1) >= PAYLOAD_MIN_PIXELS
 
 
 def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limit: int = 128 << 20,

@@ -20,6 +20,7 @@ import re
 import stat
 
 from polyshade.errors import InputError
+from polyshade.shading.modes import PAYLOAD_MAX_BYTES, PAYLOAD_MIN_PIXELS
 
 MAX_SCENE_BYTES = 1 << 20  # a scene file: keys and numbers, never near a megabyte
 MAX_TOML_DEPTH = 32  # nested arrays / inline tables in a scene file
@@ -44,6 +45,9 @@ BAND_PIXELS = 1 << 23
 BYTES_PER_HELD_PIXEL = 32
 BYTES_PER_FILE_BYTE = 12
 BASE_BYTES = 200 << 20  # the process, the Vulkan driver and the shader compiler
+# the per-triangle shade payload (polyshade.render.plan payload_for): made by default only where
+# the image has PAYLOAD_MIN_PIXELS pixels a triangle, so for at most pixels / PAYLOAD_MIN_PIXELS
+# triangles, PAYLOAD_MAX_BYTES each
 
 _max_memory: int | None = None  # set by --max-memory (bytes)
 
@@ -211,10 +215,11 @@ def check_memory(source: str, faces: int, file_bytes: int, pixels: int, images: 
         raise InputError(f"{source}: the scene asks for {faces:,} triangles, more than the limit of {MAX_FACES:,}")
     held = pixels * images
     pixel_bytes = BYTES_PER_PIXEL * min(held, BAND_PIXELS) + BYTES_PER_HELD_PIXEL * max(0, held - BAND_PIXELS)
-    need = BASE_BYTES + BYTES_PER_FACE * faces + BYTES_PER_FILE_BYTE * file_bytes + pixel_bytes
+    payload_bytes = PAYLOAD_MAX_BYTES * min(faces, pixels // PAYLOAD_MIN_PIXELS) if faces else 0
+    need = BASE_BYTES + BYTES_PER_FACE * faces + payload_bytes + BYTES_PER_FILE_BYTE * file_bytes + pixel_bytes
     limit, where = memory_limit()
     if limit is not None and need > limit:
-        parts = [f"{faces:,} triangles {gib(BYTES_PER_FACE * faces)}"] if faces else []
+        parts = [f"{faces:,} triangles {gib(BYTES_PER_FACE * faces + payload_bytes)}"] if faces else []
         if file_bytes:
             parts.append(f"mesh files {gib(BYTES_PER_FILE_BYTE * file_bytes)}")
         parts.append(f"{held:,} pixels {gib(pixel_bytes)}")

@@ -63,6 +63,11 @@ MODES = {
                "replaces": ("faces", "shade_positions", "normals")}),
     )
 }
+# pixels per triangle from which a mode's shade payload is the default (polyshade.render.plan
+# payload_for; docs/benchmarks.md, "Shade passes"), and the payload's bytes a triangle at most
+# (fp64 Phong: two buffers of three dvec4 rows), which the memory estimate counts
+PAYLOAD_MIN_PIXELS = 32
+PAYLOAD_MAX_BYTES = 2 * 3 * 32
 MODE_NAMES = tuple(sorted(MODES, key=lambda m: MODES[m].cost))  # cheapest first
 LABELS = {m: MODES[m].label for m in MODE_NAMES}
 AUTO = "auto"  # render.mode = "auto": the cheapest mode, precision and tessellation within a tolerance
