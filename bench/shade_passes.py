@@ -207,7 +207,41 @@ def main(argv=None) -> int:
 
 
 PAYLOAD_NOTES = """\
-PAYLOAD_NOTES_PLACEHOLDER
+What the payload is: `glsl/passes/payload.comp`, one lane per triangle after the facet, clip
+and raster passes, stores for every triangle the facet pass drew (tri_flags bit 0) what the
+shade pass would otherwise gather from its corners through `faces`: for Gouraud C0, C1 - C0 and
+C2 - C0 (`tri_colors`, three rows a triangle); for Phong p0, the halved differences h1, h2, n0,
+the normal differences m1, m2, the stored face normal of the short-normal fallback, the object
+and the back flag (`tri_points` and `tri_normals`, three rows each). A shade lane's triangle
+load is then the three weight rows the facet pass wrote and these rows, all fetched by the
+triangle's index: no faces -> vertex indirection, and the face normal (float64 for fp16) is no
+longer evaluated for every pixel. The shade pass without the payload and the payload pass compute
+the values with the same functions (`glsl/shade/gather.glsl`), and the rows hold them in the
+type they are computed in, so the images are the same bytes (`tests/test_shade_payload.py`:
+every precision, both interpolations with near-clipped fans, chunks and bands, both
+rasterizers, spot and teapot). Flat shading has no payload: its shade pass already reads one
+colour a triangle, written by the facet pass; unlit Phong reads only the object index.
+
+The rule (`polyshade.render.plan.payload_for`): on for Gouraud and lit Phong where the image has
+at least 32 pixels a triangle (`PAYLOAD_MIN_PIXELS`, the bound from which a shade lane also takes
+runs of pixels), off below it and on the scanline path; `shader_defines={"POLYSHADE_PAYLOAD": 1}`
+(or 0) forces it. Read the frame CPU ratios. Over four runs of this table (2026-12-15, load
+average 1-4), off / on: two full-screen triangles 1.10-1.18 (Gouraud) and 1.05-1.21 (Phong),
+under four point lights 1.19-1.23 and 1.11-1.12; `soup2k` 0.99-1.09 and 1.07-1.12; `ico4`
+0.98-1.02 and 1.06-1.08: on by the rule. Below 32 pixels a triangle the shade pass gains nothing
+that stands out of the noise, while the payload pass costs 1-3 ms on `ico6` and the rock and
+16-18 ms on `ico8`'s 1.3M triangles (12-14 ns a triangle): `ico6` 0.96-1.03 (Gouraud) and
+0.99-1.04 (Phong), the rock 0.95-1.02 and 0.98-1.01, `ico8` 0.83 and 0.87: off by the rule.
+
+Memory: the payload exists only where the plan turns it on: 48 bytes a triangle for Gouraud
+(fp64: 96), 96 for Phong (fp64: 192), in buffers of 48 (96) bytes a triangle each, the size of
+the weight rows, so it never changes how a mesh is split into chunks. On the 10-million-triangle
+mesh (`mesh10m` at 1024², `python bench/payload_memory.py --render`) the rule leaves it off;
+forced on, it adds 458 MiB of device buffers to Gouraud's 1,209 MiB and 916 MiB to Phong's
+1,133 MiB (4 chunks either way), its pass takes 166 ms (16.6 ns a triangle) of a 948 ms Phong
+frame, and the process's peak resident memory was 3,612 MiB with and without it (the peak is
+the mesh's preparation), under the estimate of 4,697 MiB. The estimate (`polyshade.scene.limits`)
+adds 192 bytes for each of at most pixels / 32 triangles: the most the default can make.
 """
 PAYLOAD_COLUMNS = {"payload off": {"POLYSHADE_PAYLOAD": 0}, "payload on": {"POLYSHADE_PAYLOAD": 1}}
 
