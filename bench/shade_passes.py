@@ -225,13 +225,16 @@ colour a triangle, written by the facet pass; unlit Phong reads only the object 
 The rule (`polyshade.render.plan.payload_for`): on for Gouraud and lit Phong where the image has
 at least 32 pixels a triangle (`PAYLOAD_MIN_PIXELS`, the bound from which a shade lane also takes
 runs of pixels), off below it and on the scanline path; `shader_defines={"POLYSHADE_PAYLOAD": 1}`
-(or 0) forces it. Read the frame CPU ratios. Over four runs of this table (2026-12-15, load
-average 1-4), off / on: two full-screen triangles 1.10-1.18 (Gouraud) and 1.05-1.21 (Phong),
-under four point lights 1.19-1.23 and 1.11-1.12; `soup2k` 0.99-1.09 and 1.07-1.12; `ico4`
-0.98-1.02 and 1.06-1.08: on by the rule. Below 32 pixels a triangle the shade pass gains nothing
-that stands out of the noise, while the payload pass costs 1-3 ms on `ico6` and the rock and
-16-18 ms on `ico8`'s 1.3M triangles (12-14 ns a triangle): `ico6` 0.96-1.03 (Gouraud) and
-0.99-1.04 (Phong), the rock 0.95-1.02 and 0.98-1.01, `ico8` 0.83 and 0.87: off by the rule.
+(or 0) forces it. Read the frame CPU ratios. Over the runs of this table made on 2026-12-15
+(load average 1-4; four runs, three with `soup2k` and `fullscreen4`, two with `ico8`), off / on:
+two full-screen triangles 1.10-1.18 (Gouraud) and 1.05-1.21 (Phong), under four point lights
+1.14-1.23 and 1.05-1.12; `soup2k` 0.99-1.09 and 1.07-1.12; `ico4` 0.98-1.07 and 1.06-1.09: on by
+the rule. Below 32 pixels a triangle the shade pass gains nothing that stands out of the noise,
+while the payload pass costs 1-3 ms on `ico6` and the rock (11-28 ns a triangle): `ico6`
+0.96-1.03 (Gouraud) and 0.99-1.04 (Phong), the rock 0.95-1.02 and 0.95-1.01. On `ico8`'s 1.3M
+triangles the payload pass takes 14-30 ms, more than the shade pass saves (payload + shade
+against shade alone, GPU ms: 0.75-0.92 over the two runs; the frame CPU ratios there are as
+noisy as the flat row's 0.92-1.13): off by the rule.
 
 Memory: the payload exists only where the plan turns it on: 48 bytes a triangle for Gouraud
 (fp64: 96), 96 for Phong (fp64: 192), in buffers of 48 (96) bytes a triangle each, the size of
