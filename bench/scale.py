@@ -190,6 +190,65 @@ def report(result: dict) -> str:
     return "\n".join(lines)
 
 
+BREAKEVEN_FRAMES = (16, 64, 128, 192, 256)
+
+
+def breakeven(size: int, counts=BREAKEVEN_FRAMES, workers: int = 2) -> dict:
+    """`polyshade render` end to end (a new process each: Python, imports, cluster or Renderer, batch,
+    close) in this process (--workers 0) and on a LocalCluster (--workers N), alternating, for batches of
+    ``counts`` frames; and the cluster's start-up as the command announces it."""
+    import re
+
+    tmp = Path(tempfile.mkdtemp(prefix="polyshade-breakeven-"))
+    env = {k: v for k, v in os.environ.items() if k not in ("POLYSHADE_WORKERS", "POLYSHADE_SCHEDULER")}
+    rows = []
+    for n in counts:
+        scene = tmp / f"a{n}.toml"
+        scene.write_text(SCENE.format(size=size, frames=n, last=n - 1))
+        row = {"frames": n}
+        for w in (0, workers):
+            out = tmp / f"{n}_{w}"
+            out.mkdir()
+            t = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-m", "polyshade", "render", str(scene), "-o",
+                                   str(out / "{frame:04d}.png"), "--workers", str(w)], capture_output=True,
+                                  text=True, env=env)
+            wall = time.perf_counter() - t
+            if proc.returncode != 0:
+                sys.exit(proc.stderr)
+            row[f"wall_{w}"] = wall
+            started = re.search(r"started in ([0-9.]+) s", proc.stderr)
+            if started:
+                row["startup_s"] = float(started.group(1))
+        rows.append(row)
+        print(f"breakeven {n} frames: in process {row['wall_0']:.1f} s, {workers} workers "
+              f"{row[f'wall_{workers}']:.1f} s (cluster start-up {row.get('startup_s', float('nan')):.1f} s)",
+              flush=True)
+    return {"size": size, "workers": workers, "rows": rows}
+
+
+def breakeven_report(b: dict, machine: str) -> str:
+    from polyshade.science.report import markdown_table
+
+    w = b["workers"]
+    rows = [[r["frames"], r["wall_0"], r[f"wall_{w}"], r["wall_0"] / r[f"wall_{w}"], r.get("startup_s", "")]
+            for r in b["rows"]]
+    first = next((r["frames"] for r in b["rows"] if r[f"wall_{w}"] < r["wall_0"]), None)
+    pays = (f"the cluster is faster from {first} frames on in this run" if first is not None
+            else "the cluster was not faster at any of these sizes in this run")
+    return "\n".join([
+        f"Measured {machine}; `polyshade render` end to end (a new process: Python, imports, the cluster or the "
+        f"Renderer, the batch, closing), {b['size']}x{b['size']} Phong frames of the animation above, "
+        f"`--workers 0` and `--workers {w}` alternating in one run:",
+        "",
+        markdown_table(["frames", "in this process s", f"{w} workers s", "speed-up", "cluster start-up s"], rows),
+        "",
+        f"The cluster's start-up (scheduler, {w} worker processes, the client) as the command announces it; "
+        f"each worker then opens its Vulkan context and compiles the variant in its first task. {pays[0].upper()}"
+        f"{pays[1:]}.",
+    ])
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--frames", type=int, default=48)
@@ -197,7 +256,22 @@ def main():
     p.add_argument("--write", action="store_true", help="write docs/scale.md's measured section")
     p.add_argument("--one", nargs=2, type=int, help=argparse.SUPPRESS)
     p.add_argument("--report", action="store_true", help="only rewrite the report from bench/scale_SIZE.json")
+    p.add_argument("--breakeven", action="store_true", help="only the batch size from which a LocalCluster pays "
+                                                            "(docs/scale.md, section bench:breakeven-SIZE)")
     args = p.parse_args()
+    if args.breakeven:
+        from polyshade.render.renderer import Renderer
+        from polyshade.science.report import machine, write_section
+
+        b = breakeven(args.size)
+        with Renderer() as r:
+            b["machine"] = machine(r.ctx.info)
+        (ROOT / "bench" / f"breakeven_{args.size}.json").write_text(json.dumps(b, indent=1))
+        text = breakeven_report(b, b["machine"])
+        print(text)
+        if args.write:
+            write_section(ROOT / "docs" / "scale.md", f"breakeven-{args.size}", text, title="# Scale\n")
+        return
     if args.report:
         from polyshade.science.report import write_section
 

@@ -7,7 +7,13 @@ validation message, so a validation message fails the test that caused it.
 
 from __future__ import annotations
 
+import os
+
 import pytest
+
+# the suite's commands run in the test's process unless a test asks for Dask (--workers N) or unsets
+# this: --workers auto would start a LocalCluster for every sweep and long batch
+os.environ["POLYSHADE_WORKERS"] = "0"
 
 from polyshade.render.renderer import Renderer
 

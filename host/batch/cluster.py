@@ -1,7 +1,10 @@
 """Dask distributed for polyshade: an embedded LocalCluster of worker processes, or an existing scheduler.
 
-``connect(workers=N)`` starts N worker processes on this machine, one thread
-each, with ``LP_NUM_THREADS`` set so that workers x lavapipe threads fit the
+``workers_for(requested, tasks, frames)`` decides where a command's work
+runs: ``"auto"`` (the default) an embedded LocalCluster when there is more
+than one task's worth of work and more than one core, this process
+otherwise; ``0`` this process; ``N`` N workers. ``connect(workers=N)``
+starts N worker processes on this machine, one thread each, with ``LP_NUM_THREADS`` set so that workers x lavapipe threads fit the
 cores; ``connect(scheduler="tcp://host:8786")`` (or ``POLYSHADE_SCHEDULER``)
 uses a running cluster, whose workers need polyshade installed. Dask's own
 log lines and warnings are kept from the user; the dashboard gets a free
@@ -37,6 +40,59 @@ def cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         return os.cpu_count() or 1
+
+
+AUTO = "auto"
+# --workers auto starts a LocalCluster for a render batch only from this many frames: below it the
+# cluster's start-up (about 2 s here, and each worker's Vulkan context and compilation) costs more
+# than the second core gains (measured by bench/scale.py --breakeven, docs/scale.md)
+AUTO_MIN_FRAMES = 128
+
+
+def workers_option(value: str):
+    """``--workers`` as given: "auto", or a count >= 0 (0: this process)."""
+    import argparse
+
+    if value == AUTO:
+        return AUTO
+    try:
+        n = int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{value!r}: auto, 0 (this process) or a number of workers") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"{value}: must be >= 0 (0: in this process)")
+    return n
+
+
+def requested_workers(value, scheduler: str | None = None):
+    """``--workers`` after the environment: the option, else POLYSHADE_WORKERS, else "auto"; with a
+    scheduler and no count, the scheduler's workers ("scheduler")."""
+    if value is None:
+        env = os.environ.get("POLYSHADE_WORKERS", "").strip()
+        if env:
+            import argparse
+
+            try:
+                value = workers_option(env)
+            except argparse.ArgumentTypeError as exc:
+                raise InputError(f"POLYSHADE_WORKERS={env}: {exc}") from None
+    scheduler = scheduler or os.environ.get("POLYSHADE_SCHEDULER") or None
+    if value == 0:
+        return 0
+    if scheduler:
+        return "scheduler"
+    return AUTO if value is None else value
+
+
+def workers_for(requested, tasks: int, frames: int | None = None, threads: int | None = None):
+    """Where the work of ``tasks`` tasks (``frames`` frames for a render batch) runs: 0 (this process),
+    a number of LocalCluster workers, or "scheduler". ``requested`` as from requested_workers."""
+    if requested != AUTO:
+        return requested
+    n = min(cores() // max(1, threads or 1), tasks)
+    if n < 2 or (frames is not None and frames < AUTO_MIN_FRAMES):
+        return 0  # one task, one core, or a batch too short to pay for the cluster's start-up
+    return n
 
 
 def lavapipe_threads(workers: int, threads: int | None = None) -> int:
@@ -82,6 +138,9 @@ def connect(workers: int | None = None, scheduler: str | None = None, threads: i
                          "VK_DRIVER_FILES", "VK_LAYER_PATH"):
                 if name in os.environ:
                     env[name] = os.environ[name]
+            import time
+
+            t0 = time.perf_counter()
             try:
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                                        silence_logs=logging.ERROR, env=env, scheduler_port=0)
@@ -89,8 +148,8 @@ def connect(workers: int | None = None, scheduler: str | None = None, threads: i
                 raise DeviceError(f"dask: the worker processes failed to start ({exc}); from a script, start them "
                                   f"under `if __name__ == \"__main__\":`") from None
             client = Client(cluster)
-            announce(f"dask: LocalCluster of {n} worker process(es) x {lp} lavapipe thread(s), "
-                     f"dashboard {client.dashboard_link}")
+            announce(f"dask: LocalCluster of {n} worker process(es) x {lp} lavapipe thread(s), started in "
+                     f"{time.perf_counter() - t0:.1f} s, dashboard {client.dashboard_link}")
     try:
         yield client
     finally:

@@ -52,6 +52,10 @@ class Result:
     # submit's extra: Frame.compile_ms), render (submit to readback), encode (PNG), other
     host_ms: dict = field(default_factory=dict)
     worker: str = ""
+    # written by the worker itself (--write-on-workers): the file's sha256, size and write time; png is empty
+    sha256: str = ""
+    nbytes: int = 0
+    write_ms: float = 0.0
 
 
 def modes_of(value: str | None) -> list | None:

@@ -72,13 +72,17 @@ class Manifest:
         rec = self.records.get(self.key(output))
         return bool(rec and rec.get("settings") == settings and sha256_file(output) == rec.get("sha256"))
 
-    def record(self, output: Path, data: bytes, job, result, write_ms: float) -> dict:
-        rec = {"output": self.key(output), "sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data),
+    def record(self, output: Path, data: bytes | None, job, result, write_ms: float) -> dict:
+        """The record of ``job``'s frame written to ``output``; ``data`` None: a frame a worker wrote
+        itself, its hash and size from ``result``."""
+        digest, size = (hashlib.sha256(data).hexdigest(), len(data)) if data is not None else \
+            (result.sha256, result.nbytes)
+        rec = {"output": self.key(output), "sha256": digest, "bytes": size,
                "index": job.index, "scene": job.fields["scene"], "mode": job.mode, "frame": job.fields["frame"],
                "settings": job.settings, "fields": job.fields, "width": result.width, "height": result.height,
                "gpu_ms": round(result.gpu_ms, 4), "timings": {k: round(v, 4) for k, v in result.timings.items()},
                "host_ms": {k: round(v, 3) for k, v in result.host_ms.items()}, "write_ms": round(write_ms, 3),
-               "worker": result.worker}
+               "worker": result.worker, "written_by": "caller" if data is not None else "worker"}
         self.records[rec["output"]] = rec
         self._dirty = True
         return rec

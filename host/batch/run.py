@@ -10,12 +10,20 @@ result arrives, records it, and returns a summary. Where the jobs run:
   consecutive frames of one variant, so a worker renders a variant's frames
   back to back with its pipelines warm; a worker that dies has its task run
   again elsewhere (Dask's own retry), and a frame that arrives twice is
-  written once.
+  written once;
+- ``write_on_workers=True`` (with an executor): each worker writes its own
+  frames to their paths (a folder every worker and the caller share) with
+  :func:`write_frame`, and sends back only the hash, size and times; the
+  caller records them in the manifest and shows the progress. A frame that
+  a killed worker had written before its task was run again elsewhere is
+  accepted when the new bytes are the same (renders are deterministic) and
+  refused (OutputError, exit 2) when they differ.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -64,6 +72,29 @@ def check_outputs(jobs, outputs, manifest: Manifest, force: bool, resume: bool) 
     return todo
 
 
+def write_frame(path, data: bytes, overwrite: bool) -> tuple[str, float]:
+    """Write one frame with publish; (its sha256, ms). Without ``overwrite`` an existing file with the
+    same bytes is accepted (a frame written before its task was run again), one with others refused."""
+    import hashlib
+
+    from polyshade.files import OutputError, OutputExists
+
+    digest = hashlib.sha256(data).hexdigest()
+    t = time.perf_counter()
+    try:
+        publish(path, data, force=overwrite, flag="-o")
+    except OutputExists:
+        try:
+            there = Path(path).read_bytes()
+        except OSError:
+            there = None
+        if there is None or hashlib.sha256(there).hexdigest() != digest:
+            raise OutputError(f"-o {path}: exists with other bytes than this frame rendered again; refusing to "
+                              f"overwrite it (renders should be deterministic: is another batch writing there?)") \
+                from None
+    return digest, 1e3 * (time.perf_counter() - t)
+
+
 def results_here(jobs, renderer=None, renderer_options=None):
     """Render ``jobs`` in this process, in order."""
     from polyshade.batch.jobs import render
@@ -81,16 +112,26 @@ def results_here(jobs, renderer=None, renderer_options=None):
             renderer.close()
 
 
-def results_dask(client, jobs, renderer_options=None, size: int = GROUP):
-    """Render ``jobs`` on ``client``'s workers; Results in the order they arrive."""
+def results_dask(client, jobs, renderer_options=None, size: int = GROUP, paths: dict | None = None,
+                 overwrite: bool = False):
+    """Render ``jobs`` on ``client``'s workers; Results in the order they arrive. ``paths`` ({index:
+    path}): the workers write the frames there themselves (:func:`write_frame`) and send no PNG bytes."""
     from distributed import as_completed
 
-    from polyshade.batch.worker import render_group
+    from polyshade.batch.worker import render_group, render_group_write
 
     n = max(1, len(client.scheduler_info().get("workers", {})))
     tasks = groups(jobs, n, size)
-    futures = [client.submit(render_group, g, dict(renderer_options or {}), pure=False,
-                             key=f"polyshade-{g[0].index}-{len(g)}-{time.monotonic_ns()}") for g in tasks]
+    options = dict(renderer_options or {})
+
+    def submit(g):
+        key = f"polyshade-{g[0].index}-{len(g)}-{time.monotonic_ns()}"
+        if paths is None:
+            return client.submit(render_group, g, options, pure=False, key=key)
+        return client.submit(render_group_write, g, [os.path.abspath(paths[j.index]) for j in g], options,
+                             overwrite, pure=False, key=key)
+
+    futures = [submit(g) for g in tasks]
     try:
         for future in as_completed(futures):
             try:
@@ -109,7 +150,8 @@ def results_dask(client, jobs, renderer_options=None, size: int = GROUP):
 
 
 def run(jobs, outputs, manifest: Manifest, *, force=False, resume=False, executor=None, renderer=None,
-        renderer_options=None, progress=None, on_result=None, group_size: int = GROUP) -> Summary:
+        renderer_options=None, progress=None, on_result=None, group_size: int = GROUP,
+        write_on_workers: bool = False) -> Summary:
     """Render and write ``jobs`` to ``outputs`` (one path each); see the module's description."""
     t0 = time.perf_counter()
     todo = check_outputs(jobs, outputs, manifest, force, resume)
@@ -118,7 +160,10 @@ def run(jobs, outputs, manifest: Manifest, *, force=False, resume=False, executo
     job_of = {job.index: job for job in jobs}
     if progress is not None and summary.skipped:
         progress.update(summary.skipped)
-    stream = (results_dask(executor, todo, renderer_options, group_size) if executor is not None
+    overwrite = bool(force or resume)
+    on_workers = write_on_workers and executor is not None
+    stream = (results_dask(executor, todo, renderer_options, group_size, path_of if on_workers else None,
+                           overwrite) if executor is not None
               else results_here(todo, renderer, renderer_options))
     written = set()
     try:
@@ -126,10 +171,13 @@ def run(jobs, outputs, manifest: Manifest, *, force=False, resume=False, executo
             if result.index in written:
                 continue  # a retried task's frame that already arrived
             out, job = path_of[result.index], job_of[result.index]
-            tw = time.perf_counter()
-            publish(out, result.png, force=True if (force or resume) else False, flag="-o")
-            write_ms = 1e3 * (time.perf_counter() - tw)
-            summary.records.append(manifest.record(out, result.png, job, result, write_ms))
+            if on_workers:  # written by its worker: the hash and size came back instead of the bytes
+                summary.records.append(manifest.record(out, None, job, result, result.write_ms))
+            else:
+                tw = time.perf_counter()
+                publish(out, result.png, force=overwrite, flag="-o")
+                write_ms = 1e3 * (time.perf_counter() - tw)
+                summary.records.append(manifest.record(out, result.png, job, result, write_ms))
             written.add(result.index)
             if on_result is not None:
                 on_result(job, result)

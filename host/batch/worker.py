@@ -4,7 +4,10 @@ The first task a worker runs opens the Vulkan context (``Renderer``) and keeps
 it in this module; every later task of that process reuses it, with the
 buffers and pipelines of the variants it rendered last. Tasks are groups of
 consecutive frames of one variant (polyshade.batch.run), rendered back to
-back and returned together; nothing is written here: the caller writes.
+back and returned together; the caller writes them, or with
+``--write-on-workers`` the worker writes each frame itself
+(``render_group_write``: polyshade.batch.run.write_frame) and returns only its
+hash and times.
 """
 
 from __future__ import annotations
@@ -38,6 +41,21 @@ def render_group(jobs: list, options: dict) -> list:
 
     r = renderer(options)
     return [render(r, job) for job in jobs]
+
+
+def render_group_write(jobs: list, paths: list, options: dict, overwrite: bool) -> list:
+    """Render ``jobs`` and write each to its path (shared with the caller); their Results without bytes."""
+    from polyshade.batch.jobs import render
+    from polyshade.batch.run import write_frame
+
+    r = renderer(options)
+    out = []
+    for job, path in zip(jobs, paths):
+        result = render(r, job)
+        result.sha256, result.write_ms = write_frame(path, result.png, overwrite)
+        result.nbytes, result.png = len(result.png), b""
+        out.append(result)
+    return out
 
 
 def pid() -> int:

@@ -9,7 +9,8 @@ image, NaN/Inf and negative values the twin itself returned (before the
 clamp), and pixels whose visible triangle differs. Exit status 1 if any case
 passes the tolerance or shows NaN/Inf or a coverage difference.
 
-With ``--workers N`` / ``--scheduler`` (or POLYSHADE_SCHEDULER) the cases run
+With ``--workers N`` / ``--scheduler`` (or POLYSHADE_SCHEDULER), and by default
+(``--workers auto``) where there are several cases and cores, the cases run
 on Dask, a task per case (scene or extreme case: all its modes and precisions);
 each worker loads the model from its files (the same paths) or, for a built-in
 or ``module:name`` model, by that name, and the rows come back to the caller,
@@ -188,15 +189,23 @@ def run(args) -> int:
     modes = tuple(args.mode or MODE_NAMES)
     precisions = tuple(args.precision or PRECISIONS)
     check_threads(args)  # before the work starts
-    dask = on_dask(args)
-    spec = _model_spec(model, args.model, args.twin) if dask else None
-
     cases = [X.Case(f"scene:{name}", "scene", (lambda n, p=prep: p), f"scenes/{name}.toml")
              for name, prep in _scene_cases(QUICK_SCENES if args.quick else (), size)]
     cases += [c for c in X.CASES if not args.quick or c.name in QUICK_CASES]
     cases = [c for c in cases if not args.case or any(s in c.name for s in args.case)]
     if not cases:
         raise InputError(f"--case {' '.join(args.case)}: no case's name contains it")
+    dask = on_dask(args, tasks=len(cases))  # a task a case
+    spec = None
+    if dask:
+        try:
+            spec = _model_spec(model, args.model, args.twin)
+        except InputError:
+            from polyshade.batch.cluster import AUTO, requested_workers
+
+            if requested_workers(args.workers, args.scheduler) != AUTO:  # asked for: refused in one line
+                raise
+            dask = False  # --workers auto: a model the workers cannot load runs here
     rows, refs = [], {}
     total = sum(len([m for m in c.modes if m in modes]) * len([p for p in c.precisions if p in precisions])
                 for c in cases)

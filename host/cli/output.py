@@ -55,15 +55,36 @@ def shader_defines(values: list) -> dict:
 
 def add_dask_options(parser, what: str, workers_note: str = "", threads: bool = True):
     """``--workers``, ``--scheduler`` and (with ``threads``) ``--threads``: where ``what`` runs on Dask."""
-    parser.add_argument("--workers", type=int, help=f"{what} on a Dask LocalCluster of N worker processes{workers_note}")
+    from polyshade.batch.cluster import workers_option
+
+    parser.add_argument("--workers", type=workers_option, metavar="auto|0|N",
+                        help=f"{what} on a Dask LocalCluster of N worker processes; 0: in this process; auto (the "
+                             f"default, or POLYSHADE_WORKERS): a LocalCluster where there is more than one task's "
+                             f"worth of work and more than one core{workers_note}")
     parser.add_argument("--scheduler", help=f"{what} on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
     if threads:
         parser.add_argument("--threads", type=int, help="lavapipe threads per Dask worker (default: the cores shared out)")
 
 
-def on_dask(args) -> bool:
-    """Whether ``--workers``, ``--scheduler`` or POLYSHADE_SCHEDULER sends the command's work to Dask."""
-    return bool(args.workers or args.scheduler or os.environ.get("POLYSHADE_SCHEDULER"))
+def on_dask(args, tasks: int, frames: int | None = None) -> bool:
+    """Whether the command's work (``tasks`` Dask tasks, ``frames`` frames for a render batch) runs on
+    Dask: --workers (default auto, polyshade.batch.cluster.workers_for), --scheduler or POLYSHADE_SCHEDULER.
+    The decision is kept in ``args.dask_workers`` for :func:`cluster`."""
+    from polyshade.batch.cluster import requested_workers, workers_for
+
+    args.dask_workers = workers_for(requested_workers(args.workers, args.scheduler), tasks, frames,
+                                    getattr(args, "threads", None))
+    return args.dask_workers != 0
+
+
+def where(args) -> str:
+    """Where :func:`on_dask` sent the work, in words."""
+    w = getattr(args, "dask_workers", 0)
+    if w == 0:
+        return "in this process"
+    if w == "scheduler":
+        return f"on Dask (scheduler {args.scheduler or os.environ.get('POLYSHADE_SCHEDULER')})"
+    return f"on Dask (LocalCluster of {w} workers)"
 
 
 def check_threads(args) -> None:
@@ -73,9 +94,11 @@ def check_threads(args) -> None:
 
 
 def cluster(args):
-    """The Dask client of the command's options (polyshade.batch.cluster.connect); its address
-    and dashboard announced on stderr unless ``--quiet``."""
+    """The Dask client of the command's options (polyshade.batch.cluster.connect), as :func:`on_dask`
+    decided; its address, start-up time and dashboard announced on stderr unless ``--quiet``."""
     from polyshade.batch.cluster import connect
 
     announce = (lambda line: None) if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
-    return connect(args.workers, args.scheduler, getattr(args, "threads", None), announce=announce)
+    w = getattr(args, "dask_workers", None)
+    return connect(w if isinstance(w, int) and w > 0 else None, args.scheduler, getattr(args, "threads", None),
+                   announce=announce)

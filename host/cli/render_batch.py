@@ -2,10 +2,12 @@
 
 What the output template can name is in polyshade.batch.template; -o
 ending in .gif or .mp4 makes one movie per scene and mode instead of
-numbered PNGs (``--movie`` makes both). ``--workers N`` renders on an
-embedded Dask LocalCluster of N worker processes, ``--scheduler ADDRESS``
-(or POLYSHADE_SCHEDULER) on a running cluster; without either the batch
-renders in this process. Every frame written is recorded in the manifest
+numbered PNGs (``--movie`` makes both). By default (``--workers auto``) a
+batch of enough frames renders on an embedded Dask LocalCluster, one worker
+process per core (polyshade.batch.cluster.workers_for), a short batch in
+this process; ``--workers 0`` renders in this process, ``--workers N`` on N
+workers, ``--scheduler ADDRESS`` (or POLYSHADE_SCHEDULER) on a running
+cluster. ``--write-on-workers`` has the workers write the frames themselves. Every frame written is recorded in the manifest
 (JSON lines, docs/batch.md); ``--resume`` skips frames done and verified.
 """
 
@@ -14,6 +16,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from polyshade.batch.cluster import AUTO_MIN_FRAMES
 from polyshade.cli.output import add_dask_options
 from polyshade.errors import InputError
 
@@ -22,7 +25,11 @@ MOVIE_SUFFIXES = (".gif", ".mp4")
 
 def add_options(r) -> None:
     g = r.add_argument_group("batches and animations (docs/batch.md)")
-    add_dask_options(g, "render", " (default: in this process)")
+    add_dask_options(g, "render", f" and at least {AUTO_MIN_FRAMES} frames to render; a shorter batch and a single "
+                                  f"frame render in this process")
+    g.add_argument("--write-on-workers", action="store_true",
+                   help="on Dask: each worker writes its own frames to the output paths (a folder the workers and "
+                        "this machine share) and sends back only their hashes; not for -o .gif/.mp4")
     g.add_argument("--manifest", help="JSON-lines record of the frames written (default: manifest.jsonl in the "
                                       "outputs' common folder)")
     g.add_argument("--resume", action="store_true", help="skip frames the manifest records whose files still "
@@ -37,8 +44,9 @@ def wanted(args) -> bool:
     from polyshade.scene.format import Scene
 
     scenes = args.scene or []
-    if len(scenes) > 1 or args.mode == "all" or args.workers or args.scheduler or args.resume or args.manifest \
-            or args.movie:
+    counted = isinstance(args.workers, int) and args.workers > 0  # --workers auto or 0: a single frame stays one
+    if len(scenes) > 1 or args.mode == "all" or counted or args.scheduler or args.resume or args.manifest \
+            or args.movie or args.write_on_workers:
         return True
     if args.output and (fields_of(args.output) or Path(args.output).suffix.lower() in MOVIE_SUFFIXES):
         return True
@@ -49,9 +57,10 @@ def run(args) -> int:
     from polyshade.batch import jobs as J
     from polyshade.batch import media
     from polyshade.batch.manifest import Manifest
-    from polyshade.batch.run import check_outputs, results_dask, results_here, run as run_batch
+    from polyshade.batch.cluster import cores
+    from polyshade.batch.run import check_outputs, groups, results_dask, results_here, run as run_batch
     from polyshade.batch.template import expand, fields_of
-    from polyshade.cli.output import cluster, number_or_text, on_dask, shader_defines
+    from polyshade.cli.output import check_threads, cluster, number_or_text, on_dask, shader_defines, where
     from polyshade.cli.progress import Progress
 
     scenes = args.scene or []
@@ -76,6 +85,9 @@ def run(args) -> int:
     movie_template = template if movie_only else args.movie
     if not movie_only and suffix != ".png":
         raise InputError(f"-o {template}: a batch writes .png frames, or a .gif or .mp4 movie")
+    if movie_only and args.write_on_workers:
+        raise InputError(f"--write-on-workers: -o {template} is one movie made from every frame in this process; "
+                         f"write the frames with -o 'frames/{{frame:04d}}.png' --movie {Path(template).name}")
     if movie_template is not None and Path(movie_template).suffix.lower() not in MOVIE_SUFFIXES:
         raise InputError(f"--movie {movie_template}: name a .gif or .mp4")
     inputs = {os.path.abspath(p) for p in scenes}
@@ -109,16 +121,19 @@ def run(args) -> int:
         if args.resume:
             manifest.load()
 
-        check_outputs(jobs, outputs, manifest, args.force, args.resume)  # before any rendering
+        todo = check_outputs(jobs, outputs, manifest, args.force, args.resume)  # before any rendering
+    else:
+        todo = jobs
 
     options = {"device": args.device, "shader_defines": shader_defines(args.define)}
     options = {k: v for k, v in options.items() if v}
-    dask = on_dask(args)
-    if args.workers is not None and args.workers < 0:
-        raise InputError(f"--workers {args.workers}: must be >= 0 (0: in this process)")
+    check_threads(args)
+    # the frames left to render, in the tasks they would make on one worker per core
+    per_worker = max(1, cores() // max(1, args.threads or 1))
+    dask = on_dask(args, tasks=len(groups(todo, per_worker)), frames=len(todo))
 
     def keep_frame(job, result):
-        if job.sequence in movies:
+        if job.sequence in movies and result.png:  # (a frame a worker wrote is read back at the end)
             movies[job.sequence][2][job.fields["frame"]] = media.decode_png(result.png)
 
     def go(executor):
@@ -130,15 +145,15 @@ def run(args) -> int:
                     progress.update()
                 return None
             return run_batch(jobs, outputs, manifest, force=args.force, resume=args.resume, executor=executor,
-                             renderer_options=options, progress=progress, on_result=keep_frame)
+                             renderer_options=options, progress=progress, on_result=keep_frame,
+                             write_on_workers=args.write_on_workers)
 
-    if dask and args.workers != 0:
+    if dask:
         with cluster(args) as client:
             summary = go(client)
-        where = "on Dask"
     else:
         summary = go(None)
-        where = "in this process"
+    place = where(args) + (", frames written by the workers" if dask and args.write_on_workers else "")
 
     for seq, (path, fps, frames) in movies.items():
         if len(frames) < sum(1 for j in jobs if j.sequence == seq):  # frames skipped by --resume: read back
@@ -154,7 +169,7 @@ def run(args) -> int:
         fps = summary.rendered / summary.wall_s if summary.wall_s > 0 else 0.0
         skipped = f", {summary.skipped} done before and verified" if summary.skipped else ""
         print(f"rendered {summary.rendered} frame(s){skipped} in {summary.wall_s:.1f} s ({fps:.2f} frames/s) "
-              f"{where}; manifest {manifest.path}")
+              f"{place}; manifest {manifest.path}")
     return 0
 
 

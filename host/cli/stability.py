@@ -143,7 +143,7 @@ def run(args) -> int:
         info = r.ctx.info
         depth = [] if args.quick or args.case else [
             (n, f, *X.depth_separation(r, n, f)) for n, f in ((1e-3, 1e3), (1e-2, 1e4), (0.1, 100.0))]
-        if on_dask(args):
+        if on_dask(args, tasks=len(cases) * len(sizes)):  # a task a case and size
             results = _on_dask(args, cases, sizes, progress)
             if not args.json:
                 print("\n".join(table(results)), flush=True)

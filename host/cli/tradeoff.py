@@ -351,7 +351,7 @@ def run(args) -> int:
         print("raster scanline:", scan or "available")
         surfaces, runs = plan(args.quick, scan is None)
         sweep = Sweep(r, frames, surfaces, lighting=lighting)
-        dask = on_dask(args)
+        dask = on_dask(args, tasks=len(_groups(runs)))  # a task per truth image
         with Progress(len(runs), "tradeoff", args.quiet) as progress:
             if dask:
                 _on_dask(args, runs, frames, surfaces, lighting, sweep, progress)
@@ -376,8 +376,9 @@ def run(args) -> int:
         meta = {"machine": _machine(info), "lighting": lighting, "device": info.name, "driver": info.driver, "quick": bool(args.quick),
                 "frames": frames, "raster_scanline": scan or "available", "target_rmse": TARGET,
                 "sweep_seconds": time.perf_counter() - t0, "central": CENTRAL,
-                "on": (f"Dask, {args.scheduler or os.environ.get('POLYSHADE_SCHEDULER')}" if dask and not args.workers
-                       else f"Dask LocalCluster, {args.workers} workers" if dask else "one process"),
+                "on": (f"Dask, {args.scheduler or os.environ.get('POLYSHADE_SCHEDULER')}"
+                       if args.dask_workers == "scheduler"
+                       else f"Dask LocalCluster, {args.dask_workers} workers" if dask else "one process"),
                 "surfaces": {k: {"primitive": v[0], "transform": v[1], "levels": v[2]} for k, v in surfaces.items()},
                 "setups": {s: [dataclasses.asdict(lt) for lt in lights(s)] for s in SETUPS},
                 "material": dataclasses.asdict(MATERIAL), "eye": EYE.tolist()}
@@ -429,15 +430,21 @@ def _measure(sweep, group) -> list:
     return out
 
 
+def _groups(runs) -> dict:
+    """The sweep's Dask tasks: its configurations by surface, light set-up, size and samples."""
+    groups: dict = {}
+    for index, (block, cfg) in enumerate(runs):
+        c = {**CENTRAL, **cfg}
+        groups.setdefault((c["surface"], c["setup"], c["size"], c["samples"]), []).append((index, block, cfg))
+    return groups
+
+
 def _on_dask(args, runs, frames, surfaces, lighting, sweep, progress) -> None:
     """The sweep's measurements on Dask: a task per surface, light set-up, size and samples (the
     configurations that share a truth image), their records put back in the sweep's order."""
     from distributed import as_completed
 
-    groups: dict = {}
-    for index, (block, cfg) in enumerate(runs):
-        c = {**CENTRAL, **cfg}
-        groups.setdefault((c["surface"], c["setup"], c["size"], c["samples"]), []).append((index, block, cfg))
+    groups = _groups(runs)
     options = {"device": args.device} if args.device else {}
     done = {}
     with cluster(args) as client:
