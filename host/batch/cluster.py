@@ -2,10 +2,11 @@
 
 ``workers_for(requested, tasks, frames)`` decides where a command's work
 runs: ``"auto"`` (the default) an embedded LocalCluster when there is more
-than one task's worth of work and more than one core, this process
-otherwise; ``0`` this process; ``N`` N workers. ``connect(workers=N)``
-starts N worker processes on this machine, one thread each, with ``LP_NUM_THREADS`` set so that workers x lavapipe threads fit the
-cores; ``connect(scheduler="tcp://host:8786")`` (or ``POLYSHADE_SCHEDULER``)
+than one task's worth of work (and, for a render batch, at least
+AUTO_MIN_FRAMES frames) and more than one core, this process otherwise;
+``0`` this process; ``N`` N workers. ``connect(workers=N)`` starts N worker
+processes on this machine, one thread each, with ``LP_NUM_THREADS`` set so
+that workers x lavapipe threads fit the cores; ``connect(scheduler="tcp://host:8786")`` (or ``POLYSHADE_SCHEDULER``)
 uses a running cluster, whose workers need polyshade installed. Dask's own
 log lines and warnings are kept from the user; the dashboard gets a free
 port (never the "8787 is already in use" message) and its address is given.

@@ -5,6 +5,7 @@
                     [--plots docs] [--data DIR] [--no-write] [--no-opengl] [--no-roofline]
                     [--compute-option KEY=VALUE ...]
     polyshade bench --roofline      # the device's limits only
+    polyshade bench --workers N | --scheduler ADDRESS   # rows as Dask tasks (polyshade.cli.bench_dask)
 
 The peers: lavapipe's graphics pipeline (``backend = "graphics"``) and
 OpenGL on llvmpipe through moderngl (``polyshade.science.opengl``: an EGL
@@ -652,6 +653,60 @@ def plot(results, out_dir: Path, size_for_triangles: int, roof=None) -> list[Pat
     return written
 
 
+def bench_row(renderers: dict, name: str, size, s, base=None, say=None, on_mode=None) -> tuple[list, dict, list]:
+    """One row of the bench: scene ``name`` at ``size`` in every mode of ``s.modes``, the compute backend
+    and its peers (``renderers``: {backend: Renderer or GLPeer or None}) alternating, in this process;
+    (results, reference ms {(scene, size, mode): ms}, notes). ``base``: the scene prepared once already."""
+    from polyshade.errors import DeviceError, InputError
+    from polyshade.scene.prepare import prepare
+    from polyshade.science import opengl
+
+    r, gl = renderers["compute"], renderers.get("opengl")
+    results, reference_ms, notes = [], {}, []
+    user = name.endswith(".toml")
+    if user:
+        from polyshade.scene.format import Scene
+
+        scene = Scene.load(name)
+        base = prepare(scene if size is None else scene.replace(width=size, height=size))
+    elif base is None:
+        base = prepare(bench_scene(name, s.data, s.quick))
+    backends = ("compute",) if name in COMPUTE_ONLY else ("compute", "graphics")
+    tris = len(base.faces)
+    for mode in s.modes:
+        preps = {b: dataclasses.replace(base, mode=mode, backend=b, **({} if user else
+                                                                      {"width": size, "height": size}))
+                 for b in backends}
+        if gl is not None and name not in COMPUTE_ONLY:
+            try:
+                gl.upload(preps["compute"])  # the same Prepared as the compute backend's
+                preps["opengl"] = preps["compute"]
+            except (InputError, DeviceError) as exc:  # a scene it cannot draw: the row without it
+                notes.append(f"{name} {mode}: {exc}")
+        eight = {"compute rgba8": ("compute", {"output": "rgba8"})}
+        measured = measure(renderers, preps, s.frames, s.warmup, eight, {"compute": s.compute_options})
+        # one more frame of each, for the image check and the covered pixels of the roofline
+        frame = r.render(preps["compute"], **s.compute_options)
+        covered = int((np.asarray(frame.visibility) >= 0).sum())
+        if "opengl" in preps:
+            measured["opengl"]["match"] = opengl.compare(gl.render(preps["opengl"]).color, frame,
+                                                         MATCH_TOLERANCE)
+        for backend, m in measured.items():
+            m.update(scene=Path(name).name if user else name, triangles=tris,
+                     size=base.width if size is None else size, height=base.height if user else size,
+                     mode=mode, backend=backend, vertices=len(base.positions), covered=covered,
+                     lights=(len(base.dir_to_light), len(base.point_position)))
+            results.append(m)
+            if say is not None:
+                say(name, tris, size, mode, backend, m)
+        if on_mode is not None:
+            on_mode()
+        if size in s.reference_sizes and not user:
+            prep = dataclasses.replace(base, width=size, height=size, mode=mode)
+            reference_ms[(name, size, mode)] = time_reference(prep, runs=1 if s.quick else 3)
+    return results, reference_ms, notes
+
+
 # -- command ----------------------------------------------------------------------
 
 
@@ -681,6 +736,9 @@ def add_parser(subparsers):
     p.add_argument("--compute-option", action="append", default=[], metavar="KEY=VALUE",
                    help="a render option for the compute backend's frames only (e.g. a rasterizer choice); "
                         "repeatable")
+    from polyshade.cli.bench_dask import add_options
+
+    add_options(p)
 
 
 def _settings(args):
@@ -750,8 +808,16 @@ def run(args) -> int:
     t_start = time.perf_counter()
     # the backends' scenes of the row being measured, no more: memory stays that of the row
     # the compute renderer keeps the row's float and 8-bit variants
-    rows = sum(len([z for z in s.sizes if f"{n}:{z}" not in s.skip and z in SIZES_OF.get(n, (z,))]) * len(s.modes)
-               for n in s.scenes)
+    row_keys = [(n, z) for n in s.scenes for z in s.sizes if f"{n}:{z}" not in s.skip and z in SIZES_OF.get(n, (z,))]
+    rows = len(row_keys) * len(s.modes)
+    dask = bool(args.workers or args.scheduler)  # bench stays in this process unless asked (polyshade.cli.bench_dask)
+    machines = None
+
+    def say(name, tris, size, mode, backend, m):
+        match = m.get("match")
+        print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, "
+              f"wall {m['wall']:.2f} ms" + (f", image match {_match_cell(match)}" if match else "")
+              + f" ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
     gl_reason = "left out (--no-opengl)" if args.no_opengl else None
     if gl_reason is None:
         from polyshade.science import opengl
@@ -763,8 +829,9 @@ def run(args) -> int:
     roof, gl_name = None, None
     with contextlib.ExitStack() as stack:
         r = stack.enter_context(Renderer(device=args.device, keep_scenes=2))
-        rg = stack.enter_context(Renderer(device=args.device, keep_scenes=1))
-        gl = stack.enter_context(opengl.GLPeer(keep_scenes=1)) if gl_reason is None else None
+        # on Dask the peers are the workers' (this process measures the roofline only)
+        rg = None if dask else stack.enter_context(Renderer(device=args.device, keep_scenes=1))
+        gl = stack.enter_context(opengl.GLPeer(keep_scenes=1)) if gl_reason is None and not dask else None
         if gl is not None:
             gl_name = f"{gl.renderer}, OpenGL {gl.version}"
         progress = stack.enter_context(Progress(rows, "bench", args.quiet))
@@ -777,57 +844,27 @@ def run(args) -> int:
                 print(f"roofline: {roof.gflops:.1f} GFLOP/s fp32, {roof.copy_gbs:.2f} GB/s copy, "
                       f"{roof.read_gbs:.2f} GB/s read", file=sys.stderr, flush=True)
         renderers = {"compute": r, "graphics": rg, "opengl": gl}
-        options = {"compute": s.compute_options}
-        for name in s.scenes:
+        if dask:
+            from polyshade.cli.bench_dask import run_rows
+
+            results, reference_ms, row_notes, machines, gl_name = run_rows(args, s, row_keys, progress,
+                                                                            None if args.quiet else say)
+            notes += row_notes
+        for name in [] if dask else s.scenes:
             user = name.endswith(".toml")  # a user's scene file: prepared at each size, its aspect kept right
             base = None if user else prepare(bench_scene(name, s.data, s.quick))  # projection: the aspect only
-            backends = ("compute",) if name in COMPUTE_ONLY else ("compute", "graphics")
             for size in s.sizes:
-                if f"{name}:{size}" in s.skip or size not in SIZES_OF.get(name, (size,)):
+                if (name, size) not in row_keys:
                     continue
-                if user:
-                    from polyshade.scene.format import Scene
-
-                    scene = Scene.load(name)
-                    base = prepare(scene if size is None else scene.replace(width=size, height=size))
-                tris = len(base.faces)
-                for mode in s.modes:
-                    preps = {b: dataclasses.replace(base, mode=mode, backend=b, **({} if user else
-                                                                                  {"width": size, "height": size}))
-                             for b in backends}
-                    if gl is not None and name not in COMPUTE_ONLY:
-                        try:
-                            gl.upload(preps["compute"])  # the same Prepared as the compute backend's
-                            preps["opengl"] = preps["compute"]
-                        except (InputError, DeviceError) as exc:  # a scene it cannot draw: the row without it
-                            notes.append(f"{name} {mode}: {exc}")
-                    eight = {"compute rgba8": ("compute", {"output": "rgba8"})}
-                    measured = measure(renderers, preps, s.frames, s.warmup, eight, options)
-                    # one more frame of each, for the image check and the covered pixels of the roofline
-                    frame = r.render(preps["compute"], **s.compute_options)
-                    covered = int((np.asarray(frame.visibility) >= 0).sum())
-                    if "opengl" in preps:
-                        measured["opengl"]["match"] = opengl.compare(gl.render(preps["opengl"]).color, frame,
-                                                                     MATCH_TOLERANCE)
-                    for backend, m in measured.items():
-                        m.update(scene=Path(name).name if user else name, triangles=tris,
-                                 size=base.width if size is None else size, height=base.height if user else size,
-                                 mode=mode, backend=backend, vertices=len(base.positions), covered=covered,
-                                 lights=(len(base.dir_to_light), len(base.point_position)))
-                        results.append(m)
-                        if not args.quiet:
-                            match = m.get("match")
-                            print(f"{name} {tris} {size}² {mode} {backend}: GPU {m['gpu']:.2f} ms, "
-                                  f"wall {m['wall']:.2f} ms" + (f", image match {_match_cell(match)}" if match else "")
-                                  + f" ({time.perf_counter() - t_start:.0f} s)", file=sys.stderr, flush=True)
-                    progress.update()
-                    if roof is not None and not s.quick and mode == s.modes[-1]:
-                        # again after each scene and size: the machine is shared, and its limit is what
-                        # it reaches when least disturbed
-                        roof = roof.best(roofline.measure(r.ctx, repeats=3))
-                    if size in s.reference_sizes and not user:
-                        prep = dataclasses.replace(base, width=size, height=size, mode=mode)
-                        reference_ms[(name, size, mode)] = time_reference(prep, runs=1 if s.quick else 3)
+                new, refs, row_notes = bench_row(renderers, name, size, s, base, say=None if args.quiet else say,
+                                                 on_mode=progress.update)
+                results += new
+                reference_ms.update(refs)
+                notes += row_notes
+                if roof is not None and not s.quick:
+                    # again after each scene and size: the machine is shared, and its limit is what
+                    # it reaches when least disturbed
+                    roof = roof.best(roofline.measure(r.ctx, repeats=3))
             del base
 
     matches = [r["match"] for r in results if "match" in r]
@@ -863,6 +900,9 @@ def run(args) -> int:
     print(result_table)
     print("\n## 8-bit output\n")
     print(rgba8_table)
+    if machines:  # on Dask: the machine of each host and the rows it ran
+        print("\n## machines\n")
+        print("\n".join(machines))
     for note in notes:
         print(f"note: {note}")
     status = 1 if failed else 0
@@ -873,7 +913,7 @@ def run(args) -> int:
 
     from polyshade.science import report
 
-    machine = report.machine(info)
+    machine = "; ".join(machines) if machines else report.machine(info)
     written = plot(results, s.plots, goal_size(results), roof)
     body = _body(s, machine, gl_name, check, notes, goal_table, ratio_table, roof_table, floor_table, result_table,
                  rgba8_table, written, s.out.parent, time.perf_counter() - t_start)
