@@ -13,7 +13,7 @@ result arrives, records it, and returns a summary. Where the jobs run:
   written once;
 - ``write_on_workers=True`` (with an executor): each worker writes its own
   frames to their paths (a folder every worker and the caller share) with
-  :func:`write_frame`, and sends back only the hash, size and times; the
+  polyshade.batch.worker.write_frame, and sends back only the hash, size and times; the
   caller records them in the manifest and shows the progress. A frame that
   a killed worker had written before its task was run again elsewhere is
   accepted when the new bytes are the same (renders are deterministic) and
@@ -72,29 +72,6 @@ def check_outputs(jobs, outputs, manifest: Manifest, force: bool, resume: bool) 
     return todo
 
 
-def write_frame(path, data: bytes, overwrite: bool) -> tuple[str, float]:
-    """Write one frame with publish; (its sha256, ms). Without ``overwrite`` an existing file with the
-    same bytes is accepted (a frame written before its task was run again), one with others refused."""
-    import hashlib
-
-    from polyshade.files import OutputError, OutputExists
-
-    digest = hashlib.sha256(data).hexdigest()
-    t = time.perf_counter()
-    try:
-        publish(path, data, force=overwrite, flag="-o")
-    except OutputExists:
-        try:
-            there = Path(path).read_bytes()
-        except OSError:
-            there = None
-        if there is None or hashlib.sha256(there).hexdigest() != digest:
-            raise OutputError(f"-o {path}: exists with other bytes than this frame rendered again; refusing to "
-                              f"overwrite it (renders should be deterministic: is another batch writing there?)") \
-                from None
-    return digest, 1e3 * (time.perf_counter() - t)
-
-
 def results_here(jobs, renderer=None, renderer_options=None):
     """Render ``jobs`` in this process, in order."""
     from polyshade.batch.jobs import render
@@ -115,7 +92,7 @@ def results_here(jobs, renderer=None, renderer_options=None):
 def results_dask(client, jobs, renderer_options=None, size: int = GROUP, paths: dict | None = None,
                  overwrite: bool = False):
     """Render ``jobs`` on ``client``'s workers; Results in the order they arrive. ``paths`` ({index:
-    path}): the workers write the frames there themselves (:func:`write_frame`) and send no PNG bytes."""
+    path}): the workers write the frames there themselves (worker.write_frame) and send no PNG bytes."""
     from distributed import as_completed
 
     from polyshade.batch.worker import render_group, render_group_write

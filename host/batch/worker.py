@@ -6,7 +6,7 @@ buffers and pipelines of the variants it rendered last. Tasks are groups of
 consecutive frames of one variant (polyshade.batch.run), rendered back to
 back and returned together; the caller writes them, or with
 ``--write-on-workers`` the worker writes each frame itself
-(``render_group_write``: polyshade.batch.run.write_frame) and returns only its
+(``render_group_write``, ``write_frame``) and returns only its
 hash and times.
 """
 
@@ -43,10 +43,34 @@ def render_group(jobs: list, options: dict) -> list:
     return [render(r, job) for job in jobs]
 
 
+def write_frame(path, data: bytes, overwrite: bool) -> tuple[str, float]:
+    """Write one frame with publish; (its sha256, ms). Without ``overwrite`` an existing file with the
+    same bytes is accepted (a frame written before its task was run again), one with others refused."""
+    import hashlib
+    import time
+    from pathlib import Path
+
+    from polyshade.files import OutputError, OutputExists, publish
+
+    digest = hashlib.sha256(data).hexdigest()
+    t = time.perf_counter()
+    try:
+        publish(path, data, force=overwrite, flag="-o")
+    except OutputExists:
+        try:
+            there = Path(path).read_bytes()
+        except OSError:
+            there = None
+        if there is None or hashlib.sha256(there).hexdigest() != digest:
+            raise OutputError(f"-o {path}: exists with other bytes than this frame rendered again; refusing to "
+                              f"overwrite it (renders should be deterministic: is another batch writing there?)") \
+                from None
+    return digest, 1e3 * (time.perf_counter() - t)
+
+
 def render_group_write(jobs: list, paths: list, options: dict, overwrite: bool) -> list:
     """Render ``jobs`` and write each to its path (shared with the caller); their Results without bytes."""
     from polyshade.batch.jobs import render
-    from polyshade.batch.run import write_frame
 
     r = renderer(options)
     out = []

@@ -848,7 +848,7 @@ def run(args) -> int:
             from polyshade.cli.bench_dask import run_rows
 
             results, reference_ms, row_notes, machines, gl_name = run_rows(args, s, row_keys, progress,
-                                                                            None if args.quiet else say)
+                                                                            None if args.quiet else say, bench_row)
             notes += row_notes
         for name in [] if dask else s.scenes:
             user = name.endswith(".toml")  # a user's scene file: prepared at each size, its aspect kept right

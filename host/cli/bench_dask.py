@@ -63,13 +63,13 @@ def _close() -> None:
     _PEERS.clear()
 
 
-def row_task(index: int, name: str, size, s, device, opengl_wanted: bool) -> dict:
-    """On a worker: bench row ``index`` under its host's lock; the row's results and where and when it ran."""
+def row_task(bench_row, index: int, name: str, size, s, device, opengl_wanted: bool) -> dict:
+    """On a worker: bench row ``index`` (polyshade.cli.bench.bench_row, passed in: that module imports this
+    one) under its host's lock; the row's results and where and when it ran."""
     import os
 
     from distributed import Lock
 
-    from polyshade.cli.bench import bench_row
     from polyshade.science.report import machine
 
     host = socket.gethostname()
@@ -85,8 +85,8 @@ def row_task(index: int, name: str, size, s, device, opengl_wanted: bool) -> dic
             "start": start, "end": end}
 
 
-def run_rows(args, s, row_keys: list, progress, say=None):
-    """Every row of ``row_keys`` [(scene, size)] as a task; (results, reference ms, notes, machine lines,
+def run_rows(args, s, row_keys: list, progress, say, bench_row):
+    """Every row of ``row_keys`` [(scene, size)] as a task running ``bench_row``; (results, reference ms, notes, machine lines,
     OpenGL peer name) as the in-process bench gathers them, rows in the bench's order."""
     from distributed import as_completed
 
@@ -99,7 +99,7 @@ def run_rows(args, s, row_keys: list, progress, say=None):
         args.threads = cores()
     done = {}
     with cluster(args) as client:
-        futures = [client.submit(row_task, i, name, size, s, args.device, not args.no_opengl, pure=False)
+        futures = [client.submit(row_task, bench_row, i, name, size, s, args.device, not args.no_opengl, pure=False)
                    for i, (name, size) in enumerate(row_keys)]
         for future in as_completed(futures):
             row = future.result()
