@@ -53,14 +53,17 @@ def shader_defines(values: list) -> dict:
     return out
 
 
-def add_dask_options(parser, what: str, workers_note: str = "", threads: bool = True):
-    """``--workers``, ``--scheduler`` and (with ``threads``) ``--threads``: where ``what`` runs on Dask."""
+AUTO_WORDS = "a LocalCluster of one worker per core where there is more than one task and more than one core"
+
+
+def add_dask_options(parser, what: str, workers_note: str = "", threads: bool = True, auto: str = AUTO_WORDS):
+    """``--workers``, ``--scheduler`` and (with ``threads``) ``--threads``: where ``what`` runs on Dask;
+    ``auto``: what --workers auto does, in words."""
     from polyshade.batch.cluster import workers_option
 
     parser.add_argument("--workers", type=workers_option, metavar="auto|0|N",
                         help=f"{what} on a Dask LocalCluster of N worker processes; 0: in this process; auto (the "
-                             f"default, or POLYSHADE_WORKERS): a LocalCluster where there is more than one task's "
-                             f"worth of work and more than one core{workers_note}")
+                             f"default, or POLYSHADE_WORKERS): {auto}, else in this process{workers_note}")
     parser.add_argument("--scheduler", help=f"{what} on a running Dask scheduler (or POLYSHADE_SCHEDULER)")
     if threads:
         parser.add_argument("--threads", type=int, help="lavapipe threads per Dask worker (default: the cores shared out)")

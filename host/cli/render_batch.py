@@ -25,8 +25,8 @@ MOVIE_SUFFIXES = (".gif", ".mp4")
 
 def add_options(r) -> None:
     g = r.add_argument_group("batches and animations (docs/batch.md)")
-    add_dask_options(g, "render", f" and at least {AUTO_MIN_FRAMES} frames to render; a shorter batch and a single "
-                                  f"frame render in this process")
+    add_dask_options(g, "render", auto=f"a LocalCluster of one worker per core for a batch of {AUTO_MIN_FRAMES} "
+                                       f"frames or more on more than one core (a single frame: always here)")
     g.add_argument("--write-on-workers", action="store_true",
                    help="on Dask: each worker writes its own frames to the output paths (a folder the workers and "
                         "this machine share) and sends back only their hashes; not for -o .gif/.mp4")
