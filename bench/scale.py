@@ -47,7 +47,7 @@ keys = [[0, [-2.0, 1.0, 2.5]], [{last}, [2.0, 1.0, 2.5]]]
 
 # (label, workers (0: in this process), lavapipe threads each)
 CONFIGS = [("in process", 0, 2), ("in process", 0, 1), ("Dask", 1, 2), ("Dask", 1, 1), ("Dask", 2, 1),
-           ("Dask", 2, 2)]
+           ("Dask", 2, 2), ("Dask", 3, 1), ("Dask", 3, 2), ("Dask", 4, 1), ("Dask", 4, 2)]
 
 
 def one(workers: int, threads: int, frames: int, size: int) -> dict:
@@ -133,6 +133,8 @@ def report(result: dict) -> str:
     for r in result["rows"]:
         w = {x["pass"]: x for x in r["passes"]}
         where = "this process" if r["workers"] == 0 else f"{r['workers']} worker(s)"
+        if max(1, r["workers"]) * r["threads"] > result.get("cores", 2):
+            where += " (oversubscribed)"
         rows.append([r["label"], where, r["threads"], r["startup_s"], w["cold"]["fps"], w["warm"]["fps"],
                      w["warm"]["workers_used"]])
         split = w["warm"]["per_frame_ms"]
@@ -184,13 +186,15 @@ def report(result: dict) -> str:
         f"- Throughput(N) = min(N x F_m, G / c, caller) = min({best:.1f} N, {f_sched:,.0f}, {f_caller:,.0f}) "
         f"frames/s: linear up to N* = {n_star:.0f} machines like this one, after which the "
         f"{'caller writing to storage' if f_caller < f_sched else 'scheduler'} is the limit. Past that, "
-        f"workers writing to a shared output path themselves (each frame still through publish) take the "
-        f"writes off the caller, and larger tasks (G) the load off the scheduler.",
+        f"`--write-on-workers` (each worker writes its frames to a shared output path, still through publish, "
+        f"and sends back only the hash) takes the writes and the transfer off the caller, leaving it the "
+        f"manifest, and larger tasks (G) take load off the scheduler.",
     ]
     return "\n".join(lines)
 
 
-BREAKEVEN_FRAMES = (16, 64, 128, 192, 256)
+BREAKEVEN_FRAMES = (64, 128, 256, 512)
+BREAKEVEN_REPEATS = 2  # each size twice each way, alternating; the faster of the two (the least disturbed)
 
 
 def breakeven(size: int, counts=BREAKEVEN_FRAMES, workers: int = 2) -> dict:
@@ -206,8 +210,8 @@ def breakeven(size: int, counts=BREAKEVEN_FRAMES, workers: int = 2) -> dict:
         scene = tmp / f"a{n}.toml"
         scene.write_text(SCENE.format(size=size, frames=n, last=n - 1))
         row = {"frames": n}
-        for w in (0, workers):
-            out = tmp / f"{n}_{w}"
+        for rep, w in [(rep, w) for rep in range(BREAKEVEN_REPEATS) for w in (0, workers)]:
+            out = tmp / f"{n}_{w}_{rep}"
             out.mkdir()
             t = time.perf_counter()
             proc = subprocess.run([sys.executable, "-m", "polyshade", "render", str(scene), "-o",
@@ -216,15 +220,46 @@ def breakeven(size: int, counts=BREAKEVEN_FRAMES, workers: int = 2) -> dict:
             wall = time.perf_counter() - t
             if proc.returncode != 0:
                 sys.exit(proc.stderr)
-            row[f"wall_{w}"] = wall
+            row.setdefault(f"walls_{w}", []).append(wall)
+            row[f"wall_{w}"] = min(row[f"walls_{w}"])
             started = re.search(r"started in ([0-9.]+) s", proc.stderr)
             if started:
-                row["startup_s"] = float(started.group(1))
+                row["startup_s"] = min(row.get("startup_s", 1e9), float(started.group(1)))
         rows.append(row)
         print(f"breakeven {n} frames: in process {row['wall_0']:.1f} s, {workers} workers "
               f"{row[f'wall_{workers}']:.1f} s (cluster start-up {row.get('startup_s', float('nan')):.1f} s)",
               flush=True)
     return {"size": size, "workers": workers, "rows": rows}
+
+
+def startup_phases(workers: int = 2) -> dict:
+    """Run in a child process: seconds to import distributed, start the LocalCluster and its client, open
+    each worker's Renderer (its Vulkan context), and close it all; and a Renderer in this process."""
+    t0 = time.perf_counter()
+    import distributed  # noqa: F401
+
+    t1 = time.perf_counter()
+    from polyshade.batch.cluster import connect
+    from polyshade.render.renderer import Renderer
+
+    cm = connect(workers=workers, announce=lambda line: None)
+    client = cm.__enter__()
+    t2 = time.perf_counter()
+    client.run(_open_renderer)
+    t3 = time.perf_counter()
+    cm.__exit__(None, None, None)
+    t4 = time.perf_counter()
+    with Renderer():
+        pass
+    t5 = time.perf_counter()
+    return {"import_s": t1 - t0, "cluster_s": t2 - t1, "worker_renderer_s": t3 - t2, "close_s": t4 - t3,
+            "renderer_here_s": t5 - t4}
+
+
+def _open_renderer():
+    from polyshade.batch import worker
+
+    worker.renderer({})
 
 
 def breakeven_report(b: dict, machine: str) -> str:
@@ -233,13 +268,23 @@ def breakeven_report(b: dict, machine: str) -> str:
     w = b["workers"]
     rows = [[r["frames"], r["wall_0"], r[f"wall_{w}"], r["wall_0"] / r[f"wall_{w}"], r.get("startup_s", "")]
             for r in b["rows"]]
-    first = next((r["frames"] for r in b["rows"] if r[f"wall_{w}"] < r["wall_0"]), None)
-    pays = (f"the cluster is faster from {first} frames on in this run" if first is not None
-            else "the cluster was not faster at any of these sizes in this run")
+    faster = [r[f"wall_{w}"] < r["wall_0"] for r in b["rows"]]
+    first = next((r["frames"] for i, r in enumerate(b["rows"]) if all(faster[i:])), None)
+    pays = (f"the cluster is faster at {first} frames and every larger batch measured in this run"
+            if first is not None else "the cluster was not faster at the largest batch measured in this run")
+    ph = b["phases"]
+    total = ph["import_s"] + ph["cluster_s"] + ph["worker_renderer_s"] + ph["close_s"]
     return "\n".join([
+        f"The cluster's start-up, in a process of its own ({w} workers): importing distributed "
+        f"{ph['import_s']:.2f} s, starting the LocalCluster and its client {ph['cluster_s']:.2f} s, opening each "
+        f"worker's Renderer (Vulkan context, in parallel) {ph['worker_renderer_s']:.2f} s, closing it all "
+        f"{ph['close_s']:.2f} s: {total:.1f} s in all, against {ph['renderer_here_s']:.2f} s for a Renderer in "
+        f"this process. Each worker then compiles the variant at its first frame, as this process does once.",
+        "",
         f"Measured {machine}; `polyshade render` end to end (a new process: Python, imports, the cluster or the "
         f"Renderer, the batch, closing), {b['size']}x{b['size']} Phong frames of the animation above, "
-        f"`--workers 0` and `--workers {w}` alternating in one run:",
+        f"`--workers 0` and `--workers {w}` alternating in one run, each "
+        f"{BREAKEVEN_REPEATS} times, the faster of the runs (load average {b.get('load', '?')}):",
         "",
         markdown_table(["frames", "in this process s", f"{w} workers s", "speed-up", "cluster start-up s"], rows),
         "",
@@ -258,12 +303,23 @@ def main():
     p.add_argument("--report", action="store_true", help="only rewrite the report from bench/scale_SIZE.json")
     p.add_argument("--breakeven", action="store_true", help="only the batch size from which a LocalCluster pays "
                                                             "(docs/scale.md, section bench:breakeven-SIZE)")
+    p.add_argument("--phases", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.phases:
+        print(json.dumps(startup_phases()))
+        return
     if args.breakeven:
         from polyshade.render.renderer import Renderer
         from polyshade.science.report import machine, write_section
 
+        proc = subprocess.run([sys.executable, __file__, "--phases"], capture_output=True, text=True)
+        if proc.returncode != 0:
+            sys.exit(proc.stderr)
+        phases = json.loads(proc.stdout.strip().splitlines()[-1])
+        load0 = os.getloadavg()[0]
         b = breakeven(args.size)
+        b["phases"] = phases
+        b["load"] = f"{load0:.1f} before, {os.getloadavg()[0]:.1f} after"
         with Renderer() as r:
             b["machine"] = machine(r.ctx.info)
         (ROOT / "bench" / f"breakeven_{args.size}.json").write_text(json.dumps(b, indent=1))
@@ -296,7 +352,7 @@ def main():
         w = {x["pass"]: x for x in r["passes"]}
         print(f"{label:10s} workers {workers} x {threads} threads: startup {r['startup_s']:.2f} s, "
               f"cold {w['cold']['fps']:.1f} frames/s, warm {w['warm']['fps']:.1f} frames/s", flush=True)
-    result = {"frames": args.frames, "size": args.size, "rows": rows}
+    result = {"frames": args.frames, "size": args.size, "rows": rows, "cores": os.cpu_count()}
     from polyshade.render.renderer import Renderer
     from polyshade.science.report import machine
 

@@ -44,10 +44,11 @@ def cores() -> int:
 
 
 AUTO = "auto"
-# --workers auto starts a LocalCluster for a render batch only from this many frames: below it the
-# cluster's start-up (about 2 s here, and each worker's Vulkan context and compilation) costs more
-# than the second core gains (measured by bench/scale.py --breakeven, docs/scale.md)
-AUTO_MIN_FRAMES = 128
+# --workers auto starts a LocalCluster for a render batch only from this many frames: on this 2-core
+# machine, at 256x256, two workers were slower end to end up to 64 frames (the cluster's start-up and
+# each worker's Vulkan context and compilation), even at 128 and 1.2x faster at 256
+# (bench/scale.py --breakeven, docs/scale.md "When the cluster pays")
+AUTO_MIN_FRAMES = 256
 
 
 def workers_option(value: str):
