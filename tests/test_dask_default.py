@@ -233,3 +233,16 @@ def test_bench_rows_on_two_workers_take_turns_on_one_host(tmp_path):
     assert len({x["worker_pid"] for x in rows}) == 2  # on two workers: the lock, not one worker's queue
     assert spans[0][1] <= spans[1][0], spans  # one host: the second row started after the first ended
     assert f"Machine {host}" in (tmp_path / "b.md").read_text()
+
+
+def test_default_a_sweep_of_two_cases_on_a_cluster_gives_the_rows_of_one_process(tmp_path):
+    """stability with two cases: two tasks, so --workers auto starts a cluster (on 2 or more cores) and
+    gives the rows of --workers 0, the times apart."""
+    args = ("stability", "--quick", "--case", "zero_area", "--case", "light_on_surface", "--json")
+    auto, here = polyshade(*args, cwd=tmp_path), polyshade(*args, "--workers", "0", cwd=tmp_path)
+    assert auto.returncode == 0 and here.returncode == 0, auto.stderr[-2000:] + here.stderr[-2000:]
+    assert ("dask: LocalCluster of 2 worker process(es)" in auto.stderr) == (C.cores() >= 2), auto.stderr
+    assert "dask:" not in here.stderr
+    a, h = json.loads(auto.stdout), json.loads(here.stdout)
+    keys = ("case", "mode", "precision", "max_error", "nonfinite", "coverage_mismatches")
+    assert len(h) > 2 and [[r[k] for k in keys] for r in a] == [[r[k] for k in keys] for r in h]
