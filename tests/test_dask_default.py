@@ -109,8 +109,7 @@ def test_default_a_long_batch_on_a_cluster_a_frame_and_a_short_batch_here(tmp_pa
     assert "dask:" not in here.stderr and "in this process" in here.stdout
     for i in range(n):
         assert (tmp_path / "auto" / f"{i:03d}.png").read_bytes() == (tmp_path / "here" / f"{i:03d}.png").read_bytes()
-    a = {r["output"]: r["sha256"] for r in map(json.loads, (tmp_path / "auto" / "manifest.jsonl").read_text().splitlines())}
-    h = {r["output"]: r["sha256"] for r in map(json.loads, (tmp_path / "here" / "manifest.jsonl").read_text().splitlines())}
+    a, h = hashes(tmp_path / "auto"), hashes(tmp_path / "here")
     assert a == h and len(a) == n
 
     # one frame: the single render, no batch, no cluster

@@ -13,8 +13,8 @@ result arrives, records it, and returns a summary. Where the jobs run:
   written once;
 - ``write_on_workers=True`` (with an executor): each worker writes its own
   frames to their paths (a folder every worker and the caller share) with
-  polyshade.batch.worker.write_frame, and sends back only the hash, size and times; the
-  caller records them in the manifest and shows the progress. A frame that
+  polyshade.batch.worker.write_frame, and sends back only the hash, size
+  and times; the caller records them in the manifest and shows the progress. A frame that
   a killed worker had written before its task was run again elsewhere is
   accepted when the new bytes are the same (renders are deterministic) and
   refused (OutputError, exit 2) when they differ.

@@ -86,8 +86,8 @@ def row_task(bench_row, index: int, name: str, size, s, device, opengl_wanted: b
 
 
 def run_rows(args, s, row_keys: list, progress, say, bench_row):
-    """Every row of ``row_keys`` [(scene, size)] as a task running ``bench_row``; (results, reference ms, notes, machine lines,
-    OpenGL peer name) as the in-process bench gathers them, rows in the bench's order."""
+    """Every row of ``row_keys`` [(scene, size)] as a task running ``bench_row``; (results, reference ms,
+    notes, machine lines, OpenGL peer name) as the in-process bench gathers them, rows in the bench's order."""
     from distributed import as_completed
 
     from polyshade.cli.output import cluster

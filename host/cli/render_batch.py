@@ -7,8 +7,9 @@ batch of enough frames renders on an embedded Dask LocalCluster, one worker
 process per core (polyshade.batch.cluster.workers_for), a short batch in
 this process; ``--workers 0`` renders in this process, ``--workers N`` on N
 workers, ``--scheduler ADDRESS`` (or POLYSHADE_SCHEDULER) on a running
-cluster. ``--write-on-workers`` has the workers write the frames themselves. Every frame written is recorded in the manifest
-(JSON lines, docs/batch.md); ``--resume`` skips frames done and verified.
+cluster. ``--write-on-workers`` has the workers write the frames
+themselves. Every frame written is recorded in the manifest (JSON lines,
+docs/batch.md); ``--resume`` skips frames done and verified.
 """
 
 from __future__ import annotations
@@ -156,7 +157,8 @@ def run(args) -> int:
     place = where(args) + (", frames written by the workers" if dask and args.write_on_workers else "")
 
     for seq, (path, fps, frames) in movies.items():
-        if len(frames) < sum(1 for j in jobs if j.sequence == seq):  # frames skipped by --resume: read back
+        # frames skipped by --resume, or written by the workers (--write-on-workers): read back
+        if len(frames) < sum(1 for j in jobs if j.sequence == seq):
             for j, out in zip(jobs, outputs):
                 if j.sequence == seq and j.fields["frame"] not in frames:
                     frames[j.fields["frame"]] = media.decode_png(Path(out).read_bytes())
