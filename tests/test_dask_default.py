@@ -99,9 +99,9 @@ def test_default_a_long_batch_on_a_cluster_a_frame_and_a_short_batch_here(tmp_pa
     auto = polyshade("render", tmp_path / "a.toml", "-o", tmp_path / "auto" / "{frame:03d}.png")
     here = polyshade("render", tmp_path / "a.toml", "-o", tmp_path / "here" / "{frame:03d}.png", "--workers", "0")
     assert auto.returncode == 0 and here.returncode == 0, auto.stderr[-2000:] + here.stderr[-2000:]
-    if C.cores() >= 2:  # 128 frames in 16 tasks of 8: min(cores, 16) workers
+    if C.cores() >= 2:  # n frames of one variant in tasks of 8: min(cores, n / 8) workers
         first = auto.stderr.splitlines()[0]
-        assert first.startswith(f"dask: LocalCluster of {min(C.cores(), 16)} worker process(es)"), auto.stderr
+        assert first.startswith(f"dask: LocalCluster of {min(C.cores(), n // 8)} worker process(es)"), auto.stderr
         assert "started in" in first and "dashboard http://" in first
         assert f"rendered {n} frame(s)" in auto.stdout and "on Dask (LocalCluster of" in auto.stdout
     else:
