@@ -11,7 +11,6 @@ its raw result is read back: wrong without the guard, right with it.
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from probe import run_probe as probe_shader
 

@@ -5,7 +5,6 @@ and lavapipe thread counts in every precision."""
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
 import os
 import subprocess

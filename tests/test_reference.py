@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 
 from polyshade.science import reference
 from polyshade.scene.prepared import Prepared

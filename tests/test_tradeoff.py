@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from polyshade.cli import tradeoff as T
-from polyshade.errors import InputError, PolyshadeError
 from polyshade.scene.format import Camera, Image, Light, Object, Scene
 
 SIZE = 64
