@@ -245,3 +245,40 @@ def test_default_a_sweep_of_two_cases_on_a_cluster_gives_the_rows_of_one_process
     a, h = json.loads(auto.stdout), json.loads(here.stdout)
     keys = ("case", "mode", "precision", "max_error", "nonfinite", "coverage_mismatches")
     assert len(h) > 2 and [[r[k] for k in keys] for r in a] == [[r[k] for k in keys] for r in h]
+
+
+def _write_then_die(jobs, paths, marker):
+    """On a worker: render and write ``jobs``, then, the first time only, die before returning (SIGKILL)."""
+    from polyshade.batch.worker import render_group_write
+
+    out = render_group_write(jobs, paths, {}, False)
+    if not os.path.exists(marker):
+        open(marker, "w").close()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return out
+
+
+def test_frames_a_killed_worker_wrote_are_accepted_when_rendered_again_the_same(client, batch, tmp_path):
+    """The task's frames are on disk when its worker dies; Dask runs it again on the other worker, which
+    finds them there with the same bytes and accepts them. Bytes that differ are refused in one line."""
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    jobs, _, here = batch
+    paths = [str(tmp_path / f"{i}.png") for i in range(4)]
+    marker = tmp_path / "died"
+    results = client.submit(_write_then_die, jobs[:4], paths, str(marker), pure=False).result(timeout=120)
+    assert marker.exists()  # the first run wrote the frames and died
+    for r, path, want in zip(results, paths, here[:4]):
+        data = open(path, "rb").read()
+        assert data == want.read_bytes() and r.sha256 == hashlib.sha256(data).hexdigest() and r.png == b""
+    # a frame file with other bytes than the render: refused, and left as it was
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "0.png").write_bytes(b"not this frame")
+    from polyshade.batch.worker import render_group_write
+
+    with pytest.raises(OutputError, match=r"exists with other bytes") as err:
+        client.submit(render_group_write, jobs[:1], [str(other / "0.png")], {}, False, pure=False).result(timeout=120)
+    assert "\n" not in str(err.value)
+    assert (other / "0.png").read_bytes() == b"not this frame"
