@@ -231,7 +231,7 @@ def test_bench_rows_on_two_workers_take_turns_on_one_host(tmp_path):
     assert len(spans) == 2 and all(a < b for a, b in spans)
     assert len({x["worker_pid"] for x in rows}) == 2  # on two workers: the lock, not one worker's queue
     assert spans[0][1] <= spans[1][0], spans  # one host: the second row started after the first ended
-    assert f"Machine {host}" in (tmp_path / "b.md").read_text()
+    assert f"one row at a time per host: {host} (rows ico4 96², soup2k 96²): " in (tmp_path / "b.md").read_text()
 
 
 def test_default_a_sweep_of_two_cases_on_a_cluster_gives_the_rows_of_one_process(tmp_path):

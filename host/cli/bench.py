@@ -913,7 +913,8 @@ def run(args) -> int:
 
     from polyshade.science import report
 
-    machine = "; ".join(machines) if machines else report.machine(info)
+    machine = ("on Dask, each row whole on one worker, one row at a time per host: "
+               + "; ".join(m.removeprefix("Machine ") for m in machines)) if machines else report.machine(info)
     written = plot(results, s.plots, goal_size(results), roof)
     body = _body(s, machine, gl_name, check, notes, goal_table, ratio_table, roof_table, floor_table, result_table,
                  rgba8_table, written, s.out.parent, time.perf_counter() - t_start)
