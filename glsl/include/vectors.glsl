@@ -4,6 +4,8 @@
 //                                     (Inf only where |v| itself is beyond REAL_MAX)
 //   real3 safe_normalize(real3 v)     zero stays zero; no overflow or underflow
 //                                     for any finite v (scaled by max |v_i| first)
+//   real3 safe_length_normalize(real3 v, out real len)   both of the above for one v, the
+//                                     same bits, with the scaled path's work done once
 //   real3 face_normal(real3 p0, real3 p1, real3 p2)   normalize(cross(p1-p0, p2-p0)),
 //                                     zero for a triangle degenerate in `real`
 //   real3 stored_face_normal(ireal3 p0, ireal3 p1, ireal3 p2)   the face normal of corners as
@@ -42,6 +44,38 @@ real3 safe_normalize(real3 v) {
     real3 u = v / m;
     return u / length(u);
 #else
+#if GUARD_ZERO_VECTOR
+    if (!(max_abs(v) > R(0))) return R3(0);
+#endif
+    return v / length(v);
+#endif
+}
+
+// safe_normalize(v), with safe_length(v) in `len`: the same operations on
+// the same values, so the same bits, but dot(v, v) and the scaled path
+// (max |v_i|, v / m, |v / m|) are evaluated once for both. On a CPU device
+// both sides of a branch run under a lane mask, so the scaled path is paid
+// at every pixel whether or not a lane takes it: sharing it halves that.
+real3 safe_length_normalize(real3 v, out real len) {
+#if GUARD_SCALED_NORMALIZE
+    real d2 = dot(v, v);
+    if (d2 > SQ_MIN && d2 < SQ_MAX) {
+        len = sqrt(d2);
+        return v * inversesqrt(d2);
+    }
+    real m = max_abs(v);
+    if (!(m > R(0))) {
+        len = R(0);
+#if GUARD_ZERO_VECTOR
+        return R3(0);
+#endif
+    }
+    real3 u = v / m;
+    real lu = length(u);
+    if (m > R(0)) len = m * lu;
+    return u / lu;
+#else
+    len = length(v);
 #if GUARD_ZERO_VECTOR
     if (!(max_abs(v) > R(0))) return R3(0);
 #endif

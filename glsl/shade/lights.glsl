@@ -3,6 +3,9 @@
 //   Material material(uint object)
 //   real3 ambient_term(uint object, real3 ambient)
 //   real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient, ivec2 counts)   (LIT)
+//   void load_lights()                           (LIT) the lights' rows, read once into registers
+//   real3 shade_point_with(real3 P, real3 N, real3 V, Material m, real3 ambient_part, ivec2 counts)
+//        shade_point with the material and its ambient term read, after load_lights (LIT)
 //   real3 view_vector(real3 minus_P, dvec4 view)
 //   LIGHT_COUNTS(frame_lights)   the (directional, point) counts to pass as `counts`
 // P is the eye-relative world position (world position minus the eye),
@@ -86,28 +89,52 @@ bool any_lane_lit(real3 N, real3 L) { return subgroupAny(!(dot(N, L) <= R(0))); 
 bool any_lane_lit(real3 N, real3 L) { return true; }
 #endif
 
-real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient, ivec2 counts) {
-    Material m = material(object);
-    real3 c = model_ambient(ambient, m);
+// The lights' rows: with the counts fixed (SPECIALIZED) a pass may read them
+// once per lane into registers (load_lights) and shade many pixels from
+// them (shade_point_with), where a read per pixel and light is a loop of
+// scalar loads on lavapipe; the general variant reads them per pixel.
+#if SPECIALIZED
+sreal4 light_rows[3 * (N_DIR + N_POINT) + 1];  // private to the invocation: registers
+void load_lights() {
+    for (int r = 0; r < 3 * (N_DIR + N_POINT); ++r) light_rows[r] = lights[r];
+}
+#define LIGHT_ROW(r) light_rows[r]
+#else
+void load_lights() {}
+#define LIGHT_ROW(r) lights[r]
+#endif
+
+// shade_point for a material and its ambient term already read, and the
+// lights' rows loaded (load_lights)
+real3 shade_point_with(real3 P, real3 N, real3 V, Material m, real3 ambient_part, ivec2 counts) {
+    real3 c = ambient_part;
     for (int i = 0; i < counts.x; ++i) {
-        real3 L = real3(lights[3 * i].xyz);
+        real3 L = real3(LIGHT_ROW(3 * i).xyz);
         if (!any_lane_lit(N, L)) continue;
-        c += model_light(N, L, V, TO_REAL3(lights[3 * i + 1].xyz), m);
+        c += model_light(N, L, V, TO_REAL3(LIGHT_ROW(3 * i + 1).xyz), m);
     }
     for (int i = 0; i < counts.y; ++i) {
         int j = 3 * (counts.x + i);
-        real3 half_to_light = HALF_SUB3(TO_REAL3(lights[j].xyz), P);
-        real d = R(2) * safe_length(half_to_light);  // Inf beyond REAL_MAX: attenuated() copes
+        real3 half_to_light = HALF_SUB3(TO_REAL3(LIGHT_ROW(j).xyz), P);
+        real half_d;
+        real3 to_light = safe_length_normalize(half_to_light, half_d);  // safe_normalize, safe_length
+        real d = R(2) * half_d;  // Inf beyond REAL_MAX: attenuated() copes
 #if GUARD_LIGHT_ON_SURFACE
-        real3 L = d > LIGHT_ON_SURFACE_DISTANCE ? safe_normalize(half_to_light) : N;
+        real3 L = d > LIGHT_ON_SURFACE_DISTANCE ? to_light : N;
 #else
         real3 L = half_to_light / (R(0.5) * d);
 #endif
         if (!any_lane_lit(N, L)) continue;
-        real3 I = attenuated(TO_REAL3(lights[j + 1].xyz), TO_REAL3(lights[j + 2].xyz), d);
+        real3 I = attenuated(TO_REAL3(LIGHT_ROW(j + 1).xyz), TO_REAL3(LIGHT_ROW(j + 2).xyz), d);
         c += model_light(N, L, V, I, m);
     }
     return c;
+}
+
+real3 shade_point(real3 P, real3 N, real3 V, uint object, real3 ambient, ivec2 counts) {
+    Material m = material(object);
+    load_lights();
+    return shade_point_with(P, N, V, m, model_ambient(ambient, m), counts);
 }
 #endif  // LIT
 

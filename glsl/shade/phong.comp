@@ -53,7 +53,12 @@ struct TriangleData {
 #endif
     uint object;
     bool back;
+    Material m;        // the object's material and ambient term, read once a run
+    real3 ambient;
 };
+
+// the lights' rows, read once a lane before its run of pixels (run.glsl)
+#define SHADE_PREPARE() load_lights()
 
 TriangleData load_triangle(uint tri, uint fan) {
     TriangleData d;
@@ -75,6 +80,8 @@ TriangleData load_triangle(uint tri, uint fan) {
     d.object = c.object;
     d.back = c.back;
 #endif
+    d.m = material(d.object);
+    d.ambient = model_ambient(TO_REAL3(frame.ambient.xyz), d.m);
     return d;
 }
 
@@ -97,7 +104,7 @@ real3 shade_pixel(TriangleData d, ivec2 pixel) {
     if (d.back) N = -N;
     real3 P = TO_REAL3(Pi);
     real3 V = view_vector(-P, dvec4(frame.view_vector));
-    return shade_point(P, N, V, d.object, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));
+    return shade_point_with(P, N, V, d.m, d.ambient, LIGHT_COUNTS(frame.lights));
 }
 #else
 // no diffuse or specular light anywhere: nothing to interpolate

@@ -9,6 +9,8 @@
 //   struct TriangleData
 //   TriangleData load_triangle(uint tri, uint fan)
 //   real3 shade_pixel(TriangleData d, ivec2 pixel)
+// and may define SHADE_PREPARE(): what a lane sets up once before its run
+// (frame constants such as the lights' rows, read once instead of a pixel).
 // Requires common.glsl.
 #ifndef SHADE_RUN_GLSL
 #define SHADE_RUN_GLSL
@@ -17,6 +19,9 @@ void main() {
     int y = int(gl_GlobalInvocationID.y);
     if (y >= pc.band_rows) return;
     int x0 = int(gl_GlobalInvocationID.x) * SHADE_RUN;
+#ifdef SHADE_PREPARE
+    SHADE_PREPARE();
+#endif
     uint loaded = 0xFFFFFFFFu;  // no key: the first visible pixel loads
     TriangleData d;
     for (int i = 0; i < SHADE_RUN; ++i) {
