@@ -1,7 +1,7 @@
 """Shade-pass GPU milliseconds at 1024², this checkout against another, side by side in one run.
 
     python bench/shade_passes.py [--also DIR] [--variant NAME=VALUE ...] [--rounds 3] [--frames 5]
-                                 [--size 1024] [--scenes NAME ...] [--payload] [--no-write]
+                                 [--size 1024] [--scenes NAME ...] [--modes MODE ...] [--payload] [--no-write]
 
 Scenes: an icosphere of 81,920 triangles, 2,000 separate triangles of about
 500 px (the soup of `polyshade bench`), and two triangles covering the screen
@@ -70,7 +70,7 @@ def payload_default(prep) -> bool:
     return make_plan(prep).payload
 
 
-def worker(size: int, frames: int, data: str, defines: dict, scenes) -> None:
+def worker(size: int, frames: int, data: str, defines: dict, scenes, modes=MODES) -> None:
     """Run inside a checkout's process: print {scene/mode: [shade ms of each frame]} as JSON."""
     from polyshade import Renderer
     from polyshade.cli.bench import bench_scene
@@ -80,7 +80,7 @@ def worker(size: int, frames: int, data: str, defines: dict, scenes) -> None:
     with Renderer(shader_defines=defines) as r:
         for name in scenes:
             base = prepare(bench_scene(name, Path(data), quick=False))
-            for mode in MODES:
+            for mode in modes:
                 prep = dataclasses.replace(base, mode=mode, width=size, height=size)
                 for _ in range(2):
                     r.render(prep)
@@ -112,7 +112,7 @@ def run_checkout(root: Path | None, args, tmp: str, defines: dict) -> dict:
         env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{abs(hash(str(root)))}")
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", str(args.size),
            "--frames", str(args.frames), "--data", str(ROOT / "bench" / "data"), "--defines", json.dumps(defines),
-           "--scenes", *args.scenes]
+           "--modes", *args.modes, "--scenes", *args.scenes]
     res = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tmp)
     if res.returncode != 0:
         raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
@@ -137,11 +137,12 @@ def main(argv=None) -> int:
     ap.add_argument("--defines", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--variant", action="append", default=[], help="NAME=VALUE: a column of this checkout with that define")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), help=f"bench scenes (default: {' '.join(SCENES)})")
+    ap.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES, help="shading modes (default: all)")
     ap.add_argument("--payload", action="store_true",
                     help="columns: the per-triangle shade payload forced off, then on (with the payload pass's ms)")
     args = ap.parse_args(argv)
     if args.worker:
-        worker(args.size, args.frames, args.data, json.loads(args.defines), args.scenes)
+        worker(args.size, args.frames, args.data, json.loads(args.defines), args.scenes, args.modes)
         return 0
     if args.payload:
         return payload_main(args)
@@ -174,7 +175,7 @@ def main(argv=None) -> int:
         header.append("first / second")
     rows = []
     for scene in args.scenes:
-        for mode in MODES:
+        for mode in args.modes:
             key = f"{scene}/{mode}"
             ms = [statistics.median(per[n][key]) for n in names]
             cpu = [statistics.median(per[n][key + "/cpu"]) for n in names]
