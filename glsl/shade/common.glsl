@@ -2,6 +2,8 @@
 // weights and flags, the output image) and provides the per-pixel start:
 //   bool visible_triangle(ivec2 pixel_band, out uint tri, out uint fan)
 //        false: the background (written here by the first chunk) or another chunk's triangle
+//   bool drawn_triangle(ivec2 pixel_band, out uint tri, out uint fan)
+//        the same without writing; tri = fan = 0 where false
 //   WeightRows weight_rows(uint tri, uint fan)                a triangle's weights, read once
 //   ireal3 weights_at(WeightRows w, ivec2 pixel)              b0 + b1 + b2 = 1 (ireal: real.glsl)
 //   void write_pixel(ivec2 pixel_band, real3 color)
@@ -81,6 +83,18 @@ bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
     tri = (key >> 2) - chunk_first_face(frame);  // wraps past the face count for an earlier chunk's face
     fan = key & 3u;
     return tri < uint(frame.size.z);
+}
+
+// The triangle pixel pb shows, as visible_triangle, but writing nothing and
+// giving triangle 0 (a safe index to load) where it shows none of this chunk's.
+bool drawn_triangle(ivec2 pb, out uint tri, out uint fan) {
+    uint64_t k = vis_key(uint(pb.y) * uint(frame.size.x) + uint(pb.x));
+    uint key = uint(k & 0xFFFFFFFFul);
+    uint t = (key >> 2) - chunk_first_face(frame);
+    bool drawn = k != VIS_EMPTY && t < uint(frame.size.z);
+    tri = drawn ? t : 0u;
+    fan = drawn ? key & 3u : 0u;
+    return drawn;
 }
 
 // The three rows of a triangle's (or fan piece's) interpolation weights,

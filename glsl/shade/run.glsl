@@ -15,6 +15,15 @@
 #ifndef SHADE_RUN_GLSL
 #define SHADE_RUN_GLSL
 
+// lavapipe runs a SIMD group's branches under a lane mask and never jumps
+// over an `if`: a load under `if (key != loaded)` is executed (masked) at
+// every pixel. Only a loop ends early, when no lane is left in it, and it
+// looks at that after its body (a loop whose exit test comes first runs its
+// body once more with every lane masked). So the triangle's load sits in an
+// outer loop and the pixels that show that triangle or the background in an
+// inner one, both testing their end last (do-while): a group whose lanes
+// each see one triangle for the whole run loads once. Each pixel is shaded
+// from the same values as before: the same bits.
 void main() {
     int y = int(gl_GlobalInvocationID.y);
     if (y >= pc.band_rows) return;
@@ -22,20 +31,33 @@ void main() {
 #ifdef SHADE_PREPARE
     SHADE_PREPARE();
 #endif
-    uint loaded = 0xFFFFFFFFu;  // no key: the first visible pixel loads
-    TriangleData d;
-    for (int i = 0; i < SHADE_RUN; ++i) {
+#if SHADE_RUN == 1
+    ivec2 pb = ivec2(x0, y);
+    if (pb.x >= frame.size.x) return;
+    uint tri, fan;
+    if (!visible_triangle(pb, tri, fan)) return;
+    write_pixel(pb, shade_pixel(load_triangle(tri, fan), ivec2(pb.x, pb.y + pc.band_y0)));
+#else
+    int i = 0;
+    do {
+        // the triangle of the run's next pixel (none: the background, another
+        // chunk's triangle or past the row; triangle 0 is loaded and not used)
         ivec2 pb = ivec2(x0 + i, y);
-        if (pb.x >= frame.size.x) break;
         uint tri, fan;
-        if (!visible_triangle(pb, tri, fan)) continue;
-        uint key = (tri << 2) | fan;
-        if (key != loaded) {
-            d = load_triangle(tri, fan);
-            loaded = key;
-        }
-        write_pixel(pb, shade_pixel(d, ivec2(pb.x, pb.y + pc.band_y0)));
-    }
+        bool drawn = drawn_triangle(ivec2(min(pb.x, frame.size.x - 1), y), tri, fan) && pb.x < frame.size.x;
+        uint key = drawn ? (tri << 2) | fan : 0xFFFFFFFFu;
+        TriangleData d = load_triangle(tri, fan);
+        do {
+            pb = ivec2(x0 + i, y);
+            if (pb.x >= frame.size.x) { i = SHADE_RUN; break; }
+            uint t, f;
+            bool shown = visible_triangle(pb, t, f);
+            if (shown && ((t << 2) | f) != key) break;  // another triangle: the outer loop loads it
+            ++i;
+            if (shown) write_pixel(pb, shade_pixel(d, ivec2(pb.x, pb.y + pc.band_y0)));
+        } while (i < SHADE_RUN);
+    } while (i < SHADE_RUN);
+#endif
 }
 
 #endif
