@@ -38,21 +38,63 @@ sys.path.insert(0, str(ROOT / "bench"))
 SCENES = ("ico6", "soup2k", "fullscreen4")
 
 NOTES = """\
-What the shade passes do now: they read what a lane gathers per triangle and per vertex (faces,
-flags, weight rows, positions, normals, vertex and facet colours) and the visibility key through
-uniform texel buffers (`texelFetch`) where the device allows it (not fp64: there is no 64-bit
-texel format). lavapipe turns a texel fetch whose index differs between lanes into one vector
-gather, and a storage-buffer read into a loop of scalar loads over the lanes. The images are
-the same bit for bit (`tests/test_shade_reads.py`). The gain is where lanes gather most: small
-triangles, one pixel a lane (`ico6`). Two triangles covering the screen read their data once
-every 8 pixels already; there the Phong pass under four point lights is arithmetic (per light a
-normalization, a distance, an attenuation divide and a `pow`) and is unchanged.
+What the shade passes do per pixel, and why, on lavapipe (Mesa 22.3, 8 lanes of 32 bits): a
+SIMD group runs both sides of every branch under a lane mask; an `if` never jumps. Only a loop
+ends early, when no lane is left in it, and it looks at that after its body: a loop whose exit
+test comes first (`for`, `while`) runs its body one more time with every lane masked. Three
+changes follow from that, all keeping every bit (the images of every extremes case in every
+mode and precision, and of the bench scenes, compared byte for byte against the code before;
+the shade, lighting, precision, fp16, payload, chunk and reference tests pass):
+
+- The run of pixels a lane shades (`glsl/shade/run.glsl`). A triangle's load sat under
+  `if (key != loaded)`, which lavapipe executed (masked) at every pixel: the weight rows, the
+  payload rows and the material, every pixel. Now the load sits in an outer loop and the pixels
+  that show that triangle (or the background) in an inner one, both `do`-`while` (end tested
+  last): a group whose lanes each see one triangle for the whole run loads once a run, and no
+  body runs once more masked. One pixel a lane (`ico6`) is straight-line code.
+- The lights' rows (`glsl/shade/lights.glsl` `load_lights`): read once a lane into registers
+  (with the light counts fixed by specialization), not once a pixel and light; the material and
+  its ambient term once a triangle's load (`glsl/shade/phong.comp`).
+- A point light's distance and direction (`safe_length_normalize`, `glsl/include/vectors.glsl`):
+  safe_length and safe_normalize of the same vector shared dot(v, v) and nothing else, and each
+  paid its scaled path (max |v_i|, v / m, |v / m|: the overflow guard), which lavapipe runs at
+  every pixel whether a lane takes it or not. Now one function does both, the scaled path once.
+
+The Phong pass under four point lights on `fullscreen4` (1024², two triangles, every pixel) in
+the run above: shade GPU ms before / after as in the table; in `polyshade bench --scenes
+fullscreen4 --sizes 1024 --modes phong --no-write --no-roofline` run once for each checkout back
+to back, the goal's ratio (compute shade pass / lavapipe's whole graphics draw, measured in the
+same run) went from 73.24 / 66.50 = 1.10 to 47.46 / 60.91 = 0.78: 1.56x the target of 0.5, not
+met; the roofline floor of the pass is about 12.6 ms.
+
+What did not pay, or was not done: 16 pixels a lane instead of 8 on the full-screen scenes
+(`shade_run=16`, alternating frame by frame in one process: 45.1 against 49.5 ms on
+`fullscreen4`, 28.8 against 29.5 on `fullscreen`; within this machine's noise, the rule
+`shade_run_for` is unchanged). Float64 on the float32 path: the SPIR-V of the fp32 Phong pass
+converts two frame constants (the ambient light, a run at a time now, and the background colour)
+from the float64 frame block and does no float64 arithmetic per pixel (the general, unspecialized
+variant also compares the frame's orthographic flag in float64). Why the fragment shader is
+cheaper per pixel for the same `shade_point`: llvmpipe's rasterizer hands it the interpolated
+position and normal from plane equations set up once a triangle, and the covered lanes; the
+compute pass fetches a 64-bit visibility key, evaluates three plane equations and divides by
+their sum (three divisions) per pixel before the lighting starts. What remains is arithmetic
+that changes bits if made cheaper: per light the attenuation divide (three divisions), the
+overflow guard's scaled path, `pow` as exp2(log2); per pixel the normal's and the weights'
+divisions. A faster `pow` or an rsqrt normalization could only be an option with its error
+measured against the float64 reference; none is added.
+
+The texel reads: what a lane gathers per triangle and per vertex (faces, flags, weight rows,
+positions, normals, vertex and facet colours) and the visibility key are read through uniform
+texel buffers (`texelFetch`) where the device allows it (not fp64: there is no 64-bit texel
+format). lavapipe turns a texel fetch whose index differs between lanes into one vector gather,
+and a storage-buffer read into a loop of scalar loads over the lanes. The images are the same
+bit for bit (`tests/test_shade_reads.py`).
 
 The SIMD-group early-outs of the Phong pass (a light whose N.L <= 0 at every active lane of
 the group is skipped; `pow` is skipped where every lane's specular gate is closed) are exact
-and tested, but lavapipe compiles a branch as both of its sides under a lane mask (gallivm's
-`if` pushes a mask, it never jumps), so there a vote can only add work: the
-`POLYSHADE_EARLY_OUT=1` column forces them on. They are compiled in on devices other than CPUs.
+and tested, but lavapipe compiles a branch as both of its sides under a lane mask, so there a
+vote can only add work (`POLYSHADE_EARLY_OUT=1` forces them on; 11% slower on the `fullscreen4`
+Phong frame when measured). They are compiled in on devices other than CPUs.
 
 Per-triangle data set up once a frame: the payload pass (below, "Per-triangle payload") stores
 what the Gouraud and Phong shade passes gathered from a triangle's corners, where triangles are
@@ -200,7 +242,8 @@ def main(argv=None) -> int:
                 f"the cores; only the shade pass differs between the columns, so the difference is the shade "
                 f"pass's. Ratios: first column over second. `ico6` is an icosphere "
                 f"of 81,920 triangles, `soup2k` 2,000 separate triangles of about 500 px, `fullscreen4` two "
-                f"triangles covering the screen (orthographic) under four point lights.\n\n{table}\n\n{NOTES}\n")
+                f"triangles covering the screen (orthographic) under four point lights, `fullscreen` the same "
+                f"two under a directional and a point light.\n\n{table}\n\n{NOTES}\n")
         out = ROOT / "docs" / "benchmarks.md"
         report.write_section(out, "shade-passes", body)
         print(f"wrote {out}")

@@ -89,11 +89,12 @@ bool any_lane_lit(real3 N, real3 L) { return subgroupAny(!(dot(N, L) <= R(0))); 
 bool any_lane_lit(real3 N, real3 L) { return true; }
 #endif
 
-// The lights' rows: with the counts fixed (SPECIALIZED) a pass may read them
-// once per lane into registers (load_lights) and shade many pixels from
-// them (shade_point_with), where a read per pixel and light is a loop of
-// scalar loads on lavapipe; the general variant reads them per pixel.
-#if SPECIALIZED
+// The lights' rows: with the counts fixed (SPECIALIZED), a pass that shades
+// many pixels a lane defines LIGHTS_IN_REGISTERS and reads them once a lane
+// (load_lights) for all its pixels (shade_point_with), where a read per pixel
+// and light is a loop of scalar loads on lavapipe; otherwise they are read
+// where they are used.
+#if SPECIALIZED && defined(LIGHTS_IN_REGISTERS)
 sreal4 light_rows[3 * (N_DIR + N_POINT) + 1];  // private to the invocation: registers
 void load_lights() {
     for (int r = 0; r < 3 * (N_DIR + N_POINT); ++r) light_rows[r] = lights[r];

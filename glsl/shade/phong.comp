@@ -18,6 +18,9 @@
 #include "lighting.glsl"
 #include "vectors.glsl"
 #include "common.glsl"
+#if SHADE_RUN > 1
+#define LIGHTS_IN_REGISTERS 1  // a lane shades a run of pixels: the lights' rows once a lane
+#endif
 #include "lights.glsl"
 
 // PAYLOAD 1: the triangle's values come from the payload pass's rows
