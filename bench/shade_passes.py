@@ -51,7 +51,10 @@ the shade, lighting, precision, fp16, payload, chunk and reference tests pass):
   payload rows and the material, every pixel. Now the load sits in an outer loop and the pixels
   that show that triangle (or the background) in an inner one, both `do`-`while` (end tested
   last): a group whose lanes each see one triangle for the whole run loads once a run, and no
-  body runs once more masked. One pixel a lane (`ico6`) is straight-line code.
+  body runs once more masked. That is for runs of 8 pixels or more (triangles of 1024 px and
+  up): in shorter runs (`soup2k`, 4 pixels a lane) a group's lanes change triangle at different
+  pixels and the inner loop then runs more iterations than the run has pixels, so there one
+  loop tests its end last; one pixel a lane (`ico6`) is straight-line code.
 - The lights' rows (`glsl/shade/lights.glsl` `load_lights`): read once a lane into registers
   (with the light counts fixed by specialization), not once a pixel and light; the material and
   its ambient term once a triangle's load (`glsl/shade/phong.comp`).

@@ -22,8 +22,9 @@
 // body once more with every lane masked). So the triangle's load sits in an
 // outer loop and the pixels that show that triangle or the background in an
 // inner one, both testing their end last (do-while): a group whose lanes
-// each see one triangle for the whole run loads once. Each pixel is shaded
-// from the same values as before: the same bits.
+// each see one triangle for the whole run loads once (runs of 8 or more
+// pixels: triangles of 1024 px or more). Each pixel is shaded from the same
+// values as before: the same bits.
 void main() {
     int y = int(gl_GlobalInvocationID.y);
     if (y >= pc.band_rows) return;
@@ -37,6 +38,27 @@ void main() {
     uint tri, fan;
     if (!visible_triangle(pb, tri, fan)) return;
     write_pixel(pb, shade_pixel(load_triangle(tri, fan), ivec2(pb.x, pb.y + pc.band_y0)));
+#elif SHADE_RUN < 8
+    // short runs (triangles of 32 to 1024 px): a group's lanes often change
+    // triangle within a run, and nested loops would then run more inner
+    // iterations than the run has pixels; one loop, its end tested last
+    uint loaded = 0xFFFFFFFFu;  // no key: the first visible pixel loads
+    TriangleData d;
+    int i = 0;
+    do {
+        ivec2 pb = ivec2(x0 + i, y);
+        if (pb.x >= frame.size.x) break;
+        ++i;
+        uint tri, fan;
+        if (visible_triangle(pb, tri, fan)) {
+            uint key = (tri << 2) | fan;
+            if (key != loaded) {
+                d = load_triangle(tri, fan);
+                loaded = key;
+            }
+            write_pixel(pb, shade_pixel(d, ivec2(pb.x, pb.y + pc.band_y0)));
+        }
+    } while (i < SHADE_RUN);
 #else
     int i = 0;
     do {
