@@ -43,7 +43,8 @@ SIMD group runs both sides of every branch under a lane mask; an `if` never jump
 ends early, when no lane is left in it, and it looks at that after its body: a loop whose exit
 test comes first (`for`, `while`) runs its body one more time with every lane masked. Three
 changes follow from that, all keeping every bit (the images of every extremes case in every
-mode and precision, and of the bench scenes, compared byte for byte against the code before;
+mode and precision on the compute, graphics and scanline paths, and of the bench scenes,
+compared byte for byte against the code before;
 the shade, lighting, precision, fp16, payload, chunk and reference tests pass):
 
 - The run of pixels a lane shades (`glsl/shade/run.glsl`). A triangle's load sat under
@@ -63,12 +64,13 @@ the shade, lighting, precision, fp16, payload, chunk and reference tests pass):
   paid its scaled path (max |v_i|, v / m, |v / m|: the overflow guard), which lavapipe runs at
   every pixel whether a lane takes it or not. Now one function does both, the scaled path once.
 
-The Phong pass under four point lights on `fullscreen4` (1024², two triangles, every pixel) in
-the run above: shade GPU ms before / after as in the table; in `polyshade bench --scenes
-fullscreen4 --sizes 1024 --modes phong --no-write --no-roofline` run once for each checkout back
-to back, the goal's ratio (compute shade pass / lavapipe's whole graphics draw, measured in the
-same run) went from 73.24 / 66.50 = 1.10 to 47.46 / 60.91 = 0.78: 1.56x the target of 0.5, not
-met; the roofline floor of the pass is about 12.6 ms.
+The Phong pass under four point lights on `fullscreen4` (1024², two triangles, every pixel),
+the goal's ratio (compute shade pass / lavapipe's whole graphics draw of the same scene, both
+measured in one `polyshade bench --scenes fullscreen4 --sizes 1024 --modes phong --no-write
+--no-roofline`, run for each checkout in turn, three times each, 2026-12-15, same machine):
+before 73.24 / 66.50 = 1.10, 55.65 / 42.64 = 1.31, 43.76 / 36.82 = 1.19; after 47.46 / 60.91 =
+0.78, 33.77 / 43.30 = 0.78, 46.92 / 66.72 = 0.70. The target (0.5) is still missed, by 1.4 to
+1.6x; the roofline floor of the pass is about 12.6 ms.
 
 What did not pay, or was not done: 16 pixels a lane instead of 8 on the full-screen scenes
 (`shade_run=16`, alternating frame by frame in one process: 45.1 against 49.5 ms on
