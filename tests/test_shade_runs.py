@@ -50,3 +50,18 @@ def test_bad_run_length_is_refused(renderer, tmp_path):
 
     with pytest.raises(InputError, match="shade_run 3: one of 1, 2, 4, 8, 16"):
         renderer.render(plane_from_behind(tmp_path), shade_run=3)
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_runs_that_end_inside_a_row_give_the_same_bits(renderer, tmp_path, mode):
+    # 157 = 9 * 16 + 13 pixels a row: the last lane of every row stops inside its run, after
+    # pixels of several objects and the background (the loops of glsl/shade/run.glsl leave at the
+    # row's end and load no triangle for the pixels past it)
+    scene = overlapping_objects(tmp_path).replace(mode=mode, width=157, height=37)
+    frames = {n: renderer.render(scene, shade_run=n) for n in RUNS}
+    for n, f in frames.items():
+        assert np.array_equal(f.color, frames[1].color), n
+        assert np.array_equal(f.visibility, frames[1].visibility), n
+    assert (frames[16].visibility >= 0).any() and (frames[16].visibility < 0).any()  # both kinds of pixel
+    compare(frames[16], reference.render(prepare(scene)), max_coverage_mismatch=0,
+            name=f"run16_row_end_{mode}")
