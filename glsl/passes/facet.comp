@@ -20,9 +20,32 @@ layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #if LIGHT_AT_FACET
 #include "lights.glsl"
 #endif
+// FACET_TEXEL_READS 1 (the host's choice, ComputeScene._facet_texel_reads_fit):
+// what a lane gathers (its face, its three clip positions, with flat lighting
+// their shading positions) goes through uniform texel buffers. On lavapipe a texelFetch whose index differs between lanes
+// is one vector gather, a storage-buffer read a loop over the lanes with a
+// scalar load per component (docs/benchmarks.md, "Why the goals are missed").
+// The bits are the same: a float64 is read as its two 32-bit words.
+#ifndef FACET_TEXEL_READS
+#define FACET_TEXEL_READS 0
+#endif
+#if FACET_TEXEL_READS
+// vertex indices and (object | two_sided << 31)
+layout(binding = 1) uniform usamplerBuffer faces_texels;
+// each clip position as two RGBA32UI texels: (x, y) and (z, w) as (low, high) words
+layout(binding = 3) uniform usamplerBuffer clip_texels;
+uvec4 face_at(uint t) { return texelFetch(faces_texels, int(t)); }
+dvec4 clip_at(uint v) {
+    uvec4 xy = texelFetch(clip_texels, int(2u * v)), zw = texelFetch(clip_texels, int(2u * v + 1u));
+    return dvec4(packDouble2x32(xy.xy), packDouble2x32(xy.zw), packDouble2x32(zw.xy), packDouble2x32(zw.zw));
+}
+#else
 // vertex indices and (object | two_sided << 31)
 layout(std430, binding = 1) readonly buffer Faces { uvec4 faces[]; };
 layout(std430, binding = 3) readonly buffer Clip { dvec4 clip[]; };
+uvec4 face_at(uint t) { return faces[t]; }
+dvec4 clip_at(uint v) { return clip[v]; }
+#endif
 #if NEED_WEIGHTS
 // three rows of interpolation weights per triangle; row0.w, row1.w = pixel origin
 layout(std430, binding = 9) writeonly buffer TriShade { sreal4 tri_shade[]; };
@@ -37,7 +60,13 @@ layout(std430, binding = 14) writeonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
 #if LIGHT_AT_FACET
 #if LIT
+#if FACET_TEXEL_POSITIONS
+layout(binding = 4) uniform samplerBuffer shade_position_texels;
+#define SHADE_POSITION(i) texelFetch(shade_position_texels, int(i))
+#else
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
+#define SHADE_POSITION(i) shade_positions[i]
+#endif
 #endif
 layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[]; };
 #endif
@@ -94,49 +123,74 @@ dmat3 screen_weights(dvec3 s0, dvec3 s1, dvec3 s2, dvec3 b0, dvec3 b1, dvec3 b2,
     return dmat3(b0, b1, b2) * inverse(S);
 }
 
+// Rasterizes a small triangle (its box of pixel centres at most SMALL_BOX on
+// a side, not empty) into the visibility buffer. lavapipe runs 8 lanes as one
+// SIMD group and every branch of it under a lane mask, so a loop costs its
+// longest lane's trip count, and the costly per-pixel work (the float64
+// depth, the key, the read and the 64-bit atomicMin, both loops over the
+// lanes) is what to run as seldom as possible. So the box is walked in
+// chunks of rows: a cheap loop steps the three edge functions across the
+// chunk and sets one bit per covered pixel centre, then the costly part runs
+// once per set bit, not once per pixel of the box. Loops test at their end
+// (do-while), so none runs an extra, all-masked trip.
+//
+// Exact integers throughout: the edge functions at the box's first pixel
+// centre in int64 (guard band: |coordinates| < 2^30, every product < 2^62),
+// stepped by the exact int64 steps one pixel right (sx) and one row down
+// (sy); at a covered pixel they are evaluated again from the first one, in
+// int64, so the depth (w0 z0 + w1 z1 + w2 z2) / A takes the very values of
+// edge(b, c, p), edge(c, a, p), edge(a, b, p): the same bits as one pixel at
+// a time. Mask bit (row r of the chunk, column i) = r * 2^L + i, with 2^L the
+// box width rounded up to a power of two (at most 32 for SMALL_BOX <= 32), so
+// a chunk holds 32 >> L rows and a bit gives back its pixel by a shift and a
+// mask. Trip counts: at most SMALL_BOX chunks, 32 pixels and 32 set bits a
+// chunk (16 x (32 + 32) + 16 for SMALL_BOX 16), far below lavapipe's 65,535.
 void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box) {
     int64_t bias0 = edge_bias(b, c), bias1 = edge_bias(c, a), bias2 = edge_bias(a, b);
-    int width = frame.size.x;
-    for (int y = box.y; y <= box.w; ++y) {
-        for (int x = box.x; x <= box.z; ++x) {
-            ivec2 p = pixel_centre(x, y);
-            int64_t w0 = edge(b, c, p), w1 = edge(c, a, p), w2 = edge(a, b, p);
-            if (w0 + bias0 < 0 || w1 + bias1 < 0 || w2 + bias2 < 0) continue;
-            uint64_t k = visibility_key(interpolate_depth(w0, w1, w2, area, z), key);
-            uint idx = uint(y - pc.band_y0) * uint(width) + uint(x);
-            // a plain read first: atomics are scalar loops on lavapipe
-            if (vis[idx] > k) atomicMin(vis[idx], k);
-        }
-    }
-}
-
-// The same coverage and depth as raster_small, for a triangle whose own
-// bounding box spans under 2^12 sub-pixel units (16 px): relative to the box
-// corner every edge-function product stays below 2^26, so int32 is exact and
-// lavapipe's emulated 64-bit multiplies are avoided; each row steps the
-// edge functions by one addition per pixel.
-void raster_small_int32(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box, ivec2 o) {
-    ivec2 ra = a - o, rb = b - o, rc = c - o;
-    int bias0 = int(edge_bias(b, c)), bias1 = int(edge_bias(c, a)), bias2 = int(edge_bias(a, b));
-    // E(u, v, p) = (v.x - u.x) (p.y - u.y) - (v.y - u.y) (p.x - u.x); one pixel right adds -256 (v.y - u.y)
-    int sx0 = -256 * (rc.y - rb.y), sx1 = -256 * (ra.y - rc.y), sx2 = -256 * (rb.y - ra.y);
-    int width = frame.size.x;
-    for (int y = box.y; y <= box.w; ++y) {
-        ivec2 p = pixel_centre(box.x, y) - o;
-        int w0 = (rc.x - rb.x) * (p.y - rb.y) - (rc.y - rb.y) * (p.x - rb.x);
-        int w1 = (ra.x - rc.x) * (p.y - rc.y) - (ra.y - rc.y) * (p.x - rc.x);
-        int w2 = (rb.x - ra.x) * (p.y - ra.y) - (rb.y - ra.y) * (p.x - ra.x);
-        uint row = uint(y - pc.band_y0) * uint(width);
-        for (int x = box.x; x <= box.z; ++x) {
-            if (w0 + bias0 >= 0 && w1 + bias1 >= 0 && w2 + bias2 >= 0) {
-                double d = (double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area);
-                uint64_t k = visibility_key(depth_for_key(d), key);
-                uint idx = row + uint(x);
-                if (vis[idx] > k) atomicMin(vis[idx], k);
-            }
+    ivec2 p0 = pixel_centre(box.x, box.y);
+    // unbiased edge functions at the first pixel centre; the coverage test adds the bias
+    int64_t e0 = edge(b, c, p0), e1 = edge(c, a, p0), e2 = edge(a, b, p0);
+    // E(u, v, p) = (v.x - u.x) (p.y - u.y) - (v.y - u.y) (p.x - u.x)
+    int64_t sx0 = -256l * (int64_t(c.y) - int64_t(b.y)), sy0 = 256l * (int64_t(c.x) - int64_t(b.x));
+    int64_t sx1 = -256l * (int64_t(a.y) - int64_t(c.y)), sy1 = 256l * (int64_t(a.x) - int64_t(c.x));
+    int64_t sx2 = -256l * (int64_t(b.y) - int64_t(a.y)), sy2 = 256l * (int64_t(b.x) - int64_t(a.x));
+    int bw = box.z - box.x + 1, bh = box.w - box.y + 1;
+    int L = bw <= 1 ? 0 : (bw <= 2 ? 1 : (bw <= 4 ? 2 : (bw <= 8 ? 3 : (bw <= 16 ? 4 : 5))));
+    int chunk_rows = 32 >> L;
+    uint width = uint(frame.size.x);
+    // biased edge functions at the first pixel of the current row
+    int64_t r0 = e0 + bias0, r1 = e1 + bias1, r2 = e2 + bias2;
+    int row0 = 0;  // first row of the chunk, relative to box.y
+    do {
+        int rows = min(chunk_rows, bh - row0);
+        uint mask = 0u;
+        int64_t w0 = r0, w1 = r1, w2 = r2;
+        int i = 0, r = 0;
+        do {
+            if (w0 >= 0l && w1 >= 0l && w2 >= 0l) mask |= 1u << uint((r << L) + i);
             w0 += sx0; w1 += sx1; w2 += sx2;
+            if (++i == bw) {
+                i = 0; ++r;
+                r0 += sy0; r1 += sy1; r2 += sy2;
+                w0 = r0; w1 = r1; w2 = r2;
+            }
+        } while (r < rows);
+        if (mask != 0u) {
+            do {
+                int bit = findLSB(mask);
+                mask &= mask - 1u;
+                int64_t di = int64_t(bit & ((1 << L) - 1)), dj = int64_t(row0 + (bit >> L));
+                int64_t u0 = e0 + di * sx0 + dj * sy0, u1 = e1 + di * sx1 + dj * sy1, u2 = e2 + di * sx2 + dj * sy2;
+                uint64_t k = visibility_key(interpolate_depth(u0, u1, u2, area, z), key);
+                uint idx = uint(box.y + int(dj) - pc.band_y0) * width + uint(box.x + int(di));
+                // no read first: with one layer of small triangles nearly every
+                // covered pixel takes the atomic anyway, and the read cost more
+                // than the atomics it saved (measured, docs/benchmarks.md)
+                atomicMin(vis[idx], k);
+            } while (mask != 0u);
         }
-    }
+        row0 += rows;
+    } while (row0 < bh);
 }
 
 // A triangle snapped to 1/256 px, counter-clockwise on screen, with its
@@ -177,11 +231,7 @@ void emit_snapped(Snapped t, uint key) {
         tiles_append_small(a, b, c, z, key);
         return;
 #endif
-        if (t.hi.x - t.lo.x < 4096 && t.hi.y - t.lo.y < 4096) {
-            raster_small_int32(a, b, c, area, z, key, box, t.lo);
-        } else {
-            raster_small(a, b, c, area, z, key, box);
-        }
+        raster_small(a, b, c, area, z, key, box);
         return;
     }
     // PIECE_TILE = 8: one raster_large lane per 8 x 8 block of the box
@@ -242,16 +292,21 @@ dvec2 weights_origin(dvec2 lo, dvec2 hi, dvec2 size) {
 }
 
 // Flags for the shade pass and, with LIGHT_AT_FACET, the facet's colour.
-void finish_triangle(uint t, uvec4 f, bool back, uint fan_base) {
-    tri_flags[t] = 1u | (back ? 2u : 0u) | (fan_base << 2);
+// bit 0 drawn, bit 1 back face (two-sided), bits 2.. fan-table base + 1
+uint drawn_flags(bool back, uint fan_base) {
+    return 1u | (back ? 2u : 0u) | (fan_base << 2);
+}
+
+// With LIGHT_AT_FACET, the facet's colour.
+void facet_color(uint t, uvec4 f, bool back) {
 #if LIGHT_AT_FACET
     uint object = f.w & 0x7FFFFFFFu;
 #if LIT
-    real3 p0 = TO_REAL3(shade_positions[f.x].xyz), p1 = TO_REAL3(shade_positions[f.y].xyz), p2 = TO_REAL3(shade_positions[f.z].xyz);
+    sreal4 q0 = SHADE_POSITION(f.x), q1 = SHADE_POSITION(f.y), q2 = SHADE_POSITION(f.z);
+    real3 p0 = TO_REAL3(q0.xyz), p1 = TO_REAL3(q1.xyz), p2 = TO_REAL3(q2.xyz);
     real3 center = CENTROID(p0, p1, p2);
     // from the stored corners (fp16: in float64, vectors.glsl), not from their float16 roundings
-    real3 N = stored_face_normal(ireal3(shade_positions[f.x].xyz), ireal3(shade_positions[f.y].xyz),
-                                 ireal3(shade_positions[f.z].xyz));
+    real3 N = stored_face_normal(ireal3(q0.xyz), ireal3(q1.xyz), ireal3(q2.xyz));
     if (back) N = -N;
     real3 V = view_vector(-center, dvec4(frame.view_vector));
     real3 c = shade_point(center, N, V, object, TO_REAL3(frame.ambient.xyz), LIGHT_COUNTS(frame.lights));
@@ -260,6 +315,12 @@ void finish_triangle(uint t, uvec4 f, bool back, uint fan_base) {
 #endif
     facet_colors[t] = sreal4(clamp(c, R(0), R(1)), 0);
 #endif
+}
+
+// Flags for the shade pass and, with LIGHT_AT_FACET, the facet's colour.
+void finish_triangle(uint t, uvec4 f, bool back, uint fan_base) {
+    tri_flags[t] = drawn_flags(back, fan_base);
+    facet_color(t, f, back);
 }
 
 bool inside_near_far(dvec4 c) {
@@ -275,47 +336,55 @@ void main() {
     uint t = id;
     if (t >= uint(frame.size.z)) return;
 #endif
-    uvec4 f = faces[t];
-    dvec4 c0 = clip[f.x], c1 = clip[f.y], c2 = clip[f.z];
+    uvec4 f = face_at(t);
+    dvec4 c0 = clip_at(f.x), c1 = clip_at(f.y), c2 = clip_at(f.z);
+    dvec2 size = dvec2(frame.size.xy);
 #if !CLIP_PASS
-    tri_flags[t] = 0u;
-    if (outside_one_plane(c0, c1, c2)) return;
+    // One store of the flags and one clip-list append site, at the end: on
+    // lavapipe every store and atomic is a loop over the lanes, run whether or
+    // not a lane takes its branch.
+    uint flags = 0u;
+    if (!outside_one_plane(c0, c1, c2)) {
+        // homogeneous orientation: valid even with vertices behind the eye
+        double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
+        bool back = det < 0.0lf;
+        if (det != 0.0lf && !(back && (f.w >> 31) == 0u)) {
+            // The common case, in this pass. A triangle that crosses the near or
+            // far plane or leaves the guard band goes to the clip list instead:
+            // the clipper's local arrays, merely present in a shader, cost
+            // lavapipe more than the whole rest of this pass (measured: 150 ms
+            // against 65 ms for 80k triangles at 1024^2), so they live in a
+            // variant of their own.
+            dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
+            if (!(inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2))
+                || beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size)) {
+                append_to_clip_list(t);
+            } else {
+                // most triangles of a mesh finer than the pixels cover no pixel
+                // centre: they get neither weights nor (flat) lighting
+                Snapped snapped = snap_triangle(s0, s1, s2);
+                if (!draws_nothing(snapped)) {
+                    dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
+#if NEED_WEIGHTS && SCREEN_INTERPOLATION
+                    write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin),
+                               origin, false);
+#elif NEED_WEIGHTS
+                    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
 #endif
+                    flags = drawn_flags(back, 0u);
+                    facet_color(t, f, back);
+                    emit_snapped(snapped, (chunk_first_face(frame) + t) << 2);
+                }
+            }
+        }
+    }
+    tri_flags[t] = flags;
+#else
     // homogeneous orientation: valid even with vertices behind the eye
     double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
     if (det == 0.0lf) return;
     bool back = det < 0.0lf;
     if (back && (f.w >> 31) == 0u) return;
-    dvec2 size = dvec2(frame.size.xy);
-
-#if !CLIP_PASS
-    // The common case, in this pass. A triangle that crosses the near or far
-    // plane or leaves the guard band goes to the clip list instead: the
-    // clipper's local arrays, merely present in a shader, cost lavapipe more
-    // than the whole rest of this pass (measured: 150 ms against 65 ms for
-    // 80k triangles at 1024^2), so they live in a variant of their own.
-    if (!(inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2))) {
-        append_to_clip_list(t);
-        return;
-    }
-    dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
-    if (beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size)) {
-        append_to_clip_list(t);
-        return;
-    }
-    // most triangles of a mesh finer than the pixels cover no pixel centre:
-    // they stop here, before their weights and their (flat) lighting
-    Snapped snapped = snap_triangle(s0, s1, s2);
-    if (draws_nothing(snapped)) return;
-    dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
-#if NEED_WEIGHTS && SCREEN_INTERPOLATION
-    write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false);
-#elif NEED_WEIGHTS
-    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
-#endif
-    finish_triangle(t, f, back, 0u);
-    emit_snapped(snapped, (chunk_first_face(frame) + t) << 2);
-#else
     dvec4 P[5];
     dvec3 B[5];
     int n = clip_near_far(c0, c1, c2, P, B);

@@ -48,6 +48,12 @@ TEXEL_READ = {
     "visibility": ("VK_FORMAT_R32G32_UINT", 8),
 }
 
+# What the facet and clip passes gather per triangle, read as uniform texel
+# buffers where the device allows (ComputeScene._facet_texel_reads_fit):
+# bytes a texel. The clip positions are float64: two RGBA32UI texels each
+# (glsl/passes/facet.comp FACET_TEXEL_READS).
+FACET_TEXEL_READ = {"faces": 16, "clip": 16, "shade_positions": 16}
+
 
 class _Chunk:
     """One run of the scene's faces with its own buffers (polyshade.render.chunks)."""
@@ -176,6 +182,7 @@ class ComputeScene:
 
         # --- passes
         self.texel_reads = self._texel_reads_fit()
+        self.facet_texel_reads = self._facet_texel_reads_fit()
         # exact SIMD-group early-outs in the Phong pass (glsl/shade/lights.glsl): lavapipe's
         # compiled code runs both sides of every branch under a lane mask, so there the votes
         # only cost (10% of the Phong pass under four point lights, measured); other devices
@@ -248,9 +255,43 @@ class ComputeScene:
                     return False
         return True
 
+    def _facet_texel_reads_fit(self) -> bool:
+        """Whether the facet and clip passes gather faces and clip positions through texel buffers.
+
+        The same trade as the shade pass's (``_texel_reads_fit``): one vector
+        gather a read on lavapipe instead of a loop of scalar loads. The clip
+        positions are float64 and go as pairs of 32-bit words, so fp64 scenes
+        qualify too (but for their float64 shading positions, which the flat
+        facet lighting then reads from the storage buffer). Off where a buffer
+        holds more texels than the device allows, or with
+        ``shader_defines={"POLYSHADE_NO_TEXEL_READS": 1}``.
+        """
+        if int(self.shader_defines.get("POLYSHADE_NO_TEXEL_READS", 0)):
+            return False
+        limit = self.ctx.info.max_texel_buffer_elements
+        for ch in self.chunk_list:
+            for k, texel_bytes in FACET_TEXEL_READ.items():
+                b = ch.buffers.get(k, self.shared.get(k))
+                if b is not None and b.size // texel_bytes > limit:
+                    return False
+        return True
+
+    def _facet_sampled(self, name: str) -> set:
+        """The bindings pass ``name`` reads as uniform texel buffers (facet and clip passes)."""
+        if name not in ("facet", "clip") or not self.facet_texel_reads:
+            return set()
+        sampled = {"faces", "clip"}
+        if self.prep.precision != "fp64":  # float32 shading positions: an RGBA32F texel each
+            sampled.add("shade_positions")
+        return sampled
+
     def _variant(self, name: str) -> dict:
         """The defines of pass ``name``: the plan's, the pass's own, then the caller's shader_defines."""
         variant = dict(self.defines, CLIP_PASS=int(name == "clip"))
+        if name in ("facet", "clip"):
+            sampled = self._facet_sampled(name)
+            variant.update(FACET_TEXEL_READS=int(bool(sampled)),
+                           FACET_TEXEL_POSITIONS=int("shade_positions" in sampled))
         if name == "shade":
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
@@ -268,6 +309,9 @@ class ComputeScene:
             for k in TEXEL_READ:
                 if B[k] in kinds:
                     kinds[B[k]] = "sampled"
+        for k in self._facet_sampled(name):
+            if B[k] in kinds:
+                kinds[B[k]] = "sampled"
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
         cp = ComputePass(self.ctx, shader, bindings=kinds, defines=self._variant(name), push_size=push.get(name, 0),
@@ -305,7 +349,8 @@ class ComputeScene:
         b["frame"] = self._upload(frame, ch.name("frame"), (UNIFORM,))
         b["faces"] = self._upload(faces, ch.name("faces"), (TEXEL,))
         b["positions"] = self._upload(pos, ch.name("positions"))
-        b["clip"] = self._buffer(max(nv, 1) * 32, name=ch.name("clip"))
+        b["clip"] = self._buffer(max(nv, 1) * 32, (TEXEL,), name=ch.name("clip"))
+        b["clip"].texel_format = self.ctx.vk.VK_FORMAT_R32G32B32A32_UINT
         if "shade_positions" in need:
             b["shade_positions"] = self._upload(pos.astype(real), ch.name("shade_positions"), (TEXEL,))
         elif self.plan.defines["LIT"]:
