@@ -38,8 +38,10 @@ struct Counters {
     uint overflow;          // 1: a list ran out of room, the host grows it and renders again
     uvec4 dispatch;         // x, y, z workgroups (of 64 lanes, one per pair) for the large-triangle pass
     uint clip_count;        // triangles the facet pass left to the clip pass
-    uint pad0, pad1, pad2;
+    uint draw_count;        // triangles the facet pass left to its draw variant (they draw)
+    uint pad1, pad2;
     uvec4 clip_dispatch;    // x, y, z workgroups for the clip pass
+    uvec4 draw_dispatch;    // x, y, z workgroups for the draw variant of the facet pass
 };
 
 const int PIECE_TILE = 8;

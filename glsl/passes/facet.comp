@@ -72,6 +72,8 @@ layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[
 #endif
 
 layout(std430, binding = 17) buffer ClipList { uint clip_list[]; };
+// the triangles that draw, for the DRAW_PASS variant (room for every face: it cannot overflow)
+layout(std430, binding = 19) buffer DrawList { uint draw_list[]; };
 #if TILED
 // rasterizer "tiled": small triangles go to the tile-binned rasterizer's list
 #include "../tiles/append.glsl"
@@ -332,6 +334,9 @@ void main() {
 #if CLIP_PASS
     if (id >= min(counters.clip_count, pc.clip_capacity)) return;
     uint t = clip_list[id];
+#elif DRAW_PASS
+    if (id >= counters.draw_count) return;
+    uint t = draw_list[id];
 #else
     uint t = id;
     if (t >= uint(frame.size.z)) return;
@@ -339,11 +344,32 @@ void main() {
     uvec4 f = face_at(t);
     dvec4 c0 = clip_at(f.x), c1 = clip_at(f.y), c2 = clip_at(f.z);
     dvec2 size = dvec2(frame.size.xy);
-#if !CLIP_PASS
-    // One store of the flags and one clip-list append site, at the end: on
-    // lavapipe every store and atomic is a loop over the lanes, run whether or
-    // not a lane takes its branch.
-    uint flags = 0u;
+#if DRAW_PASS
+    // A triangle the facet pass found to draw: the same orientation, screen
+    // positions and snapping again (the same code, so the same bits), then
+    // its weights, flags, (flat) colour and raster.
+    double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
+    bool back = det < 0.0lf;
+    dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
+    Snapped snapped = snap_triangle(s0, s1, s2);
+    dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
+#if NEED_WEIGHTS && SCREEN_INTERPOLATION
+    write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false);
+#elif NEED_WEIGHTS
+    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
+#endif
+    finish_triangle(t, f, back, 0u);
+    emit_snapped(snapped, (chunk_first_face(frame) + t) << 2);
+#elif !CLIP_PASS
+    // Culling only: a triangle that draws is appended to the draw list, and
+    // the DRAW_PASS variant, dispatched over that list, does the rest. On
+    // lavapipe a SIMD group of 8 lanes runs every branch under a lane mask,
+    // so here the weights, the lighting and the raster would cost every
+    // group, most of which (back faces, triangles between pixel centres)
+    // draw nothing; there they cost only the groups of triangles that draw.
+    // One store of the flags and one append site each: every store and atomic
+    // is a loop over the lanes, run whether or not a lane takes its branch.
+    bool clipped = false, draws = false;
     if (!outside_one_plane(c0, c1, c2)) {
         // homogeneous orientation: valid even with vertices behind the eye
         double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
@@ -356,29 +382,16 @@ void main() {
             // against 65 ms for 80k triangles at 1024^2), so they live in a
             // variant of their own.
             dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
-            if (!(inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2))
-                || beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size)) {
-                append_to_clip_list(t);
-            } else {
-                // most triangles of a mesh finer than the pixels cover no pixel
-                // centre: they get neither weights nor (flat) lighting
-                Snapped snapped = snap_triangle(s0, s1, s2);
-                if (!draws_nothing(snapped)) {
-                    dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
-#if NEED_WEIGHTS && SCREEN_INTERPOLATION
-                    write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin),
-                               origin, false);
-#elif NEED_WEIGHTS
-                    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
-#endif
-                    flags = drawn_flags(back, 0u);
-                    facet_color(t, f, back);
-                    emit_snapped(snapped, (chunk_first_face(frame) + t) << 2);
-                }
-            }
+            clipped = !(inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2))
+                      || beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size);
+            // most triangles of a mesh finer than the pixels cover no pixel
+            // centre: they get neither weights nor (flat) lighting
+            draws = !clipped && !draws_nothing(snap_triangle(s0, s1, s2));
         }
     }
-    tri_flags[t] = flags;
+    tri_flags[t] = 0u;
+    if (clipped) append_to_clip_list(t);
+    if (draws) draw_list[atomicAdd(counters.draw_count, 1u)] = t;
 #else
     // homogeneous orientation: valid even with vertices behind the eye
     double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));

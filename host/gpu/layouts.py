@@ -32,15 +32,16 @@ PIECE = np.dtype(
 # std430 struct Counters
 COUNTERS = np.dtype(
     {
-        "names": ["pieces_pairs", "fan_count", "overflow", "dispatch", "clip_count", "pad0", "pad1", "pad2",
-                  "clip_dispatch"],
-        "formats": ["<u8", "<u4", "<u4", ("<u4", 4), "<u4", "<u4", "<u4", "<u4", ("<u4", 4)],
-        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48],
-        "itemsize": 64,
+        "names": ["pieces_pairs", "fan_count", "overflow", "dispatch", "clip_count", "draw_count", "pad1", "pad2",
+                  "clip_dispatch", "draw_dispatch"],
+        "formats": ["<u8", "<u4", "<u4", ("<u4", 4), "<u4", "<u4", "<u4", "<u4", ("<u4", 4), ("<u4", 4)],
+        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48, 64],
+        "itemsize": 80,
     }
 )
 COUNTERS_DISPATCH_OFFSET = 16
 COUNTERS_CLIP_DISPATCH_OFFSET = 48
+COUNTERS_DRAW_DISPATCH_OFFSET = 64
 
 # push constants of facet, raster_large and the shade passes
 PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<u4"), ("fan_capacity", "<u4"),
@@ -98,6 +99,7 @@ BINDINGS = {
     "color_out": 16,
     "clip_list": 17,
     "quantize": 18,
+    "draw_list": 19,  # the triangles the facet pass found to draw, for its draw variant
     # the tile-binned rasterizer (20 and 21 are the scanline path's)
     "small_tris": 22,
     "tiles": 23,

@@ -194,12 +194,14 @@ class ComputeScene:
         B = L.BINDINGS
         extra = MODES[p.mode].binds
         facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters", "clip_list",
+                       "draw_list",
                        *(["fan_shade"] if self.screen else []), *extra.get("facet", ()),
                        *(tiles.FACET_BINDS if self.tiled else [])]
         self._pass_binds = {
             "vertex": ["frame", "positions", "clip", *extra.get("vertex", ())],
             "facet": facet_binds,
             "clip": facet_binds,
+            "draw": facet_binds,
             "setup": ["counters"],
             "raster_large": ["frame", "visibility", "pieces", "counters"],
             "shade": ["frame", "tri_flags", "visibility", "color_out", "quantize",
@@ -209,6 +211,7 @@ class ComputeScene:
             "vertex": "passes/vertex.comp",
             "facet": "passes/facet.comp",
             "clip": "passes/facet.comp",
+            "draw": "passes/facet.comp",
             "setup": "passes/setup.comp",
             "raster_large": "passes/raster_large.comp",
             "shade": MODES[p.mode].shader,
@@ -278,7 +281,7 @@ class ComputeScene:
 
     def _facet_sampled(self, name: str) -> set:
         """The bindings pass ``name`` reads as uniform texel buffers (facet and clip passes)."""
-        if name not in ("facet", "clip") or not self.facet_texel_reads:
+        if name not in ("facet", "clip", "draw") or not self.facet_texel_reads:
             return set()
         sampled = {"faces", "clip"}
         if self.prep.precision != "fp64":  # float32 shading positions: an RGBA32F texel each
@@ -287,8 +290,8 @@ class ComputeScene:
 
     def _variant(self, name: str) -> dict:
         """The defines of pass ``name``: the plan's, the pass's own, then the caller's shader_defines."""
-        variant = dict(self.defines, CLIP_PASS=int(name == "clip"))
-        if name in ("facet", "clip"):
+        variant = dict(self.defines, CLIP_PASS=int(name == "clip"), DRAW_PASS=int(name == "draw"))
+        if name in ("facet", "clip", "draw"):
             sampled = self._facet_sampled(name)
             variant.update(FACET_TEXEL_READS=int(bool(sampled)),
                            FACET_TEXEL_POSITIONS=int("shade_positions" in sampled))
@@ -302,7 +305,8 @@ class ComputeScene:
 
     def _make_pass(self, name: str, shader: str):
         p, B = self.prep, L.BINDINGS
-        push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
+        push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "draw": L.PUSH.itemsize,
+                "raster_large": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize, **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
         if name == "shade" and self.texel_reads:
@@ -315,7 +319,7 @@ class ComputeScene:
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
         cp = ComputePass(self.ctx, shader, bindings=kinds, defines=self._variant(name), push_size=push.get(name, 0),
-                         spec=self._spec if name in ("vertex", "facet", "clip", "shade") else None, name=name,
+                         spec=self._spec if name in ("vertex", "facet", "clip", "draw", "shade") else None, name=name,
                          sets=len(self.chunk_list), model=p.lighting.glsl)
         self.passes[name] = cp
         self._owned.append(cp)
@@ -372,6 +376,7 @@ class ComputeScene:
         ch.fan_capacity = FAN_CAPACITY if self.screen else 0
         ch.clip_capacity = need["clip_list"] // 4
         b["clip_list"] = self._buffer(need["clip_list"], name=ch.name("clip_list"))
+        b["draw_list"] = self._buffer(need["draw_list"], name=ch.name("draw_list"))
         self._sized_lists(ch)
         if self.tiled:
             tiles.make_buffers(self, ch)
@@ -431,8 +436,17 @@ class ComputeScene:
                     rec.dispatch(P["vertex"], groups_1d(ch.n_vertices), set_index=i)
                 rec.barrier()
                 rec.mark("vertex")
+            # the facet pass culls and lists the triangles that draw; its draw
+            # variant, over that list, sets them up and rasterizes the small ones
             for i, ch in chunks:
                 rec.dispatch(P["facet"], groups_1d(ch.n_faces), push[i], set_index=i)
+            rec.barrier()
+            for i, ch in chunks:
+                rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
+            rec.barrier()
+            for i, ch in chunks:
+                rec.dispatch_indirect(P["draw"], ch.buffers["counters"], L.COUNTERS_DRAW_DISPATCH_OFFSET,
+                                      push[i], set_index=i)
             rec.barrier()
             rec.mark("facet")
             for i, ch in chunks:
@@ -576,7 +590,7 @@ class ComputeScene:
 
     @property
     def pass_names(self) -> list:
-        names = [n for n in ("vertex", "facet", "setup", "clip", "raster_large", *tiles.PASSES, "shade")
+        names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "raster_large", *tiles.PASSES, "shade")
                  if n in self.passes]
         if self.prep.raster == "scanline":
             names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]
