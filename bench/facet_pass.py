@@ -1,0 +1,179 @@
+"""Facet-pass nanoseconds a triangle and whole-frame ratios, this checkout against another, in one run.
+
+    python bench/facet_pass.py [--also DIR] [--also-label NAME] [--scenes ico6 ico8] [--modes ...]
+                               [--rounds 2] [--frames 5] [--size 1024] [--json FILE]
+
+The scenes of `polyshade bench` (ico6: 81,920 triangles, ico8: 1,310,720)
+at 1024². Each checkout renders in a process of its own (its host/ as the
+package polyshade, its glsl/ beside it), the checkouts alternating round by
+round, since this machine's speed swings by up to 2x for minutes at a time:
+compare within one run only. Within a process the compute backend and
+lavapipe's graphics pipeline (each in its own Vulkan context, as in `polyshade
+bench`) alternate frame by frame. Per row: the facet pass's GPU ms (its
+timestamp span: the culling dispatch and, where there is one, its draw
+variant) over the triangle count, the compute and graphics frames' GPU ms
+and their ratio (graphics / compute: above 1 the compute backend is
+faster), and the compute frame's CPU ms (the process's CPU time a frame,
+every lavapipe thread; unlike the timestamps it does not count time other
+processes held the cores). Figures: median over rounds of each round's
+median of ``--frames`` frames after 2 warm-up frames. Also checks that the
+two checkouts' images are the same bits (colour and visibility hashes).
+Prints a Markdown table; ``--json FILE`` writes every figure with the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
+
+
+def worker(args) -> None:
+    """Run inside a checkout's process: print the figures of every scene and mode as JSON."""
+    import numpy as np
+
+    from polyshade import Renderer
+    from polyshade.cli.bench import bench_scene
+    from polyshade.scene.prepare import prepare
+    from polyshade.science.report import machine
+
+    def cpu():
+        u = resource.getrusage(resource.RUSAGE_SELF)
+        return u.ru_utime + u.ru_stime
+
+    out = {}
+    with Renderer() as rc, Renderer() as rg:
+        for name in args.scenes:
+            base = prepare(bench_scene(name, Path(args.data), quick=False))
+            for mode in args.modes:
+                prep = dataclasses.replace(base, mode=mode, width=args.size, height=args.size)
+                graphics = dataclasses.replace(prep, backend="graphics")
+                for _ in range(2):
+                    rc.render(prep)
+                    rg.render(graphics)
+                facet, gpu, ggpu, frame_cpu = [], [], [], []
+                for _ in range(args.frames):
+                    c0 = cpu()
+                    f = rc.render(prep)
+                    frame_cpu.append(1e3 * (cpu() - c0))
+                    facet.append(f.timings.get("facet", 0.0))
+                    gpu.append(f.gpu_ms)
+                    ggpu.append(rg.render(graphics).gpu_ms)
+                digest = hashlib.sha256(np.ascontiguousarray(f.color, np.float32).tobytes()
+                                        + np.ascontiguousarray(f.visibility, np.int64).tobytes()).hexdigest()
+                med = statistics.median
+                out[f"{name}/{mode}"] = dict(triangles=len(base.faces), facet_ms=med(facet), gpu_ms=med(gpu),
+                                             graphics_ms=med(ggpu), frame_cpu_ms=med(frame_cpu), hash=digest)
+        out["_machine"] = machine(rc.ctx.info)
+    print(json.dumps(out))
+
+
+def run_checkout(root: Path | None, args, tmp: str) -> dict:
+    env = dict(os.environ)
+    env.pop("POLYSHADE_VALIDATION", None)
+    tag = abs(hash(str(root or ROOT)))
+    if root is not None:
+        link = Path(tmp) / f"pp-{tag}"
+        link.mkdir(exist_ok=True)
+        if not (link / "polyshade").exists():
+            (link / "polyshade").symlink_to(root / "host")
+        env["PYTHONPATH"] = str(link)
+    env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{tag}")
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", str(args.size),
+           "--frames", str(args.frames), "--data", args.data, "--scenes", *args.scenes, "--modes", *args.modes]
+    res = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tmp)
+    if res.returncode != 0:
+        raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def label(d: Path) -> str:
+    rev = subprocess.run(["git", "-C", str(d), "log", "-1", "--format=%h"], capture_output=True, text=True)
+    return rev.stdout.strip() if rev.returncode == 0 and rev.stdout.strip() else Path(d).name
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--also", help="another checkout (e.g. the code before a change) to time beside this one")
+    ap.add_argument("--also-label", default=None, help="its name in the table (default: its commit or folder)")
+    ap.add_argument("--scenes", nargs="+", default=["ico6", "ico8"])
+    ap.add_argument("--modes", nargs="+", default=["flat", "gouraud", "phong"])
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--data", default=str(ROOT / "bench" / "data"))
+    ap.add_argument("--json", default=None, help="write every figure, with the machine, to this file")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        worker(args)
+        return 0
+
+    import report  # bench/report.py: the Markdown table
+
+    checkouts = {}
+    if args.also:
+        checkouts[args.also_label or label(Path(args.also))] = Path(args.also).resolve()
+    checkouts[f"{label(ROOT)} (this)"] = None
+    per = {k: {} for k in checkouts}
+    machine = ""
+    with tempfile.TemporaryDirectory() as tmp:
+        for rnd in range(args.rounds):
+            for name, root in checkouts.items():
+                res = run_checkout(root, args, tmp)
+                machine = res.pop("_machine")
+                for key, row in res.items():
+                    per[name].setdefault(key, []).append(row)
+                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    names = list(checkouts)
+    med = statistics.median
+    header = ["scene", "mode"]
+    for n in names:
+        header += [f"{n}: facet ns a triangle", f"{n}: compute GPU ms", f"{n}: graphics / compute",
+                   f"{n}: frame CPU ms"]
+    if len(names) == 2:
+        header += ["facet ms, first / second", "same bits"]
+    rows, figures = [], {"machine": machine, "checkouts": names, "rows": {}}
+    for key in per[names[-1]]:
+        scene, mode = key.split("/")
+        row = [scene, mode]
+        fig = {}
+        for n in names:
+            rs = per[n][key]
+            tri = rs[0]["triangles"]
+            facet = med(r["facet_ms"] for r in rs)
+            gpu = med(r["gpu_ms"] for r in rs)
+            ratio = med(r["graphics_ms"] / r["gpu_ms"] for r in rs)
+            fcpu = med(r["frame_cpu_ms"] for r in rs)
+            row += [f"{1e6 * facet / tri:.1f}", f"{gpu:.1f}", f"{ratio:.2f}", f"{fcpu:.1f}"]
+            fig[n] = dict(triangles=tri, facet_ms=facet, facet_ns=1e6 * facet / tri, gpu_ms=gpu,
+                          graphics_ms=med(r["graphics_ms"] for r in rs), ratio=ratio, frame_cpu_ms=fcpu,
+                          hashes=sorted({r["hash"] for r in rs}))
+        if len(names) == 2:
+            a, b = per[names[0]][key], per[names[1]][key]
+            row.append(f"{med(x['facet_ms'] / y['facet_ms'] for x, y in zip(a, b)):.2f}")
+            row.append("yes" if {r["hash"] for r in a} == {r["hash"] for r in b} else "NO")
+        rows.append(row)
+        figures["rows"][key] = fig
+    print(f"Machine: {machine}\n")
+    print(report.markdown_table(header, rows))
+    if args.json:
+        from polyshade.files import publish
+
+        publish(args.json, json.dumps(figures, indent=1) + "\n", force=True, flag="--json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
