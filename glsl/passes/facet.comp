@@ -367,8 +367,10 @@ void main() {
     // so here the weights, the lighting and the raster would cost every
     // group, most of which (back faces, triangles between pixel centres)
     // draw nothing; there they cost only the groups of triangles that draw.
-    // One store of the flags and one append site each: every store and atomic
-    // is a loop over the lanes, run whether or not a lane takes its branch.
+    // No store of the flags here (the clear sets them to 0, the draw and clip
+    // variants set those of the triangles they draw) and one append site
+    // each: every store and atomic is a loop over the lanes, run whether or
+    // not a lane takes its branch.
     bool clipped = false, draws = false;
     if (!outside_one_plane(c0, c1, c2)) {
         // homogeneous orientation: valid even with vertices behind the eye
@@ -389,7 +391,6 @@ void main() {
             draws = !clipped && !draws_nothing(snap_triangle(s0, s1, s2));
         }
     }
-    tri_flags[t] = 0u;
     if (clipped) append_to_clip_list(t);
     if (draws) draw_list[atomicAdd(counters.draw_count, 1u)] = t;
 #else

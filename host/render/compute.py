@@ -425,6 +425,8 @@ class ComputeScene:
             rec.fill(self.shared["visibility"], 0xFFFFFFFF)
             for _, ch in chunks:
                 rec.fill(ch.buffers["counters"], 0)
+                # 0: not drawn, unless the draw or clip variant of the facet pass says otherwise
+                rec.fill(ch.buffers["tri_flags"], 0)
             if self.tiled:
                 tiles.record_clear(self, rec)
             rec.barrier()
