@@ -119,5 +119,6 @@ def test_both_backends_are_backends(renderer):
         # what measurement reads, through the protocol: 20 faces of 16 bytes among the buffers
         assert gs.buffer_sizes["faces"] >= 16 * 20 and gs.allocated_bytes >= gs.uploaded_bytes > 0
         assert gs.pass_names and all(isinstance(n, str) for n in gs.pass_names)
-    # the compute passes a sphere in the view needs: no clip pass (render.plan.clip_pass_needed)
-    assert renderer.upload(scene).pass_names == ["vertex", "facet", "setup", "raster_large", "shade"]
+    # the compute passes a sphere in the view needs: no clip pass (render.plan.clip_pass_needed);
+    # "draw" is the facet pass's variant over the triangles it found to draw
+    assert renderer.upload(scene).pass_names == ["vertex", "facet", "draw", "setup", "raster_large", "shade"]

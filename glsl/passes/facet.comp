@@ -1,9 +1,12 @@
 #version 460
-// Facet pass: one lane per triangle. Facing and culling, near/far clipping,
-// the interpolation weights the shade pass needs, the guard band, snapping
-// to 1/256 px, bounding boxes; small triangles are rasterized right here,
-// large ones are appended to the piece list for raster_large.comp. With
-// LIGHT_AT_FACET, the lighting model runs here, once per facet.
+// Facet pass: one lane per triangle. Facing and culling, the near/far
+// planes and the guard band (such triangles go to the clip list, for the
+// CLIP_PASS variant), snapping to 1/256 px, bounding boxes; the triangles
+// that draw go to the draw list. Its DRAW_PASS variant, over that list,
+// writes the interpolation weights the shade pass needs and rasterizes small
+// triangles right there; large ones are appended to the piece list for
+// raster_large.comp. With LIGHT_AT_FACET, the lighting model runs there,
+// once per facet.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
