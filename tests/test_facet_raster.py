@@ -53,11 +53,13 @@ def assert_keys_match_reference(renderer, prep, min_covered):
     depth_bits = (keys[covered] >> np.uint64(32)).astype(np.uint32)
     bad = np.nonzero((face != ref.triangle[covered]) | (depth_bits != ref.depth[covered].view(np.uint32))
                      | ((low & 3) != ref.fan[covered]))[0]
-    assert len(bad) == 0, (f"{len(bad)} of {int(covered.sum())} keys differ; first at (row, col) "
-                           f"{tuple(np.argwhere(covered)[bad[0]])}: face {face[bad[0]]} depth bits "
-                           f"{depth_bits[bad[0]]:#x} fan {low[bad[0]] & 3}, reference face "
-                           f"{ref.triangle[covered][bad[0]]} depth bits {ref.depth[covered][bad[0]].view(np.uint32):#x} "
-                           f"fan {ref.fan[covered][bad[0]]}")
+    if len(bad):
+        i = bad[0]
+        ref_bits = ref.depth[covered][i].view(np.uint32)
+        raise AssertionError(f"{len(bad)} of {int(covered.sum())} keys differ; first at (row, col) "
+                             f"{tuple(np.argwhere(covered)[i])}: face {face[i]} depth bits {depth_bits[i]:#x} "
+                             f"fan {low[i] & 3}, reference face {ref.triangle[covered][i]} depth bits "
+                             f"{ref_bits:#x} fan {ref.fan[covered][i]}")
     return ref
 
 

@@ -25,10 +25,11 @@ layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #endif
 // FACET_TEXEL_READS 1 (the host's choice, ComputeScene._facet_texel_reads_fit):
 // what a lane gathers (its face, its three clip positions, with flat lighting
-// their shading positions) goes through uniform texel buffers. On lavapipe a texelFetch whose index differs between lanes
-// is one vector gather, a storage-buffer read a loop over the lanes with a
-// scalar load per component (docs/benchmarks.md, "Why the goals are missed").
-// The bits are the same: a float64 is read as its two 32-bit words.
+// their shading positions) goes through uniform texel buffers. On lavapipe a
+// texelFetch whose index differs between lanes is one vector gather, a
+// storage-buffer read a loop over the lanes with a scalar load per component
+// (docs/benchmarks.md, "The facet pass, reworked"). The bits are the same: a
+// float64 is read as its two 32-bit words.
 #ifndef FACET_TEXEL_READS
 #define FACET_TEXEL_READS 0
 #endif
@@ -132,8 +133,8 @@ dmat3 screen_weights(dvec3 s0, dvec3 s1, dvec3 s2, dvec3 b0, dvec3 b1, dvec3 b2,
 // a side, not empty) into the visibility buffer. lavapipe runs 8 lanes as one
 // SIMD group and every branch of it under a lane mask, so a loop costs its
 // longest lane's trip count, and the costly per-pixel work (the float64
-// depth, the key, the read and the 64-bit atomicMin, both loops over the
-// lanes) is what to run as seldom as possible. So the box is walked in
+// depth, the key and the 64-bit atomicMin, a loop over the lanes) is what
+// to run as seldom as possible. So the box is walked in
 // chunks of rows: a cheap loop steps the three edge functions across the
 // chunk and sets one bit per covered pixel centre, then the costly part runs
 // once per set bit, not once per pixel of the box. Loops test at their end

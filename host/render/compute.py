@@ -319,7 +319,8 @@ class ComputeScene:
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
         cp = ComputePass(self.ctx, shader, bindings=kinds, defines=self._variant(name), push_size=push.get(name, 0),
-                         spec=self._spec if name in ("vertex", "facet", "clip", "draw", "shade") else None, name=name,
+                         spec=self._spec if name in ("vertex", "facet", "clip", "draw", "shade") else None,
+                         name=name,
                          sets=len(self.chunk_list), model=p.lighting.glsl)
         self.passes[name] = cp
         self._owned.append(cp)
