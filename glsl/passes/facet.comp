@@ -77,7 +77,7 @@ layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[
 
 layout(std430, binding = 17) buffer ClipList { uint clip_list[]; };
 // the triangles that draw, for the DRAW_PASS variant (room for every face: it cannot overflow)
-layout(std430, binding = 19) buffer DrawList { uint draw_list[]; };
+layout(std430, binding = 28) buffer DrawList { uint draw_list[]; };
 #if TILED
 // rasterizer "tiled": small triangles go to the tile-binned rasterizer's list
 #include "../tiles/append.glsl"

@@ -99,7 +99,7 @@ BINDINGS = {
     "color_out": 16,
     "clip_list": 17,
     "quantize": 18,
-    "draw_list": 19,  # the triangles the facet pass found to draw, for its draw variant
+    "draw_list": 28,  # the triangles the facet pass found to draw, for its draw variant
     # the tile-binned rasterizer (20 and 21 are the scanline path's)
     "small_tris": 22,
     "tiles": 23,
