@@ -1,7 +1,7 @@
 """Shade-pass GPU milliseconds at 1024², this checkout against another, side by side in one run.
 
     python bench/shade_passes.py [--also DIR] [--variant NAME=VALUE ...] [--rounds 3] [--frames 5]
-                                 [--size 1024] [--no-write]
+                                 [--size 1024] [--scenes NAME ...] [--payload] [--no-write]
 
 Scenes: an icosphere of 81,920 triangles, 2,000 separate triangles of about
 500 px (the soup of `polyshade bench`), and two triangles covering the screen
@@ -10,9 +10,13 @@ its own (its host/ as the package polyshade), the checkouts alternating
 round by round, since this machine's speed swings by up to 2x for minutes
 at a time: compare within one run only. ``--variant NAME=VALUE`` adds a
 column: this checkout compiled with that shader define (e.g.
-POLYSHADE_EARLY_OUT=1, POLYSHADE_NO_TEXEL_READS=1). The figure is the median over
-rounds of each round's median shade-pass time (timestamp queries). Writes
-the "shade passes" section of docs/benchmarks.md unless --no-write.
+POLYSHADE_EARLY_OUT=1, POLYSHADE_NO_TEXEL_READS=1). ``--payload``: the
+columns are this checkout with the per-triangle shade payload forced off and
+forced on (POLYSHADE_PAYLOAD=0 / 1), the payload pass's own time beside the
+shade pass, and the ratio off / on of shade against payload + shade. The
+figure is the median over rounds of each round's median shade-pass time
+(timestamp queries). Writes the "shade passes" section of docs/benchmarks.md
+unless --no-write.
 """
 
 from __future__ import annotations
@@ -50,14 +54,23 @@ and tested, but lavapipe compiles a branch as both of its sides under a lane mas
 `if` pushes a mask, it never jumps), so there a vote can only add work: the
 `POLYSHADE_EARLY_OUT=1` column forces them on. They are compiled in on devices other than CPUs.
 
-Not done: per-triangle plane equations of the interpolants set up once. The facet pass would
-write them; at 8 pixels a lane the interpolation is a small part of the Phong pass, and the
-gathers they would save are the ones texel reads already make cheap.
+Per-triangle data set up once a frame: the payload pass (below, "Per-triangle payload") stores
+what the Gouraud and Phong shade passes gathered from a triangle's corners, where triangles are
+large enough to pay for it. Plane equations of the interpolants (colour as an affine function of
+x, y) are not done: they would change the arithmetic, so they could only be an option with its
+error measured.
 """
 MODES = ("flat", "gouraud", "phong")
 
 
-def worker(size: int, frames: int, data: str, defines: dict) -> None:
+def payload_default(prep) -> bool:
+    """Whether the plan's rule (polyshade.render.plan.payload_for) turns the payload on for ``prep``."""
+    from polyshade.render.plan import make_plan
+
+    return make_plan(prep).payload
+
+
+def worker(size: int, frames: int, data: str, defines: dict, scenes) -> None:
     """Run inside a checkout's process: print {scene/mode: [shade ms of each frame]} as JSON."""
     from polyshade import Renderer
     from polyshade.cli.bench import bench_scene
@@ -65,14 +78,19 @@ def worker(size: int, frames: int, data: str, defines: dict) -> None:
 
     out = {}
     with Renderer(shader_defines=defines) as r:
-        for name in SCENES:
+        for name in scenes:
             base = prepare(bench_scene(name, Path(data), quick=False))
             for mode in MODES:
                 prep = dataclasses.replace(base, mode=mode, width=size, height=size)
                 for _ in range(2):
                     r.render(prep)
                 t0 = resource.getrusage(resource.RUSAGE_SELF)
-                out[f"{name}/{mode}"] = [r.render(prep).timings.get("shade", 0.0) for _ in range(frames)]
+                timings = [r.render(prep).timings for _ in range(frames)]
+                out[f"{name}/{mode}"] = [t.get("shade", 0.0) for t in timings]
+                out[f"{name}/{mode}/payload"] = [t.get("payload", 0.0) for t in timings]
+                out[f"{name}/{mode}/frame"] = [sum(t.values()) for t in timings]  # every pass's GPU ms
+                out[f"{name}/{mode}/default"] = [float(r.upload(prep).plan.payload if not defines else
+                                                       payload_default(prep))]
                 t1 = resource.getrusage(resource.RUSAGE_SELF)
                 # CPU time of the whole frame (every pass, every lavapipe thread): unlike the
                 # timestamps, it does not count the time other processes held the cores
@@ -93,7 +111,8 @@ def run_checkout(root: Path | None, args, tmp: str, defines: dict) -> dict:
         env["PYTHONPATH"] = str(link)
         env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{abs(hash(str(root)))}")
     cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", str(args.size),
-           "--frames", str(args.frames), "--data", os.path.join(tmp, "data"), "--defines", json.dumps(defines)]
+           "--frames", str(args.frames), "--data", str(ROOT / "bench" / "data"), "--defines", json.dumps(defines),
+           "--scenes", *args.scenes]
     res = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tmp)
     if res.returncode != 0:
         raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
@@ -117,10 +136,15 @@ def main(argv=None) -> int:
     ap.add_argument("--data", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--defines", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--variant", action="append", default=[], help="NAME=VALUE: a column of this checkout with that define")
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES), help=f"bench scenes (default: {' '.join(SCENES)})")
+    ap.add_argument("--payload", action="store_true",
+                    help="columns: the per-triangle shade payload forced off, then on (with the payload pass's ms)")
     args = ap.parse_args(argv)
     if args.worker:
-        worker(args.size, args.frames, args.data, json.loads(args.defines))
+        worker(args.size, args.frames, args.data, json.loads(args.defines), args.scenes)
         return 0
+    if args.payload:
+        return payload_main(args)
 
     import report  # bench/report.py: the machine line and the Markdown section
 
@@ -149,7 +173,7 @@ def main(argv=None) -> int:
     if len(names) >= 2:
         header.append("first / second")
     rows = []
-    for scene in SCENES:
+    for scene in args.scenes:
         for mode in MODES:
             key = f"{scene}/{mode}"
             ms = [statistics.median(per[n][key]) for n in names]
@@ -178,6 +202,103 @@ def main(argv=None) -> int:
                 f"triangles covering the screen (orthographic) under four point lights.\n\n{table}\n\n{NOTES}\n")
         out = ROOT / "docs" / "benchmarks.md"
         report.write_section(out, "shade-passes", body)
+        print(f"wrote {out}")
+    return 0
+
+
+PAYLOAD_NOTES = """\
+What the payload is: `glsl/passes/payload.comp`, one lane per triangle after the facet, clip
+and raster passes, stores for every triangle the facet pass drew (tri_flags bit 0) what the
+shade pass would otherwise gather from its corners through `faces`: for Gouraud C0, C1 - C0 and
+C2 - C0 (`tri_colors`, three rows a triangle); for Phong p0, the halved differences h1, h2, n0,
+the normal differences m1, m2, the stored face normal of the short-normal fallback, the object
+and the back flag (`tri_points` and `tri_normals`, three rows each). A shade lane's triangle
+load is then the three weight rows the facet pass wrote and these rows, all fetched by the
+triangle's index: no faces -> vertex indirection, and the face normal (float64 for fp16) is no
+longer evaluated for every pixel. The shade pass without the payload and the payload pass compute
+the values with the same functions (`glsl/shade/gather.glsl`), and the rows hold them in the
+type they are computed in, so the images are the same bytes (`tests/test_shade_payload.py`:
+every precision, both interpolations with near-clipped fans, chunks and bands, both
+rasterizers, spot and teapot). Flat shading has no payload: its shade pass already reads one
+colour a triangle, written by the facet pass; unlit Phong reads only the object index.
+
+The rule (`polyshade.render.plan.payload_for`): on for Gouraud and lit Phong where the image has
+at least 32 pixels a triangle (`PAYLOAD_MIN_PIXELS`, the bound from which a shade lane also takes
+runs of pixels), off below it and on the scanline path; `shader_defines={"POLYSHADE_PAYLOAD": 1}`
+(or 0) forces it. Read the frame CPU ratios. Over the runs of this table made on 2026-12-15
+(load average 1-4; four runs, three with `soup2k` and `fullscreen4`, two with `ico8`), off / on:
+two full-screen triangles 1.10-1.18 (Gouraud) and 1.05-1.21 (Phong), under four point lights
+1.14-1.23 and 1.05-1.12; `soup2k` 0.99-1.09 and 1.07-1.12; `ico4` 0.98-1.07 and 1.06-1.09: on by
+the rule. Below 32 pixels a triangle the shade pass gains nothing that stands out of the noise,
+while the payload pass costs 1-3 ms on `ico6` and the rock (11-28 ns a triangle): `ico6`
+0.96-1.03 (Gouraud) and 0.99-1.04 (Phong), the rock 0.95-1.02 and 0.95-1.01. On `ico8`'s 1.3M
+triangles the payload pass takes 14-30 ms, more than the shade pass saves (payload + shade
+against shade alone, GPU ms: 0.75-0.92 over the two runs; the frame CPU ratios there are as
+noisy as the flat row's 0.92-1.13): off by the rule.
+
+Memory: the payload exists only where the plan turns it on: 48 bytes a triangle for Gouraud
+(fp64: 96), 96 for Phong (fp64: 192), in buffers of 48 (96) bytes a triangle each, the size of
+the weight rows, so it never changes how a mesh is split into chunks. On the 10-million-triangle
+mesh (`mesh10m` at 1024², `python bench/payload_memory.py --render`) the rule leaves it off;
+forced on, it adds 458 MiB of device buffers to Gouraud's 1,209 MiB and 916 MiB to Phong's
+1,133 MiB (4 chunks either way), its pass takes 166 ms (16.6 ns a triangle) of a 948 ms Phong
+frame, and the process's peak resident memory was 3,612 MiB with and without it (the peak is
+the mesh's preparation), under the estimate of 4,697 MiB. The estimate (`polyshade.scene.limits`)
+adds 192 bytes for each of at most pixels / 32 triangles: the most the default can make.
+"""
+PAYLOAD_COLUMNS = {"payload off": {"POLYSHADE_PAYLOAD": 0}, "payload on": {"POLYSHADE_PAYLOAD": 1}}
+
+
+def payload_main(args) -> int:
+    """This checkout with the payload forced off and on, alternating round by round: a table with ratios."""
+    import report
+
+    per = {k: {} for k in PAYLOAD_COLUMNS}
+    machine = ""
+    (ROOT / "bench" / "data").mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for rnd in range(args.rounds):
+            for name, defines in PAYLOAD_COLUMNS.items():
+                res = run_checkout(None, args, tmp, defines)
+                machine = res.pop("_machine")
+                for key, times in res.items():
+                    per[name].setdefault(key, []).append(statistics.median(times))
+                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    off, on = per["payload off"], per["payload on"]
+    header = ["scene", "mode", "off: shade ms", "on: payload ms", "on: shade ms", "shade off / on",
+              "off / on (shade against payload + shade)", "frame GPU ms off / on", "off: frame CPU ms",
+              "on: frame CPU ms", "CPU off / on", "default"]
+    rows = []
+    for scene in args.scenes:
+        for mode in MODES:
+            key = f"{scene}/{mode}"
+            med = statistics.median
+            # each round's ratio first: the rounds share the machine's state of the moment
+            shade_ratio = med(a / b for a, b in zip(off[key], on[key]))
+            whole = med(a / (b + c) for a, b, c in zip(off[key], on[key], on[key + "/payload"]))
+            frame = med(a / b for a, b in zip(off[key + "/frame"], on[key + "/frame"]))
+            default = "on" if on[key + "/default"][0] else "off"
+            rows.append([scene, mode, f"{med(off[key]):.2f}", f"{med(on[key + '/payload']):.2f}", f"{med(on[key]):.2f}",
+                         f"{shade_ratio:.2f}", f"{whole:.2f}",
+                         f"{med(off[key + '/frame']):.1f} / {med(on[key + '/frame']):.1f} = {frame:.2f}",
+                         f"{med(off[key + '/cpu']):.1f}", f"{med(on[key + '/cpu']):.1f}",
+                         f"{med(off[key + '/cpu']) / med(on[key + '/cpu']):.2f}", default])
+    table = report.markdown_table(header, rows)
+    print(f"Machine: {machine}\n\n{table}")
+    if not args.no_write:
+        body = (f"### Per-triangle payload\n\n"
+                f"`python bench/shade_passes.py --payload --scenes {' '.join(args.scenes)}` at "
+                f"{args.size}x{args.size}. Machine: {machine}. This checkout with the payload forced off "
+                f"(POLYSHADE_PAYLOAD=0) and forced on (=1), alternating round by round in one run: median over "
+                f"{args.rounds} rounds of each round's median of {args.frames} frames after 2 warm-up frames; "
+                f"every ratio is the median of the rounds' ratios, off over on (above 1: the payload is faster). "
+                f"Shade and payload ms: GPU milliseconds of those passes (timestamp queries); frame GPU ms: "
+                f"every pass; frame CPU ms: the process's CPU time a frame (every pass, every lavapipe "
+                f"thread), which does not count the time other processes held the cores. The flat rows run "
+                f"the same code in both columns: their spread is the noise. Default: what the rule "
+                f"(`polyshade.render.plan.payload_for`) picks for the scene.\n\n{table}\n\n{PAYLOAD_NOTES}\n")
+        out = ROOT / "docs" / "benchmarks.md"
+        report.write_section(out, "shade-payload", body)
         print(f"wrote {out}")
     return 0
 
