@@ -51,7 +51,11 @@ def test_quick_bench_prints_every_row(tmp_path):
         elif row[4] == "opengl":
             assert [p.split()[0] for p in row[9].split(", ")] == ["draw", "read"]
         else:
-            assert [p.split()[0] for p in row[9].split(", ")] == ["clear", "vertex", "facet", "raster", "shade"]
+            # the payload pass runs for Gouraud and Phong where the image has 32 or more pixels a
+            # triangle (README, "The frame"): 96 x 96 = 9216 pixels, so at most 288 triangles
+            payload = row[3] != "flat" and 32 * int(row[1]) <= 96 * 96
+            want = ["clear", "vertex", "facet", "raster", *(["payload"] if payload else []), "shade"]
+            assert [p.split()[0] for p in row[9].split(", ")] == want
         assert all(float(p.split()[1]) >= 0 for p in row[9].split(", "))
         assert row[12] == "1"  # chunks: every quick scene fits one set of buffers
     # the 8-bit output of every compute row, its host time split into driver, Python and copy
