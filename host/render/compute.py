@@ -52,6 +52,12 @@ TEXEL_READ = {
     "tri_colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
 }
 
+# What the facet and clip passes gather per triangle, read as uniform texel
+# buffers where the device allows (ComputeScene._facet_texel_reads_fit):
+# bytes a texel. The clip positions are float64: two RGBA32UI texels each
+# (glsl/passes/facet.comp FACET_TEXEL_READS).
+FACET_TEXEL_READ = {"faces": 16, "clip": 16, "shade_positions": 16}
+
 
 class _Chunk:
     """One run of the scene's faces with its own buffers (polyshade.render.chunks)."""
@@ -185,6 +191,7 @@ class ComputeScene:
 
         # --- passes
         self.texel_reads = self._texel_reads_fit()
+        self.facet_texel_reads = self._facet_texel_reads_fit()
         # exact SIMD-group early-outs in the Phong pass (glsl/shade/lights.glsl): lavapipe's
         # compiled code runs both sides of every branch under a lane mask, so there the votes
         # only cost (10% of the Phong pass under four point lights, measured); other devices
@@ -196,6 +203,7 @@ class ComputeScene:
         B = L.BINDINGS
         extra = MODES[p.mode].binds
         facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters", "clip_list",
+                       "draw_list",
                        *(["fan_shade"] if self.screen else []), *extra.get("facet", ()),
                        *(tiles.FACET_BINDS if self.tiled else [])]
         shade_binds = list(extra.get("shade", ()))
@@ -206,6 +214,7 @@ class ComputeScene:
             "vertex": ["frame", "positions", "clip", *extra.get("vertex", ())],
             "facet": facet_binds,
             "clip": facet_binds,
+            "draw": facet_binds,
             "setup": ["counters"],
             "raster_large": ["frame", "visibility", "pieces", "counters"],
             "shade": ["frame", "tri_flags", "visibility", "color_out", "quantize",
@@ -217,6 +226,7 @@ class ComputeScene:
             "vertex": "passes/vertex.comp",
             "facet": "passes/facet.comp",
             "clip": "passes/facet.comp",
+            "draw": "passes/facet.comp",
             "setup": "passes/setup.comp",
             "raster_large": "passes/raster_large.comp",
             "shade": MODES[p.mode].shader,
@@ -265,9 +275,43 @@ class ComputeScene:
                     return False
         return True
 
+    def _facet_texel_reads_fit(self) -> bool:
+        """Whether the facet and clip passes gather faces and clip positions through texel buffers.
+
+        The same trade as the shade pass's (``_texel_reads_fit``): one vector
+        gather a read on lavapipe instead of a loop of scalar loads. The clip
+        positions are float64 and go as pairs of 32-bit words, so fp64 scenes
+        qualify too (but for their float64 shading positions, which the flat
+        facet lighting then reads from the storage buffer). Off where a buffer
+        holds more texels than the device allows, or with
+        ``shader_defines={"POLYSHADE_NO_TEXEL_READS": 1}``.
+        """
+        if int(self.shader_defines.get("POLYSHADE_NO_TEXEL_READS", 0)):
+            return False
+        limit = self.ctx.info.max_texel_buffer_elements
+        for ch in self.chunk_list:
+            for k, texel_bytes in FACET_TEXEL_READ.items():
+                b = ch.buffers.get(k, self.shared.get(k))
+                if b is not None and b.size // texel_bytes > limit:
+                    return False
+        return True
+
+    def _facet_sampled(self, name: str) -> set:
+        """The bindings pass ``name`` reads as uniform texel buffers (facet and clip passes)."""
+        if name not in ("facet", "clip", "draw") or not self.facet_texel_reads:
+            return set()
+        sampled = {"faces", "clip"}
+        if self.prep.precision != "fp64":  # float32 shading positions: an RGBA32F texel each
+            sampled.add("shade_positions")
+        return sampled
+
     def _variant(self, name: str) -> dict:
         """The defines of pass ``name``: the plan's, the pass's own, then the caller's shader_defines."""
-        variant = dict(self.defines, CLIP_PASS=int(name == "clip"))
+        variant = dict(self.defines, CLIP_PASS=int(name == "clip"), DRAW_PASS=int(name == "draw"))
+        if name in ("facet", "clip", "draw"):
+            sampled = self._facet_sampled(name)
+            variant.update(FACET_TEXEL_READS=int(bool(sampled)),
+                           FACET_TEXEL_POSITIONS=int("shade_positions" in sampled))
         if name == "shade":
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
@@ -281,13 +325,17 @@ class ComputeScene:
 
     def _make_pass(self, name: str, shader: str):
         p, B = self.prep, L.BINDINGS
-        push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "raster_large": L.PUSH.itemsize,
+        push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "draw": L.PUSH.itemsize,
+                "raster_large": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize, **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
         if name == "shade" and self.texel_reads:
             for k in TEXEL_READ:
                 if B[k] in kinds:
                     kinds[B[k]] = "sampled"
+        for k in self._facet_sampled(name):
+            if B[k] in kinds:
+                kinds[B[k]] = "sampled"
         if name == "payload" and self.texel_reads:  # it reads the corners as texels, writes its rows
             for k in MODES[p.mode].payload["reads"]:
                 if k in TEXEL_READ:
@@ -295,7 +343,8 @@ class ComputeScene:
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
         cp = ComputePass(self.ctx, shader, bindings=kinds, defines=self._variant(name), push_size=push.get(name, 0),
-                         spec=self._spec if name in ("vertex", "facet", "clip", "shade") else None, name=name,
+                         spec=self._spec if name in ("vertex", "facet", "clip", "draw", "shade") else None,
+                         name=name,
                          sets=len(self.chunk_list), model=p.lighting.glsl)
         self.passes[name] = cp
         self._owned.append(cp)
@@ -329,7 +378,8 @@ class ComputeScene:
         b["frame"] = self._upload(frame, ch.name("frame"), (UNIFORM,))
         b["faces"] = self._upload(faces, ch.name("faces"), (TEXEL,))
         b["positions"] = self._upload(pos, ch.name("positions"))
-        b["clip"] = self._buffer(max(nv, 1) * 32, name=ch.name("clip"))
+        b["clip"] = self._buffer(max(nv, 1) * 32, (TEXEL,), name=ch.name("clip"))
+        b["clip"].texel_format = self.ctx.vk.VK_FORMAT_R32G32B32A32_UINT
         if "shade_positions" in need:
             b["shade_positions"] = self._upload(pos.astype(real), ch.name("shade_positions"), (TEXEL,))
         elif self.plan.defines["LIT"]:
@@ -351,6 +401,7 @@ class ComputeScene:
         ch.fan_capacity = FAN_CAPACITY if self.screen else 0
         ch.clip_capacity = need["clip_list"] // 4
         b["clip_list"] = self._buffer(need["clip_list"], name=ch.name("clip_list"))
+        b["draw_list"] = self._buffer(need["draw_list"], name=ch.name("draw_list"))
         self._sized_lists(ch)
         if self.tiled:
             tiles.make_buffers(self, ch)
@@ -399,6 +450,8 @@ class ComputeScene:
             rec.fill(self.shared["visibility"], 0xFFFFFFFF)
             for _, ch in chunks:
                 rec.fill(ch.buffers["counters"], 0)
+                # 0: not drawn, unless the draw or clip variant of the facet pass says otherwise
+                rec.fill(ch.buffers["tri_flags"], 0)
             if self.tiled:
                 tiles.record_clear(self, rec)
             rec.barrier()
@@ -410,8 +463,17 @@ class ComputeScene:
                     rec.dispatch(P["vertex"], groups_1d(ch.n_vertices), set_index=i)
                 rec.barrier()
                 rec.mark("vertex")
+            # the facet pass culls and lists the triangles that draw; its draw
+            # variant, over that list, sets them up and rasterizes the small ones
             for i, ch in chunks:
                 rec.dispatch(P["facet"], groups_1d(ch.n_faces), push[i], set_index=i)
+            rec.barrier()
+            for i, ch in chunks:
+                rec.dispatch(P["setup"], (1, 1, 1), set_index=i)
+            rec.barrier()
+            for i, ch in chunks:
+                rec.dispatch_indirect(P["draw"], ch.buffers["counters"], L.COUNTERS_DRAW_DISPATCH_OFFSET,
+                                      push[i], set_index=i)
             rec.barrier()
             rec.mark("facet")
             for i, ch in chunks:
@@ -560,7 +622,8 @@ class ComputeScene:
 
     @property
     def pass_names(self) -> list:
-        names = [n for n in ("vertex", "facet", "setup", "clip", "raster_large", *tiles.PASSES, "payload", "shade")
+        names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "raster_large", *tiles.PASSES, "payload",
+                             "shade")
                  if n in self.passes]
         if self.prep.raster == "scanline":
             names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]
