@@ -62,7 +62,6 @@ from polyshade.files import publish
 from polyshade.shading.modes import LABELS, MODE_NAMES
 from polyshade.cli.progress import Progress
 
-ROOT = Path(__file__).resolve().parent.parent
 BACKENDS = ("compute", "graphics", "opengl")
 PEERS = ("graphics", "opengl")  # what the compute backend is compared with
 PEER_NAME = {"graphics": "graphics", "opengl": "OpenGL"}
@@ -724,9 +723,10 @@ def add_parser(subparsers):
     p.add_argument("--frames", type=int, help="timed frames per row (default 7)")
     p.add_argument("--warmup", type=int, help="untimed frames first (default 2)")
     p.add_argument("--reference-sizes", type=int, nargs="*", help="sizes at which the float64 reference is timed (default 256)")
-    p.add_argument("--out", help="Markdown file whose 'bench' section gets the results (default docs/benchmarks.md)")
+    p.add_argument("--out", help="Markdown file whose 'bench' section gets the results (default docs/benchmarks.md under the "
+                        "current folder)")
     p.add_argument("--plots", help="directory for the scaling plots (default: that of --out)")
-    p.add_argument("--data", help="directory of the generated meshes (default bench/data)")
+    p.add_argument("--data", help="directory of the generated meshes (default bench/data under the current folder)")
     p.add_argument("--skip", nargs="+", default=[], metavar="SCENE:SIZE", help="leave these rows out, e.g. ico8:4096")
     p.add_argument("--no-write", action="store_true", help="print the tables only")
     p.add_argument("--device", help="substring of the Vulkan device name (default: lavapipe)")
@@ -754,8 +754,8 @@ def _settings(args):
         warmup=args.warmup if args.warmup is not None else (1 if quick else 2),
         reference_sizes=args.reference_sizes if args.reference_sizes is not None else ([96] if quick else [256]),
         write=not args.no_write and (args.out is not None or not (quick or args.files)),
-        out=Path(args.out) if args.out else ROOT / "docs" / "benchmarks.md",
-        data=Path(args.data) if args.data else ROOT / "bench" / "data",
+        out=Path(args.out or "docs/benchmarks.md"),  # under the current folder, never inside the package
+        data=Path(args.data or "bench/data"),
         skip=set(args.skip),
     )
     s.plots = Path(args.plots) if args.plots else s.out.parent
