@@ -7,7 +7,6 @@ with Renderer.render; the manifest's hashes against hashlib over the files.
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import os
 import signal

@@ -21,8 +21,8 @@ import pytest
 
 from palette import LAMP, SUN
 from polyshade import Renderer
-from polyshade.render.plan import make_plan, payload_for
-from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from polyshade.render.plan import make_plan
+from polyshade.scene.format import Image, Material, Object, Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import extremes as X
 from polyshade.science import reference

@@ -26,7 +26,6 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from polyshade.batch.manifest import Manifest
 from polyshade.batch.template import describe

@@ -59,7 +59,7 @@ from pathlib import Path
 import numpy as np
 
 from polyshade.files import publish
-from polyshade.shading.modes import LABELS, MODE_NAMES
+from polyshade.shading.modes import MODE_NAMES
 from polyshade.cli.progress import Progress
 
 BACKENDS = ("compute", "graphics", "opengl")
@@ -791,7 +791,6 @@ def _settings(args):
 
 
 def run(args) -> int:
-    from polyshade.errors import DeviceError, InputError
     from polyshade.scene.prepare import prepare
     from polyshade.render.renderer import Renderer
 

@@ -200,7 +200,6 @@ class ComputeScene:
         defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image), TILED=int(self.tiled))
         spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
         self.defines = defines
-        B = L.BINDINGS
         extra = MODES[p.mode].binds
         facet_binds = ["frame", "faces", "clip", "tri_flags", "visibility", "pieces", "counters", "clip_list",
                        "draw_list",
