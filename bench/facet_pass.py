@@ -27,10 +27,8 @@ import argparse
 import dataclasses
 import hashlib
 import json
-import os
 import resource
 import statistics
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -79,28 +77,8 @@ def worker(args) -> None:
     print(json.dumps(out))
 
 
-def run_checkout(root: Path | None, args, tmp: str) -> dict:
-    env = dict(os.environ)
-    env.pop("POLYSHADE_VALIDATION", None)
-    tag = abs(hash(str(root or ROOT)))
-    if root is not None:
-        link = Path(tmp) / f"pp-{tag}"
-        link.mkdir(exist_ok=True)
-        if not (link / "polyshade").exists():
-            (link / "polyshade").symlink_to(root / "host")
-        env["PYTHONPATH"] = str(link)
-    env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{tag}")
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", str(args.size),
-           "--frames", str(args.frames), "--data", args.data, "--scenes", *args.scenes, "--modes", *args.modes]
-    res = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tmp)
-    if res.returncode != 0:
-        raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
-    return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def label(d: Path) -> str:
-    rev = subprocess.run(["git", "-C", str(d), "log", "-1", "--format=%h"], capture_output=True, text=True)
-    return rev.stdout.strip() if rev.returncode == 0 and rev.stdout.strip() else Path(d).name
 
 
 def main(argv=None) -> int:
@@ -124,14 +102,16 @@ def main(argv=None) -> int:
 
     checkouts = {}
     if args.also:
-        checkouts[args.also_label or label(Path(args.also))] = Path(args.also).resolve()
-    checkouts[f"{label(ROOT)} (this)"] = None
+        checkouts[args.also_label or report.checkout_label(Path(args.also))] = Path(args.also).resolve()
+    checkouts[f"{report.checkout_label(ROOT)} (this)"] = None
     per = {k: {} for k in checkouts}
     machine = ""
     with tempfile.TemporaryDirectory() as tmp:
         for rnd in range(args.rounds):
             for name, root in checkouts.items():
-                res = run_checkout(root, args, tmp)
+                res = report.run_in_checkout(__file__, ["--size", args.size, "--frames", args.frames, "--data",
+                                                         args.data, "--scenes", *args.scenes, "--modes", *args.modes],
+                                             root, tmp)
                 machine = res.pop("_machine")
                 for key, row in res.items():
                     per[name].setdefault(key, []).append(row)

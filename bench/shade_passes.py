@@ -25,9 +25,7 @@ import argparse
 import dataclasses
 import resource
 import json
-import os
 import statistics
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -147,28 +145,15 @@ def worker(size: int, frames: int, data: str, defines: dict, scenes, modes=MODES
     print(json.dumps(out))
 
 
-def run_checkout(root: Path | None, args, tmp: str, defines: dict) -> dict:
-    env = dict(os.environ)
-    env.pop("POLYSHADE_VALIDATION", None)
-    if root is not None:
-        link = Path(tmp) / f"pp-{abs(hash(str(root)))}"
-        link.mkdir(exist_ok=True)
-        if not (link / "polyshade").exists():
-            (link / "polyshade").symlink_to(root / "host")
-        env["PYTHONPATH"] = str(link)
-        env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{abs(hash(str(root)))}")
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--size", str(args.size),
-           "--frames", str(args.frames), "--data", str(ROOT / "bench" / "data"), "--defines", json.dumps(defines),
-           "--modes", *args.modes, "--scenes", *args.scenes]
-    res = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tmp)
-    if res.returncode != 0:
-        raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
-    return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def label(d: Path) -> str:
-    rev = subprocess.run(["git", "-C", str(d), "log", "-1", "--format=%h"], capture_output=True, text=True)
-    return rev.stdout.strip() if rev.returncode == 0 and rev.stdout.strip() else Path(d).name
+
+
+def run_in_checkout(report, root, args, tmp: str, defines: dict) -> dict:
+    """This script's worker (``defines`` compiled in) in checkout ``root`` (None: this one)."""
+    return report.run_in_checkout(__file__, ["--size", args.size, "--frames", args.frames, "--data",
+                                             ROOT / "bench" / "data", "--defines", json.dumps(defines),
+                                             "--modes", *args.modes, "--scenes", *args.scenes], root, tmp)
 
 
 def main(argv=None) -> int:
@@ -198,17 +183,17 @@ def main(argv=None) -> int:
 
     checkouts = {}
     if args.also:
-        checkouts[args.also_label or label(Path(args.also))] = (Path(args.also).resolve(), {})
-    checkouts[f"{label(ROOT)} (this)"] = (None, {})
+        checkouts[args.also_label or report.checkout_label(Path(args.also))] = (Path(args.also).resolve(), {})
+    checkouts[f"{report.checkout_label(ROOT)} (this)"] = (None, {})
     for v in args.variant:
         k, _, value = v.partition("=")
-        checkouts[f"{label(ROOT)} {k}={value}"] = (None, {k: value})
+        checkouts[f"{report.checkout_label(ROOT)} {k}={value}"] = (None, {k: value})
     per = {k: {} for k in checkouts}
     machine = ""
     with tempfile.TemporaryDirectory() as tmp:
         for rnd in range(args.rounds):
             for name, (root, defines) in checkouts.items():
-                res = run_checkout(root, args, tmp, defines)
+                res = run_in_checkout(report, root, args, tmp, defines)
                 machine = res.pop("_machine")
                 for key, times in res.items():
                     per[name].setdefault(key, []).append(statistics.median(times))
@@ -308,7 +293,7 @@ def payload_main(args) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for rnd in range(args.rounds):
             for name, defines in PAYLOAD_COLUMNS.items():
-                res = run_checkout(None, args, tmp, defines)
+                res = run_in_checkout(report, None, args, tmp, defines)
                 machine = res.pop("_machine")
                 for key, times in res.items():
                     per[name].setdefault(key, []).append(statistics.median(times))
@@ -319,7 +304,7 @@ def payload_main(args) -> int:
               "on: frame CPU ms", "CPU off / on", "default"]
     rows = []
     for scene in args.scenes:
-        for mode in MODES:
+        for mode in args.modes:
             key = f"{scene}/{mode}"
             med = statistics.median
             # each round's ratio first: the rounds share the machine's state of the moment
