@@ -10,12 +10,12 @@ import textwrap
 import pytest
 
 from polyshade.batch import worker
-from polyshade.batch.cluster import connect
 from polyshade.batch.jobs import plan
 from polyshade.batch.manifest import Manifest
 from polyshade.batch.run import groups, run
 from polyshade.batch.template import expand
 from polyshade.scene.format import Scene
+from dask_cluster import client  # noqa: F401  (a module's 2-worker LocalCluster)
 
 SCENE = """
 [image]
@@ -34,16 +34,6 @@ orbit = 120.0
 key = "light[0].position"
 keys = [[0, [-2.0, 1.0, 2.5]], [9, [2.0, 1.0, 2.5]]]
 """
-
-
-@pytest.fixture(scope="module")
-def client():
-    os.environ["POLYSHADE_VALIDATION"] = "1"
-    try:
-        with connect(workers=2, threads=1, announce=lambda line: None) as c:
-            yield c
-    finally:
-        os.environ.pop("POLYSHADE_VALIDATION", None)
 
 
 @pytest.fixture(scope="module")

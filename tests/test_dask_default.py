@@ -29,6 +29,7 @@ from polyshade.batch.template import expand
 from polyshade.errors import InputError
 from polyshade.files import OutputError
 from polyshade.scene.format import Scene
+from dask_cluster import client  # noqa: F401  (a module's 2-worker LocalCluster)
 
 SCENE = """
 [image]
@@ -142,16 +143,6 @@ def test_write_on_workers_refuses_a_movie_in_one_line(tmp_path):
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "--write-on-workers" in r.stderr and "--movie" in r.stderr
     assert not (tmp_path / "a.gif").exists()
-
-
-@pytest.fixture(scope="module")
-def client():
-    os.environ["POLYSHADE_VALIDATION"] = "1"
-    try:
-        with C.connect(workers=2, threads=1, announce=lambda line: None) as c:
-            yield c
-    finally:
-        os.environ.pop("POLYSHADE_VALIDATION", None)
 
 
 @pytest.fixture(scope="module")
