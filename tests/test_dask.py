@@ -10,12 +10,10 @@ import textwrap
 import pytest
 
 from polyshade.batch import worker
-from polyshade.batch.jobs import plan
 from polyshade.batch.manifest import Manifest
 from polyshade.batch.run import groups, run
-from polyshade.batch.template import expand
 from polyshade.scene.format import Scene
-from dask_cluster import client  # noqa: F401  (a module's 2-worker LocalCluster)
+from dask_cluster import batch_here, client  # noqa: F401  (a module's 2-worker LocalCluster)
 
 SCENE = """
 [image]
@@ -42,15 +40,7 @@ def batch(tmp_path_factory, renderer):
     tmp = tmp_path_factory.mktemp("dask")
     path = tmp / "anim.toml"
     path.write_text(textwrap.dedent(SCENE))
-    jobs = plan([Scene.load(path)], ["flat", "phong"], names=["anim"])
-
-    def outputs(folder):
-        (tmp / folder).mkdir()
-        return expand(str(tmp / folder / "{mode}_{frame:02d}.png"), [j.fields for j in jobs])
-
-    here = outputs("here")
-    run(jobs, here, Manifest(here[0].parent / "manifest.jsonl"), renderer=renderer)
-    return jobs, outputs, here
+    return batch_here(tmp, path, renderer)
 
 
 def test_groups_keep_a_variants_frames_together():

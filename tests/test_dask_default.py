@@ -21,15 +21,12 @@ import pytest
 
 from polyshade.batch import cluster as C
 from polyshade.batch import worker
-from polyshade.batch.jobs import plan
 from polyshade.batch.manifest import Manifest
 from polyshade.batch.run import run
 from polyshade.batch.worker import write_frame
-from polyshade.batch.template import expand
 from polyshade.errors import InputError
 from polyshade.files import OutputError
-from polyshade.scene.format import Scene
-from dask_cluster import client  # noqa: F401  (a module's 2-worker LocalCluster)
+from dask_cluster import batch_here, client  # noqa: F401  (a module's 2-worker LocalCluster)
 
 SCENE = """
 [image]
@@ -148,15 +145,7 @@ def test_write_on_workers_refuses_a_movie_in_one_line(tmp_path):
 @pytest.fixture(scope="module")
 def batch(tmp_path_factory, renderer):
     tmp = tmp_path_factory.mktemp("onworkers")
-    jobs = plan([Scene.load(anim(tmp / "anim.toml", 10, 40, 32))], ["flat", "phong"], names=["anim"])
-
-    def outputs(folder):
-        (tmp / folder).mkdir()
-        return expand(str(tmp / folder / "{mode}_{frame:02d}.png"), [j.fields for j in jobs])
-
-    here = outputs("here")
-    run(jobs, here, Manifest(here[0].parent / "manifest.jsonl"), renderer=renderer)
-    return jobs, outputs, here
+    return batch_here(tmp, anim(tmp / "anim.toml", 10, 40, 32), renderer)
 
 
 def hashes(folder):
