@@ -6,20 +6,88 @@
 // 64-bit multiply or int64 -> double conversion per pixel (all emulated on
 // AVX2, where lavapipe runs). Every loop is bounded by the block size, far
 // below lavapipe's silent 65,535-iteration limit.
+//
+// EXCLUSIVE_BLOCKS 1 (the default): a block that no pixel centre of the
+// piece can lie in is skipped whole, and a block that only one large piece
+// can cover is written with a plain store instead of a 64-bit atomicMin.
+// The COUNT_PASS variant, dispatched over the same pairs before this pass,
+// counts for each block of the band the large pieces that may cover it
+// (block_counts, cleared with the visibility buffer; every chunk counts into
+// the same array, since the chunks' raster dispatches run side by side).
+// The test is the same code in both passes: an edge function is linear, so
+// its extremes over the block's pixel centres are at the corners; a block
+// where one edge is negative at every corner holds no covered centre (the
+// test may keep a block that holds none, never drop one that holds one).
+// Where the count is 1 no other lane of this pass writes the block's pixels,
+// and the small triangles (the facet pass's draw and clip variants) wrote
+// theirs before the barrier, so `if (vis[idx] > k) vis[idx] = k` keeps the
+// same minimum as the atomic: the nearest depth, then the lower key.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
+#extension GL_KHR_shader_subgroup_vote : require
 #include "layouts.glsl"
 #include "raster.glsl"
+
+#ifndef EXCLUSIVE_BLOCKS
+#define EXCLUSIVE_BLOCKS 1
+#endif
+#ifndef COUNT_PASS
+#define COUNT_PASS 0
+#endif
 
 layout(local_size_x = 64) in;
 
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
+#if !COUNT_PASS
 layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
+#endif
 layout(std430, binding = 14) readonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) readonly buffer CountersBlock { Counters counters; };
+#if EXCLUSIVE_BLOCKS
+// large pieces that may cover each 8x8 block of the band, row by row of blocks
+layout(std430, binding = 30) buffer BlockCounts { uint block_counts[]; };
+#endif
 
 DECLARE_PUSH_CONSTANTS;
+
+#if !COUNT_PASS
+// The block's pixels: the three biased edge functions at its first pixel
+// centre, stepped by sx (one pixel right) and sy (one row down); the depth
+// plane z00 + i dzdx + j dzdy. PLAIN: a plain store where the key is nearer
+// than what the pixel holds, else an atomicMin. Called with a constant, so
+// each call is compiled for one kind of write.
+void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, int64_t sx2, int64_t sy0,
+                  int64_t sy1, int64_t sy2, double z00, double dzdx, double dzdy, uint key, int x0, int yb0,
+                  int rows, int cols, uint width, bool PLAIN) {
+    for (int j = 0; j < PIECE_TILE; ++j) {
+        if (j >= rows) break;
+        int64_t w0 = e0, w1 = e1, w2 = e2;
+        uint base = uint(yb0 + j) * width + uint(x0);
+        for (int i = 0; i < PIECE_TILE; ++i) {
+            if (i >= cols) break;
+            if (w0 >= 0l && w1 >= 0l && w2 >= 0l) {
+                double d = z00 + double(i) * dzdx + double(j) * dzdy;
+                uint64_t k = visibility_key(depth_for_key(d), key);
+                uint idx = base + uint(i);
+                if (PLAIN) {
+                    if (vis[idx] > k) vis[idx] = k;
+                } else {
+                    if (vis[idx] > k) atomicMin(vis[idx], k);
+                }
+            }
+            w0 += sx0; w1 += sx1; w2 += sx2;
+        }
+        e0 += sy0; e1 += sy1; e2 += sy2;
+    }
+}
+#endif
+
+// The largest value of the edge function e + i sx + j sy over the block's
+// pixel centres (0 <= i < cols, 0 <= j < rows): at a corner.
+int64_t edge_max(int64_t e, int64_t sx, int64_t sy, int cols, int rows) {
+    return e + max(int64_t(cols - 1) * sx, 0l) + max(int64_t(rows - 1) * sy, 0l);
+}
 
 void main() {
     uint pair = gl_GlobalInvocationID.x + gl_WorkGroupID.y * 65535u * 64u;
@@ -41,7 +109,6 @@ void main() {
     int yb0 = (piece.b.w + int(row)) * PIECE_TILE;
     int width = frame.size.x;
     ivec2 a = piece.a.xy, b = piece.a.zw, c = piece.b.xy;
-    int64_t area = edge(a, b, c);
     // exact integer edge functions at the block's first pixel centre, and
     // their exact steps one pixel right (sx) and one pixel down (sy)
     ivec2 p0 = pixel_centre(x0, yb0 + pc.band_y0);
@@ -50,6 +117,27 @@ void main() {
     int64_t sx0 = -256l * (int64_t(c.y) - int64_t(b.y)), sy0 = 256l * (int64_t(c.x) - int64_t(b.x));
     int64_t sx1 = -256l * (int64_t(a.y) - int64_t(c.y)), sy1 = 256l * (int64_t(a.x) - int64_t(c.x));
     int64_t sx2 = -256l * (int64_t(b.y) - int64_t(a.y)), sy2 = 256l * (int64_t(b.x) - int64_t(a.x));
+    int rows = min(PIECE_TILE, pc.band_rows - yb0);
+    int cols = min(PIECE_TILE, width - x0);
+#if EXCLUSIVE_BLOCKS
+    // no pixel centre of the block is covered when one edge is negative at all four corners
+    bool touches = edge_max(e0, sx0, sy0, cols, rows) >= 0l && edge_max(e1, sx1, sy1, cols, rows) >= 0l
+                   && edge_max(e2, sx2, sy2, cols, rows) >= 0l;
+    uint blocks_x = uint(width + PIECE_TILE - 1) / uint(PIECE_TILE);
+    uint slot = uint(yb0 / PIECE_TILE) * blocks_x + uint(x0 / PIECE_TILE);
+#if COUNT_PASS
+    if (touches) atomicAdd(block_counts[slot], 1u);
+    return;
+#else
+    if (!touches) return;
+    // one kind of write a SIMD group: lavapipe runs both sides of a branch under a lane mask, so a
+    // group of mixed lanes would pay for both loops (subgroupAll: the plain one only where every
+    // lane's block is exclusive)
+    bool exclusive = subgroupAll(block_counts[slot] == 1u);
+#endif
+#endif
+#if !COUNT_PASS
+    int64_t area = edge(a, b, c);
     // depth (w0 z0 + w1 z1 + w2 z2) / A is a plane: its value at the first
     // pixel and its slopes, evaluated per pixel as z + i dzdx + j dzdy
     // (no accumulation); the bias above is not part of w
@@ -60,22 +148,14 @@ void main() {
     double dzdx = (double(sx0) * z.x + double(sx1) * z.y + double(sx2) * z.z) * inv;
     double dzdy = (double(sy0) * z.x + double(sy1) * z.y + double(sy2) * z.z) * inv;
     uint key = piece.info.x;
-    int rows = min(PIECE_TILE, pc.band_rows - yb0);
-    int cols = min(PIECE_TILE, width - x0);
-    for (int j = 0; j < PIECE_TILE; ++j) {
-        if (j >= rows) break;
-        int64_t w0 = e0, w1 = e1, w2 = e2;
-        uint base = uint(yb0 + j) * uint(width) + uint(x0);
-        for (int i = 0; i < PIECE_TILE; ++i) {
-            if (i >= cols) break;
-            if (w0 >= 0l && w1 >= 0l && w2 >= 0l) {
-                double d = z00 + double(i) * dzdx + double(j) * dzdy;
-                uint64_t k = visibility_key(depth_for_key(d), key);
-                uint idx = base + uint(i);
-                if (vis[idx] > k) atomicMin(vis[idx], k);
-            }
-            w0 += sx0; w1 += sx1; w2 += sx2;
-        }
-        e0 += sy0; e1 += sy1; e2 += sy2;
-    }
+#if EXCLUSIVE_BLOCKS
+    // one loop a kind of write: the other runs one masked trip, not one a pixel
+    if (exclusive)
+        raster_block(e0, e1, e2, sx0, sx1, sx2, sy0, sy1, sy2, z00, dzdx, dzdy, key, x0, yb0, rows, cols,
+                     uint(width), true);
+    else
+#endif
+        raster_block(e0, e1, e2, sx0, sx1, sx2, sy0, sy1, sy2, z00, dzdx, dzdy, key, x0, yb0, rows, cols,
+                     uint(width), false);
+#endif
 }

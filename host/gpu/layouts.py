@@ -33,15 +33,17 @@ PIECE = np.dtype(
 COUNTERS = np.dtype(
     {
         "names": ["pieces_pairs", "fan_count", "overflow", "dispatch", "clip_count", "draw_count", "pad1", "pad2",
-                  "clip_dispatch", "draw_dispatch"],
-        "formats": ["<u8", "<u4", "<u4", ("<u4", 4), "<u4", "<u4", "<u4", "<u4", ("<u4", 4), ("<u4", 4)],
-        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48, 64],
-        "itemsize": 80,
+                  "clip_dispatch", "draw_dispatch", "count_dispatch"],
+        "formats": ["<u8", "<u4", "<u4", ("<u4", 4), "<u4", "<u4", "<u4", "<u4", ("<u4", 4), ("<u4", 4),
+                    ("<u4", 4)],
+        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48, 64, 80],
+        "itemsize": 96,
     }
 )
 COUNTERS_DISPATCH_OFFSET = 16
 COUNTERS_CLIP_DISPATCH_OFFSET = 48
 COUNTERS_DRAW_DISPATCH_OFFSET = 64
+COUNTERS_COUNT_DISPATCH_OFFSET = 80  # the exclusive-blocks count pass (glsl/passes/setup.comp)
 
 # push constants of facet, raster_large and the shade passes
 PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<u4"), ("fan_capacity", "<u4"),
@@ -110,6 +112,8 @@ BINDINGS = {
     "tile_entries": 25,
     "tile_counters": 26,
     "busy_tiles": 29,
+    # large pieces that may cover each 8x8 block (glsl/passes/raster_large.comp, EXCLUSIVE_BLOCKS)
+    "block_counts": 30,
 }
 
 

@@ -170,6 +170,12 @@ class ComputeScene:
             shared["lights"] = self._upload(L.light_rows(p, real), "lights")
         shared["visibility"] = self._buffer(need["visibility"], (TEXEL,), name="visibility")
         shared["visibility"].texel_format = ctx.vk.VK_FORMAT_R32G32_UINT
+        # exclusive blocks (glsl/passes/raster_large.comp): a count pass before raster_large finds
+        # the 8x8 blocks only one large piece can cover, written there without atomics;
+        # shader_defines={"POLYSHADE_EXCLUSIVE_BLOCKS": 0} turns it off (every pixel an atomicMin)
+        self.exclusive = not self.tiled and bool(int(self.shader_defines.get("POLYSHADE_EXCLUSIVE_BLOCKS", 1)))
+        if "block_counts" in need:
+            shared["block_counts"] = self._buffer(need["block_counts"], name="block_counts")
         if self.quantize_table:
             shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize")
         self.readback = self._buffer(need["readback"], name="readback")
@@ -215,7 +221,9 @@ class ComputeScene:
             "clip": facet_binds,
             "draw": facet_binds,
             "setup": ["counters"],
-            "raster_large": ["frame", "visibility", "pieces", "counters"],
+            "raster_large": ["frame", "visibility", "pieces", "counters",
+                             *(["block_counts"] if self.exclusive else [])],
+            "count_large": ["frame", "pieces", "counters", "block_counts"],
             "shade": ["frame", "tri_flags", "visibility", "color_out", "quantize",
                       *(["fan_shade"] if self.screen else []), *shade_binds],
         }
@@ -228,6 +236,7 @@ class ComputeScene:
             "draw": "passes/facet.comp",
             "setup": "passes/setup.comp",
             "raster_large": "passes/raster_large.comp",
+            "count_large": "passes/raster_large.comp",
             "shade": MODES[p.mode].shader,
         }
         if self.payload:
@@ -236,6 +245,8 @@ class ComputeScene:
             del shaders["raster_large"], self._pass_binds["raster_large"]
             for name, (shader, binds) in tiles.PASSES.items():
                 shaders[name], self._pass_binds[name] = shader, binds
+        if not self.exclusive:
+            del shaders["count_large"], self._pass_binds["count_large"]
         if not self.plan.clip_pass:  # no triangle can need clipping: neither the pass nor its compilation
             del shaders["clip"]
         # a variant reads only what its defines let it read
@@ -319,13 +330,19 @@ class ComputeScene:
                            PAYLOAD=int(self.payload))
         elif name == "payload":
             variant.update(TEXEL_READS=int(self.texel_reads))
+        elif name in ("raster_large", "count_large"):
+            variant.update(EXCLUSIVE_BLOCKS=int(self.exclusive), COUNT_PASS=int(name == "count_large"))
+        elif name == "setup" and len(self.plan.chunks) > 1:
+            # the chunks count into one array: each must count, or a block one chunk found exclusive
+            # could be written by another's pieces too
+            variant.update(COUNT_MIN_BLOCKS=0)
         variant.update(self.shader_defines)
         return variant
 
     def _make_pass(self, name: str, shader: str):
         p, B = self.prep, L.BINDINGS
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "draw": L.PUSH.itemsize,
-                "raster_large": L.PUSH.itemsize,
+                "raster_large": L.PUSH.itemsize, "count_large": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize, **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
         if name == "shade" and self.texel_reads:
@@ -447,6 +464,8 @@ class ComputeScene:
                 rec.image_for_shaders(self.image)
             rec.mark("start")
             rec.fill(self.shared["visibility"], 0xFFFFFFFF)
+            if self.exclusive:
+                rec.fill(self.shared["block_counts"], 0)
             for _, ch in chunks:
                 rec.fill(ch.buffers["counters"], 0)
                 # 0: not drawn, unless the draw or clip variant of the facet pass says otherwise
@@ -489,6 +508,12 @@ class ComputeScene:
             if self.tiled:
                 tiles.record(self, rec, y0, rows)
             else:
+                if self.exclusive:  # every chunk's pieces counted before any chunk's raster
+                    for i, ch in chunks:
+                        rec.dispatch_indirect(P["count_large"], ch.buffers["counters"],
+                                              L.COUNTERS_COUNT_DISPATCH_OFFSET,
+                                              push[i], set_index=i)
+                    rec.barrier()
                 for i, ch in chunks:
                     rec.dispatch_indirect(P["raster_large"], ch.buffers["counters"], L.COUNTERS_DISPATCH_OFFSET,
                                           push[i], set_index=i)
@@ -621,8 +646,8 @@ class ComputeScene:
 
     @property
     def pass_names(self) -> list:
-        names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "raster_large", *tiles.PASSES, "payload",
-                             "shade")
+        names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "count_large", "raster_large", *tiles.PASSES,
+                             "payload", "shade")
                  if n in self.passes]
         if self.prep.raster == "scanline":
             names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]

@@ -232,7 +232,7 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
     buffers["tri_flags"] = 4 * max(nf, 1)
     if mode.light_at == "facet":
         buffers["facet_colors"] = 4 * real * max(nf, 1)
-    buffers["counters"] = 80
+    buffers["counters"] = 96
     buffers["clip_list"] = 4 * (clip_candidates(p) + 16)
     buffers["draw_list"] = 4 * max(nf, 1)  # the triangles that draw, for the facet pass's draw variant
     buffers["pieces"] = 96 * piece_capacity(nf)
@@ -344,6 +344,8 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     if lit:
         buffers["lights"] = 12 * real_bytes * max(n_dir + n_point, 1)
     buffers["visibility"] = 8 * W * band_rows
+    if p.rasterizer != "tiled":  # large pieces that may cover each 8x8 block (glsl/passes/raster_large.comp)
+        buffers["block_counts"] = 4 * (-(-W // 8)) * (-(-band_rows // 8))
     if color_image:
         buffers["color_image"] = 16 * W * band_rows
     if rgba8 and (bool(p.srgb) if quantize_table is None else quantize_table):
