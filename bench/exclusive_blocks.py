@@ -1,0 +1,167 @@
+"""Large triangles and full-screen frames, this checkout against another, in one run.
+
+    python bench/exclusive_blocks.py [--also DIR] [--also-label NAME] [--rows fullscreen@1024 ...]
+                                     [--modes ...] [--rounds 3] [--frames 5] [--json FILE]
+
+The scenes of `polyshade bench` where raster_large.comp does most of the
+rasterizing (two full-screen triangles, under two lights and under four;
+2k triangles of ~500 px; two full-screen triangles at 4096²) and the dense
+icospheres (ico6: 82k triangles, ico8: 1.3M), where it has next to nothing
+to do, at the sizes given as scene@size. Each checkout renders in a process
+of its own (its host/ as the package polyshade, its glsl/ beside it), the
+checkouts alternating round by round, since this machine's speed swings by
+up to 2x for minutes at a time: compare within one run only. Within a
+process the compute backend and lavapipe's graphics pipeline (each in its
+own Vulkan context, as in `polyshade bench`) alternate frame by frame. Per
+row and checkout: the raster span's GPU ms (the clip pass, the count pass
+and raster_large: Frame.timings["raster"]), the compute frame's GPU ms, the
+graphics / compute ratio (above 1 the compute backend is faster) and the
+compute frame's CPU ms (the process's CPU time a frame, every lavapipe
+thread; unlike the timestamps it does not count time other processes held
+the cores); each the median over rounds of the round's median of
+``--frames`` frames after 2 warm-up frames. With two checkouts, the
+first / second ratio of GPU ms and of frame CPU ms, median and range over
+the rounds, and whether the images are the same bits (colour and
+visibility hashes). Prints a Markdown table; ``--json FILE`` writes every
+figure with the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import resource
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
+
+ROWS = ["fullscreen@1024", "fullscreen4@1024", "soup2k@1024", "ico6@1024", "ico8@1024", "fullscreen@4096"]
+
+
+def worker(args) -> None:
+    """Run inside a checkout's process: print the figures of every row and mode as JSON."""
+    import numpy as np
+
+    from polyshade import Renderer
+    from polyshade.cli.bench import bench_scene
+    from polyshade.scene.prepare import prepare
+    from polyshade.science.report import machine
+
+    def cpu():
+        u = resource.getrusage(resource.RUSAGE_SELF)
+        return u.ru_utime + u.ru_stime
+
+    out = {}
+    with Renderer() as rc, Renderer() as rg:
+        for spec in args.rows:
+            name, size = spec.split("@")
+            base = prepare(bench_scene(name, Path(args.data), quick=False))
+            for mode in args.modes:
+                prep = dataclasses.replace(base, mode=mode, width=int(size), height=int(size))
+                graphics = dataclasses.replace(prep, backend="graphics")
+                for _ in range(2):
+                    rc.render(prep)
+                    rg.render(graphics)
+                raster, gpu, ggpu, frame_cpu = [], [], [], []
+                for _ in range(args.frames):
+                    c0 = cpu()
+                    f = rc.render(prep)
+                    frame_cpu.append(1e3 * (cpu() - c0))
+                    raster.append(f.timings.get("raster", 0.0))
+                    gpu.append(f.gpu_ms)
+                    ggpu.append(rg.render(graphics).gpu_ms)
+                digest = hashlib.sha256(np.ascontiguousarray(f.color, np.float32).tobytes()
+                                        + np.ascontiguousarray(f.visibility, np.int64).tobytes()).hexdigest()
+                med = statistics.median
+                out[f"{spec}/{mode}"] = dict(triangles=len(base.faces), raster_ms=med(raster), gpu_ms=med(gpu),
+                                             graphics_ms=med(ggpu), frame_cpu_ms=med(frame_cpu), hash=digest)
+        out["_machine"] = machine(rc.ctx.info)
+    print(json.dumps(out))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--also", help="another checkout (e.g. the code before a change) to time beside this one")
+    ap.add_argument("--also-label", default=None, help="its name in the table (default: its commit or folder)")
+    ap.add_argument("--rows", nargs="+", default=ROWS, help="scene@size, scenes of `polyshade bench`")
+    ap.add_argument("--modes", nargs="+", default=["flat", "gouraud", "phong"])
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--data", default=str(ROOT / "bench" / "data"))
+    ap.add_argument("--json", default=None, help="write every figure, with the machine, to this file")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        worker(args)
+        return 0
+
+    import report  # bench/report.py: running a checkout's worker, the Markdown table
+
+    checkouts = {}
+    if args.also:
+        checkouts[args.also_label or report.checkout_label(Path(args.also))] = Path(args.also).resolve()
+    checkouts[f"{report.checkout_label(ROOT)} (this)"] = None
+    per = {k: {} for k in checkouts}
+    machine = ""
+    with tempfile.TemporaryDirectory() as tmp:
+        for rnd in range(args.rounds):
+            # the order flips every round, so neither checkout always runs first
+            order = list(checkouts.items()) if rnd % 2 == 0 else list(checkouts.items())[::-1]
+            for name, root in order:
+                res = report.run_in_checkout(__file__, ["--frames", args.frames, "--data", args.data,
+                                                        "--rows", *args.rows, "--modes", *args.modes], root, tmp)
+                machine = res.pop("_machine")
+                for key, row in res.items():
+                    per[name].setdefault(key, []).append(row)
+                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    names = list(checkouts)
+    med = statistics.median
+    header = ["scene", "image", "mode"]
+    for n in names:
+        header += [f"{n}: raster ms", f"{n}: GPU ms", f"{n}: graphics / compute", f"{n}: frame CPU ms"]
+    if len(names) == 2:
+        header += ["GPU ms first / second (range)", "frame CPU first / second (range)", "same bits"]
+    rows, figures = [], {"machine": machine, "checkouts": names, "rounds": args.rounds, "frames": args.frames,
+                         "rows": {}}
+    for key in per[names[-1]]:
+        spec, mode = key.split("/")
+        scene, size = spec.split("@")
+        row = [scene, f"{size}²", mode]
+        fig = {}
+        for n in names:
+            rs = per[n][key]
+            fig[n] = dict(triangles=rs[0]["triangles"], raster_ms=med(r["raster_ms"] for r in rs),
+                          gpu_ms=med(r["gpu_ms"] for r in rs), graphics_ms=med(r["graphics_ms"] for r in rs),
+                          ratio=med(r["graphics_ms"] / r["gpu_ms"] for r in rs),
+                          frame_cpu_ms=med(r["frame_cpu_ms"] for r in rs), hashes=sorted({r["hash"] for r in rs}),
+                          per_round=rs)
+            f = fig[n]
+            row += [f"{f['raster_ms']:.2f}", f"{f['gpu_ms']:.1f}", f"{f['ratio']:.2f}", f"{f['frame_cpu_ms']:.1f}"]
+        if len(names) == 2:
+            a, b = per[names[0]][key], per[names[1]][key]
+            for q in ("gpu_ms", "frame_cpu_ms"):
+                r = [x[q] / y[q] for x, y in zip(a, b)]
+                row.append(f"{med(r):.2f} ({min(r):.2f}-{max(r):.2f})")
+                fig[f"{q} first / second"] = r
+            same = {r["hash"] for r in a} == {r["hash"] for r in b}
+            row.append("yes" if same else "NO")
+            fig["same_bits"] = same
+        rows.append(row)
+        figures["rows"][key] = fig
+    print(f"Machine: {machine}\n")
+    print(report.markdown_table(header, rows))
+    if args.json:
+        from polyshade.files import publish
+
+        publish(args.json, json.dumps(figures, indent=1) + "\n", force=True, flag="--json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
