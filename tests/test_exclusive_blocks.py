@@ -61,13 +61,13 @@ def render_keys(renderer, scene, **kw):
     counts = counts.array(np.uint32, counts.size // 4).copy() if counts is not None else None
     pieces = sum(int(ch.buffers["counters"].array(L.COUNTERS, 1)[0]["pieces_pairs"]) >> L.PAIR_BITS
                  for ch in backend.chunk_list)
-    return f.color, keys, counts, pieces
+    return f.color, keys, counts, pieces, backend
 
 
 def assert_same(renderer, atomic, scene, min_covered, exclusive=True, modes=("flat", "gouraud", "phong"), **kw):
     for mode in modes:
-        color, keys, counts, pieces = render_keys(renderer, scene, mode=mode, **kw)
-        old_color, old_keys, _, _ = render_keys(atomic, scene, mode=mode, **kw)
+        color, keys, counts, pieces, backend = render_keys(renderer, scene, mode=mode, **kw)
+        old_color, old_keys, _, _, _ = render_keys(atomic, scene, mode=mode, **kw)
         covered = int((keys != EMPTY).sum())
         assert covered >= min_covered, f"only {covered} pixels covered: the scene tests little"
         assert pieces > 0, "no large piece: raster_large had nothing to do"
@@ -78,8 +78,11 @@ def assert_same(renderer, atomic, scene, min_covered, exclusive=True, modes=("fl
             f"{mode}: {int((color != old_color).any(axis=2).sum())} colours differ")
         if exclusive:  # the plain-store path was taken somewhere
             assert (counts == 1).sum() > 0, "no block had a single large piece"
-        else:  # pieces of a few blocks: not counted (all blocks 0), every write an atomicMin
+            assert backend.count_recorded
+        else:  # pieces of a few blocks: not counted (all blocks 0), every write an atomicMin; after
+            # the first frame the count pass is no longer recorded
             assert counts.max() == 0
+            assert not backend.count_recorded
     return keys
 
 
@@ -207,7 +210,7 @@ def test_exclusive_blocks_match_the_float64_reference(renderer, tmp_path):
                   [10.0, 10.0, 0.5], [110.0, 20.0, 0.5], [40.0, 85.0, 0.5]])   # an exact copy: lower index wins
     scene = mesh_scene(tmp_path, v, np.arange(9).reshape(3, 3), W, H)
     prep = prepare(scene)
-    _, keys, counts, _ = render_keys(renderer, prep)
+    _, keys, counts, _, _ = render_keys(renderer, prep)
     assert (counts == 1).sum() > 0
     ref = reference.render(prep)
     assert (keys != EMPTY).all() and (ref.triangle >= 0).all()

@@ -32,6 +32,9 @@ from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import MODES
 
 SHADE_GROUP = (8, 8)  # lanes per workgroup of the shade passes (x, y)
+# exclusive blocks: the count pass runs where the large pieces average at least this many 8x8
+# blocks (glsl/passes/setup.comp, its default there too)
+COUNT_MIN_BLOCKS = 64
 
 
 # What the shade pass gathers per triangle or vertex, read as uniform texel
@@ -174,6 +177,11 @@ class ComputeScene:
         # the 8x8 blocks only one large piece can cover, written there without atomics;
         # shader_defines={"POLYSHADE_EXCLUSIVE_BLOCKS": 0} turns it off (every pixel an atomicMin)
         self.exclusive = not self.tiled and bool(int(self.shader_defines.get("POLYSHADE_EXCLUSIVE_BLOCKS", 1)))
+        # whether the recording holds the count pass: after a frame of one band and one chunk whose
+        # pieces average under COUNT_MIN_BLOCKS blocks (where the setup pass gives the count pass an
+        # empty dispatch) it is recorded without it and its barrier (_count_worth)
+        self.count_recorded = self.exclusive
+        self.count_min_blocks = int(self.shader_defines.get("COUNT_MIN_BLOCKS", COUNT_MIN_BLOCKS))
         if "block_counts" in need:
             shared["block_counts"] = self._buffer(need["block_counts"], name="block_counts")
         if self.quantize_table:
@@ -332,11 +340,13 @@ class ComputeScene:
             variant.update(TEXEL_READS=int(self.texel_reads))
         elif name in ("raster_large", "count_large"):
             variant.update(EXCLUSIVE_BLOCKS=int(self.exclusive), COUNT_PASS=int(name == "count_large"))
-        elif name == "setup" and len(self.plan.chunks) > 1:
+        elif name == "setup":
+            variant.update(COUNT_MIN_BLOCKS=self.count_min_blocks)
+        variant.update(self.shader_defines)
+        if name == "setup" and len(self.plan.chunks) > 1:
             # the chunks count into one array: each must count, or a block one chunk found exclusive
             # could be written by another's pieces too
             variant.update(COUNT_MIN_BLOCKS=0)
-        variant.update(self.shader_defines)
         return variant
 
     def _make_pass(self, name: str, shader: str):
@@ -508,7 +518,7 @@ class ComputeScene:
             if self.tiled:
                 tiles.record(self, rec, y0, rows)
             else:
-                if self.exclusive:  # every chunk's pieces counted before any chunk's raster
+                if self.count_recorded:  # every chunk's pieces counted before any chunk's raster
                     for i, ch in chunks:
                         rec.dispatch_indirect(P["count_large"], ch.buffers["counters"],
                                               L.COUNTERS_COUNT_DISPATCH_OFFSET,
@@ -600,6 +610,10 @@ class ComputeScene:
         else:
             raise DeviceError("piece list kept overflowing")
         ms = rec.timings()
+        worth = self._count_worth()
+        if worth is not None and worth != self.count_recorded:  # the next frame records the other way
+            self.count_recorded = worth
+            self._record()
         t0 = time.perf_counter()
         if self.rgba8:
             # the packed 8-bit image alone: one copy of 4 bytes a pixel
@@ -620,6 +634,17 @@ class ComputeScene:
             np.copyto(keys_out, vis)
         self.copy_ms = 1e3 * (time.perf_counter() - t0)
         return y0, rgba_out[:, :, :3], keys_out, ms
+
+    def _count_worth(self) -> bool | None:
+        """After a frame: whether its pieces were worth counting (glsl/passes/setup.comp's rule, pairs
+        >= COUNT_MIN_BLOCKS x pieces); None where the recording keeps the count pass whatever they
+        are (several bands or chunks: each band's pieces differ, and chunks always count). Without
+        the pass every block count stays 0 and raster_large writes with atomics: the same bits."""
+        if not self.exclusive or len(self.bands) > 1 or len(self.chunk_list) > 1:
+            return None
+        packed = int(self.chunk_list[0].buffers["counters"].array(np.uint64, 1)[0])
+        pairs, pieces = packed & ((1 << L.PAIR_BITS) - 1), packed >> L.PAIR_BITS
+        return pairs >= self.count_min_blocks * pieces
 
     def triangle_ids(self, keys: np.ndarray) -> np.ndarray:
         """Global face id per pixel from visibility keys; -1 for background."""
