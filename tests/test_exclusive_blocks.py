@@ -236,3 +236,14 @@ def test_edges_through_the_last_centres_of_a_block(renderer, counting, atomic, t
     for r in (renderer, counting):
         keys = assert_same(r, atomic, scene, min_covered=900, modes=("flat",), exclusive=r is counting)
         assert keys[7, 7] != EMPTY and keys[6, 7] == EMPTY and keys[7, 6] == EMPTY
+
+
+def test_no_large_piece_no_count_pass(renderer, atomic):
+    """Only small triangles (an icosphere at 96 x 96): no piece, so after the first frame no count pass."""
+    scene = Scene(image=Image(width=96, height=96), camera=Camera(eye=(0.0, 0.0, 2.6), fov_y=45.0), lights=LIGHTS,
+                  objects=[Object(primitive="icosphere", params={"subdivisions": 3}, material=MAT)])
+    color, keys, counts, pieces, backend = render_keys(renderer, scene, mode="flat")
+    old_color, old_keys, _, _, _ = render_keys(atomic, scene, mode="flat")
+    assert pieces == 0 and (keys != EMPTY).sum() > 2000
+    assert not backend.count_recorded and counts.max() == 0
+    assert np.array_equal(keys, old_keys) and np.array_equal(color.view(np.uint32), old_color.view(np.uint32))

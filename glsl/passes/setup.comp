@@ -27,7 +27,7 @@ uvec4 grid(uint groups) {
 void main() {
     uint pairs = uint(counters.pieces_pairs & 0xFFFFFFFFFFul), pieces = uint(counters.pieces_pairs >> 40);
     counters.dispatch = grid((pairs + 63u) / 64u);
-    bool worth = uint64_t(pairs) >= uint64_t(COUNT_MIN_BLOCKS) * uint64_t(pieces);
+    bool worth = pieces > 0u && uint64_t(pairs) >= uint64_t(COUNT_MIN_BLOCKS) * uint64_t(pieces);
     counters.count_dispatch = worth ? counters.dispatch : uvec4(0u, 1u, 1u, 0u);
     counters.clip_dispatch = grid((counters.clip_count + 63u) / 64u);
     counters.draw_dispatch = grid((counters.draw_count + 63u) / 64u);
