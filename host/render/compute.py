@@ -636,10 +636,11 @@ class ComputeScene:
         return y0, rgba_out[:, :, :3], keys_out, ms
 
     def _count_worth(self) -> bool | None:
-        """After a frame: whether its pieces were worth counting (glsl/passes/setup.comp's rule: some
-        pieces, pairs >= COUNT_MIN_BLOCKS x pieces); None where the recording keeps the count pass whatever they
-        are (several bands or chunks: each band's pieces differ, and chunks always count). Without
-        the pass every block count stays 0 and raster_large writes with atomics: the same bits."""
+        """After a frame: whether its pieces were worth counting (glsl/passes/setup.comp's rule:
+        some pieces, and pairs >= COUNT_MIN_BLOCKS x pieces); None where the recording keeps the
+        count pass whatever they are (several bands or chunks: each band's pieces differ, and
+        chunks always count). Without the pass every block count stays 0 and raster_large writes
+        with atomics: the same bits."""
         if not self.exclusive or len(self.bands) > 1 or len(self.chunk_list) > 1:
             return None
         packed = int(self.chunk_list[0].buffers["counters"].array(np.uint64, 1)[0])
