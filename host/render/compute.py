@@ -232,6 +232,8 @@ class ComputeScene:
             "raster_large": ["frame", "visibility", "pieces", "counters",
                              *(["block_counts"] if self.exclusive else [])],
             "count_large": ["frame", "pieces", "counters", "block_counts"],
+            # raster_large as it was (every covered pixel an atomicMin), for recordings without the count pass
+            "raster_atomic": ["frame", "visibility", "pieces", "counters"],
             "shade": ["frame", "tri_flags", "visibility", "color_out", "quantize",
                       *(["fan_shade"] if self.screen else []), *shade_binds],
         }
@@ -245,6 +247,7 @@ class ComputeScene:
             "setup": "passes/setup.comp",
             "raster_large": "passes/raster_large.comp",
             "count_large": "passes/raster_large.comp",
+            "raster_atomic": "passes/raster_large.comp",
             "shade": MODES[p.mode].shader,
         }
         if self.payload:
@@ -254,7 +257,8 @@ class ComputeScene:
             for name, (shader, binds) in tiles.PASSES.items():
                 shaders[name], self._pass_binds[name] = shader, binds
         if not self.exclusive:
-            del shaders["count_large"], self._pass_binds["count_large"]
+            for name in ("count_large", "raster_atomic"):
+                del shaders[name], self._pass_binds[name]
         if not self.plan.clip_pass:  # no triangle can need clipping: neither the pass nor its compilation
             del shaders["clip"]
         # a variant reads only what its defines let it read
@@ -338,8 +342,9 @@ class ComputeScene:
                            PAYLOAD=int(self.payload))
         elif name == "payload":
             variant.update(TEXEL_READS=int(self.texel_reads))
-        elif name in ("raster_large", "count_large"):
-            variant.update(EXCLUSIVE_BLOCKS=int(self.exclusive), COUNT_PASS=int(name == "count_large"))
+        elif name in ("raster_large", "count_large", "raster_atomic"):
+            variant.update(EXCLUSIVE_BLOCKS=int(self.exclusive and name != "raster_atomic"),
+                           COUNT_PASS=int(name == "count_large"))
         elif name == "setup":
             variant.update(COUNT_MIN_BLOCKS=self.count_min_blocks)
         variant.update(self.shader_defines)
@@ -352,7 +357,7 @@ class ComputeScene:
     def _make_pass(self, name: str, shader: str):
         p, B = self.prep, L.BINDINGS
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "draw": L.PUSH.itemsize,
-                "raster_large": L.PUSH.itemsize, "count_large": L.PUSH.itemsize,
+                "raster_large": L.PUSH.itemsize, "count_large": L.PUSH.itemsize, "raster_atomic": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize, **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
         if name == "shade" and self.texel_reads:
@@ -524,8 +529,11 @@ class ComputeScene:
                                               L.COUNTERS_COUNT_DISPATCH_OFFSET,
                                               push[i], set_index=i)
                     rec.barrier()
+                # without counts, the pass as it was: the exclusive variant's extra work (the block
+                # test, the count read and vote, a second loop) buys nothing where no block is counted
+                raster = P["raster_large"] if self.count_recorded or not self.exclusive else P["raster_atomic"]
                 for i, ch in chunks:
-                    rec.dispatch_indirect(P["raster_large"], ch.buffers["counters"], L.COUNTERS_DISPATCH_OFFSET,
+                    rec.dispatch_indirect(raster, ch.buffers["counters"], L.COUNTERS_DISPATCH_OFFSET,
                                           push[i], set_index=i)
                 rec.barrier()
             rec.mark("raster")
@@ -672,8 +680,8 @@ class ComputeScene:
 
     @property
     def pass_names(self) -> list:
-        names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "count_large", "raster_large", *tiles.PASSES,
-                             "payload", "shade")
+        names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "count_large", "raster_large",
+                             "raster_atomic", *tiles.PASSES, "payload", "shade")
                  if n in self.passes]
         if self.prep.raster == "scanline":
             names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]
