@@ -120,5 +120,7 @@ def test_both_backends_are_backends(renderer):
         assert gs.buffer_sizes["faces"] >= 16 * 20 and gs.allocated_bytes >= gs.uploaded_bytes > 0
         assert gs.pass_names and all(isinstance(n, str) for n in gs.pass_names)
     # the compute passes a sphere in the view needs: no clip pass (render.plan.clip_pass_needed);
-    # "draw" is the facet pass's variant over the triangles it found to draw
-    assert renderer.upload(scene).pass_names == ["vertex", "facet", "draw", "setup", "raster_large", "shade"]
+    # "draw" is the facet pass's variant over the triangles it found to draw; "count_large" and
+    # "raster_atomic" are raster_large's variants (a recording holds count_large and raster_large, or raster_atomic)
+    assert renderer.upload(scene).pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large",
+                                                 "raster_atomic", "shade"]
