@@ -42,6 +42,69 @@ double exp2_d(double y) {
 #define POW_REAL(x, n) pow(x, n)
 #endif
 
+// FAST_POW (on with FAST_ARITHMETIC: 1) picks the specular power's form;
+// the others are kept to be timed against it (bench/arithmetic.py
+// --candidates, docs/benchmarks.md "Fast arithmetic"):
+//   1  fast_pow below: degree-3 polynomials, float32, no division (the fast path)
+//   2  exp2(n log2 x) with GLSL's exp2 and log2, float32
+//   3  Schlick's rational x / (n - n x + x) (absolute error up to 0.2: timed only)
+//   4  repeated squaring over the bits of int(n) (integer n only: timed only)
+//   5  fast_pow with degree-5 polynomials
+#if FAST_POW == 1 || FAST_POW == 5
+// x^n = 2^(n log2 x) for x in (0, 1), n > 0 (the guards of specular_power
+// see to that), in float32 for every precision and without a division:
+// x = f 2^e with f in [0.5, 1), log2 x = e + (f - 1) g(f), g a fit of
+// log2(f) / (f - 1), so that y = n log2 x has a small *relative* error
+// however close x is to 1; then 2^y = 2^k 2^t (k = floor y, t in [0, 1)),
+// 2^t a polynomial and 2^k added to its exponent bits. y is clamped at
+// -126: below, 2^-126 q (about 1e-38) stands for 0. Degree 3 (FAST_POW 1):
+// |g error| / g < 3.2e-4, 2^t relative error < 8.7e-5, so |fast_pow - x^n|
+// < 3.2e-4 max_y(ln 2 |y| 2^y) + 8.7e-5 = 3.2e-4 / e + 8.7e-5 < 2.1e-4
+// (tests/test_arithmetic.py checks it, and the images, against float64).
+float fast_pow(float x, float n) {
+    int bits = floatBitsToInt(x);
+    float e = float((bits >> 23) - 126);
+    float f = intBitsToFloat((bits & 0x007FFFFF) | 0x3F000000);
+    float d = f - 0.75;
+#if FAST_POW == 1
+    float g = ((-0.9888860583305359 * d + 0.9787403345108032) * d - 1.0524545907974243) * d
+              + 1.6596359014511108;
+#else
+    float g = ((((-1.2210066318511963 * d + 1.0774749517440796) * d - 0.8962876200675964) * d
+               + 0.9114679098129272) * d - 1.0538151264190674) * d + 1.6601606607437134;
+#endif
+    float y = max(n * (e + (f - 1.0) * g), -126.0);
+    float k = floor(y);
+    float t = y - k;
+#if FAST_POW == 1
+    float q = ((0.07706151902675629 * t + 0.22765089571475983) * t + 0.6951155066490173) * t + 1.0;
+#else
+    float q = ((((0.0018670783611014485 * t + 0.009017136879265308) * t + 0.05579983815550804) * t
+               + 0.24016447365283966) * t + 0.6931512951850891) * t + 1.0;
+#endif
+    return intBitsToFloat(floatBitsToInt(q) + (int(k) << 23));
+}
+#undef POW_REAL
+#define POW_REAL(x, n) real(fast_pow(float(x), float(n)))
+#elif FAST_POW == 2
+#undef POW_REAL
+#define POW_REAL(x, n) real(exp2(float(n) * log2(float(x))))
+#elif FAST_POW == 3
+#undef POW_REAL
+#define POW_REAL(x, n) ((x) / ((n) - (n) * (x) + (x)))
+#elif FAST_POW == 4
+real pow_squaring(real x, real n) {
+    real r = R(1), b = x;
+    for (int k = int(n); k > 0; k >>= 1) {
+        if ((k & 1) != 0) r *= b;
+        b *= b;
+    }
+    return r;
+}
+#undef POW_REAL
+#define POW_REAL(x, n) pow_squaring(x, n)
+#endif
+
 // SUBGROUP_EARLY_OUT (a pass that may use subgroup votes): where the gate
 // x <= 0 is closed at every active lane of the SIMD group, the group skips
 // the pow; exact, since each lane would return 0 anyway.
@@ -86,7 +149,10 @@ real3 attenuated(real3 I, real3 abc, real d) {
 #else
     real att = abc.x + abc.y * d + abc.z * d * d;
 #endif
-#if GUARD_INTENSITY_SATURATE
+#if GUARD_INTENSITY_SATURATE && FAST_DIVIDE
+    // one reciprocal, then multiplies (arithmetic = "fast"); 1 / REAL_TINY is finite
+    return min(I * (R(1) / max(att, REAL_TINY)), R3(REAL_MAX));
+#elif GUARD_INTENSITY_SATURATE
     return min(I / max(att, REAL_TINY), R3(REAL_MAX));
 #else
     return I / att;

@@ -51,4 +51,23 @@
 #define R(x) real(x)
 #define R3(x) real3(x)
 
+// FAST_ARITHMETIC 1 ([render] arithmetic = "fast", docs/lighting-models.md
+// "Fast arithmetic"): the lighting's costly exact operations swapped for
+// cheaper ones with a bounded error; 0 (the default) compiles the exact
+// code, unchanged. Its parts, each on with it: FAST_POW (the specular
+// power, lighting.glsl), FAST_NORMALIZE (vectors.glsl, the Phong normal),
+// FAST_DIVIDE (attenuation and interpolation weights: one reciprocal).
+#ifndef FAST_ARITHMETIC
+#define FAST_ARITHMETIC 0
+#endif
+#ifndef FAST_POW
+#define FAST_POW FAST_ARITHMETIC
+#endif
+#ifndef FAST_NORMALIZE
+#define FAST_NORMALIZE FAST_ARITHMETIC
+#endif
+#ifndef FAST_DIVIDE
+#define FAST_DIVIDE FAST_ARITHMETIC
+#endif
+
 #endif

@@ -21,6 +21,53 @@ real max_abs(real3 v) {
     return max(a.x, max(a.y, a.z));
 }
 
+#if FAST_NORMALIZE
+// [render] arithmetic = "fast" (docs/lighting-models.md, "Fast arithmetic"):
+// v scaled by a power of two chosen from max |v_i| (exact), then by one
+// reciprocal of max |v_i| and normalized with inversesqrt: one division
+// where the exact scaled path pays six and two square roots (lavapipe runs
+// both sides of its branch). The scale keeps 1 / m normal for any finite
+// m, so zero stays zero and no finite v gives NaN or Inf (|v| itself
+// beyond REAL_MAX excepted, as in the exact path).
+#if PRECISION == 64
+#define FAST_SCALE_HI R(1.3407807929942597e154lf)  // 2^512
+#define FAST_SCALE_LO R(7.458340731200207e-155lf)  // 2^-512
+#elif PRECISION == 16
+#define FAST_SCALE_HI R(256.0)
+#define FAST_SCALE_LO R(0.00390625)
+#else
+#define FAST_SCALE_HI R(18446744073709551616.0)   // 2^64
+#define FAST_SCALE_LO R(5.421010862427522e-20)    // 2^-64
+#endif
+real3 fast_length_normalize(real3 v, out real len) {
+    real m = max_abs(v);
+    real s = m > FAST_SCALE_HI ? FAST_SCALE_LO : (m < FAST_SCALE_LO ? FAST_SCALE_HI : R(1));
+    real3 u = (s * v) * (R(1) / (s * m));  // max |u_i| = 1 (within an ulp)
+    real d2 = dot(u, u);                   // in [1, 3]
+    real q = inversesqrt(d2);
+    bool nonzero = m > R(0);
+    len = nonzero ? m * (d2 * q) : R(0);
+    return nonzero ? u * q : R3(0);
+}
+#endif
+
+#if FAST_NORMALIZE
+real safe_length(real3 v) {
+    real len;
+    fast_length_normalize(v, len);
+    return len;
+}
+
+real3 safe_normalize(real3 v) {
+    real len;
+    return fast_length_normalize(v, len);
+}
+
+real3 safe_length_normalize(real3 v, out real len) {
+    return fast_length_normalize(v, len);
+}
+#else
+
 real safe_length(real3 v) {
 #if GUARD_SCALED_NORMALIZE
     real d2 = dot(v, v);
@@ -82,6 +129,7 @@ real3 safe_length_normalize(real3 v, out real len) {
     return v / length(v);
 #endif
 }
+#endif  // FAST_NORMALIZE
 
 real3 face_normal(real3 p0, real3 p1, real3 p2) {
     // half edges: exact, and never Inf however far apart the corners are

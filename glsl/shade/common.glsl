@@ -120,7 +120,11 @@ ireal3 weights_at(WeightRows w, ivec2 pixel) {
     vec2 d = vec2(pixel) + 0.5 - vec2(float(w.r0.w), float(w.r1.w));
     ireal3 q = ireal3(ireal(d.x), ireal(d.y), ireal(1));
     ireal3 e = ireal3(dot(ireal3(w.r0.xyz), q), dot(ireal3(w.r1.xyz), q), dot(ireal3(w.r2.xyz), q));
+#if FAST_DIVIDE
+    return e * (ireal(1) / (e.x + e.y + e.z));  // arithmetic = "fast": one reciprocal
+#else
     return e / (e.x + e.y + e.z);
+#endif
 }
 
 void store_color(ivec2 pb, vec4 c) {

@@ -101,9 +101,17 @@ real3 shade_pixel(TriangleData d, ivec2 pixel) {
     // A0 + b1 (A1 - A0) + b2 (A2 - A0): equal vertex values interpolate to exactly that value
     ireal3 Pi = ireal(2) * (ireal(0.5) * d.p0 + b.y * d.h1 + b.z * d.h2);
     ireal3 Ni = d.n0 + b.y * d.m1 + b.z * d.m2;
+#if FAST_NORMALIZE
+    // arithmetic = "fast": |Ni| < SHORT_NORMAL as |Ni|^2 < SHORT_NORMAL^2, the division an
+    // inversesqrt multiply (interpolated unit normals: |Ni|^2 <= 1 cannot overflow)
+    ireal n2 = dot(Ni, Ni);
+    ireal short2 = ireal(SHORT_NORMAL) * ireal(SHORT_NORMAL);
+    real3 N = (GUARD_SHORT_NORMAL != 0 && n2 < short2) ? face_normal_of(d) : real3(Ni * inversesqrt(n2));
+#else
     ireal len = length(Ni);
     real3 N = (GUARD_SHORT_NORMAL != 0 && len < ireal(SHORT_NORMAL)) ? face_normal_of(d)
                                                                      : real3(Ni / len);
+#endif
     if (d.back) N = -N;
     real3 P = TO_REAL3(Pi);
     real3 V = view_vector(-P, dvec4(frame.view_vector));

@@ -29,6 +29,7 @@ def add_parser(sub):
     r.add_argument("--width", type=int)
     r.add_argument("--height", type=int)
     r.add_argument("--precision", help="fp16 | fp32 | fp64")
+    r.add_argument("--arithmetic", help="exact | fast: cheaper pow and normalization, of bounded error")
     r.add_argument("--interpolation", help="perspective | screen")
     r.add_argument("--samples", type=int, help="k: k x k supersampling with a box filter (anti-aliasing), 1..16")
     r.add_argument("--raster", help="barycentric | scanline")
@@ -92,7 +93,7 @@ def _run(args) -> int:
     aovs = _aov_paths(args.aov, out, args.force, inputs, args.aov_format)
     if raw is not None and raw.resolve() == out.resolve():
         raise InputError(f"--raw {args.raw}: same file as -o")
-    scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
+    scene = scene.replace(width=args.width, height=args.height, precision=args.precision, arithmetic=args.arithmetic,
                           interpolation=args.interpolation, mode=args.mode, raster=args.raster,
                           rasterizer=args.rasterizer,
                           tolerance=number_or_text(args.tolerance),

@@ -26,7 +26,7 @@ import numpy as np
 from polyshade.render import tiles
 from polyshade.render.chunks import split
 from polyshade.scene.prepared import Prepared
-from polyshade.shading.modes import MODES, PAYLOAD_MIN_PIXELS, PRECISION_BITS
+from polyshade.shading.modes import ARITHMETIC_DEFINES, MODES, PAYLOAD_MIN_PIXELS, PRECISION_BITS
 FAN_CAPACITY = 64  # fan-table entries to start with; the renderer grows it on overflow
 
 
@@ -95,6 +95,7 @@ class Plan:
     shade_run: int = 1  # consecutive pixels of a row a shade lane colours (shade_run_for)
     clip_pass: bool = True  # some triangle may cross near/far or the guard band (clip_pass_needed)
     payload: bool = False  # per-triangle shade payload set up once a frame (payload_for)
+    arithmetic: str = "exact"  # "fast": the lighting's cheaper operations (docs/lighting-models.md)
 
     @property
     def upload_bytes(self) -> int:
@@ -361,6 +362,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         **{t.define: int(terms[t.name] or not specialize) for t in p.lighting.light_terms},
         "ORTHOGRAPHIC": (1 if constant_view else 0) if specialize else -1,
         "UNIFORM_MATERIAL": int(bool(uniform) and specialize),
+        **ARITHMETIC_DEFINES[p.arithmetic],  # none for "exact": its shaders are compiled as before
     }
     spec = {"N_DIR": n_dir, "N_POINT": n_point} if specialize else {}
     return Plan(
@@ -371,13 +373,14 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         buffers=buffers, defines=defines, spec=spec,
         counts={"vertices": nv, "faces": nf, "pixels": W * H, "bands": -(-H // band_rows), "chunks": len(chunks)},
         chunks=chunks, shade_run=shade_run_for(W * H, nf), clip_pass=clip_pass_needed(p), payload=payload,
+        arithmetic=p.arithmetic,
     )
 
 
 def describe(plan: Plan, names: list | None = None) -> str:
     """The plan for people, as plain text."""
     out = [f"mode {plan.mode}, lighting {plan.lighting}, precision {plan.precision}, "
-           f"interpolation {plan.interpolation}"]
+           f"interpolation {plan.interpolation}" + (f", arithmetic {plan.arithmetic}" if plan.arithmetic != "exact" else "")]
     c = plan.counts
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
     out.append(f"shade pass: {plan.shade_run} pixel(s) a lane; clip pass: "

@@ -27,7 +27,8 @@ from polyshade.errors import InputError
 import polyshade.scene.limits as limits
 from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
 from polyshade.shading import models
-from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERIZERS, RASTERS
+from polyshade.shading.modes import (ARITHMETICS, AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERIZERS,
+                                     RASTERS)
 
 Vec3 = tuple[float, float, float]
 
@@ -124,6 +125,9 @@ class RenderSettings:
     mode: str = "phong"
     interpolation: str = "perspective"
     precision: str = "fp32"
+    # exact | fast: the lighting's pow and normalizations swapped for cheaper forms of bounded
+    # error (docs/lighting-models.md, "Fast arithmetic")
+    arithmetic: str = "exact"
     raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
     rasterizer: str = "atomic"  # atomic | tiled: how visibility is found (docs/rasterization.md)
     tolerance: float = 1.0 / 255.0  # mode = "auto": largest error allowed, linear intensity
@@ -254,7 +258,7 @@ class Scene:
         """A copy with some settings changed; ``None`` values are ignored.
 
         Besides the dataclass fields (``image=``, ``camera=``, ...), the
-        command-line overrides ``mode``, ``interpolation``, ``precision``,
+        command-line overrides ``mode``, ``interpolation``, ``precision``, ``arithmetic``,
         ``width``, ``height``, ``srgb`` and ``background`` are accepted; they
         are checked and a bad one is reported as ``--width: ...`` etc.
         """
@@ -269,6 +273,8 @@ class Scene:
                 render[key] = p.choice(value, opt, INTERPOLATIONS)
             elif key == "precision":
                 render[key] = p.choice(value, opt, PRECISIONS)
+            elif key == "arithmetic":
+                render[key] = p.choice(value, opt, ARITHMETICS)
             elif key == "raster":
                 render[key] = p.choice(value, opt, RASTERS)
             elif key == "rasterizer":
@@ -690,6 +696,7 @@ class _Parser:
             mode=self.choice(d["mode"], "render.mode", MODES),
             interpolation=self.choice(d["interpolation"], "render.interpolation", INTERPOLATIONS),
             precision=self.choice(d["precision"], "render.precision", PRECISIONS),
+            arithmetic=self.choice(d["arithmetic"], "render.arithmetic", ARITHMETICS),
             raster=self.choice(d["raster"], "render.raster", RASTERS),
             rasterizer=self.choice(d["rasterizer"], "render.rasterizer", RASTERIZERS),
             tolerance=self.tolerance(d["tolerance"], "render.tolerance"),

@@ -288,6 +288,7 @@ def prepare(scene: Scene) -> Prepared:
         mode=scene.render.mode,
         interpolation=scene.render.interpolation,
         precision=scene.render.precision,
+        arithmetic=scene.render.arithmetic,
         raster=scene.render.raster,
         rasterizer=scene.render.rasterizer,
         backend=scene.render.backend,

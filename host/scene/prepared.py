@@ -71,6 +71,7 @@ class Prepared:
     rasterizer: str = "atomic"  # "atomic" | "tiled": how the visibility buffer is made
     backend: str = "compute"  # "compute" | "graphics"
     lighting: models.LightingModel = models.PHONG  # what is computed at a surface point
+    arithmetic: str = "exact"  # "exact" | "fast" (polyshade.shading.modes.ARITHMETICS)
 
     @property
     def n_objects(self) -> int:

@@ -126,6 +126,8 @@ def render() -> dict:
         "mode": {"enum": list(F.MODES), "description": "where the lighting model runs; auto: the cheapest in tolerance"},
         "interpolation": {"enum": list(F.INTERPOLATIONS), "description": "of attributes across a triangle"},
         "precision": {"enum": list(F.PRECISIONS), "description": "of the shading arithmetic"},
+        "arithmetic": {"enum": list(F.ARITHMETICS), "description": "exact, or fast: cheaper pow and normalization "
+                                                                   "of bounded error"},
         "raster": {"enum": list(F.RASTERS), "description": "scanline: the classic incremental span form"},
         "rasterizer": {"enum": list(F.RASTERIZERS), "description": "visibility: atomic per pixel, or tiled "
                                                                    "(binned to tiles, written once)"},

@@ -74,6 +74,11 @@ AUTO = "auto"  # render.mode = "auto": the cheapest mode, precision and tessella
 
 PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
 PRECISIONS = tuple(PRECISION_BITS)
+# render.arithmetic: "exact" (the default) or "fast", the lighting's costly operations (pow, the
+# normalizations' divisions) swapped for cheaper ones of bounded error (docs/lighting-models.md)
+ARITHMETICS = ("exact", "fast")
+# the shader define a setting compiles in; "exact" adds none, so its variant is the code as it was
+ARITHMETIC_DEFINES = {"exact": {}, "fast": {"FAST_ARITHMETIC": 1}}
 INTERPOLATIONS = ("perspective", "screen")
 RASTERS = ("barycentric", "scanline")
 # how visibility is found: "atomic" (a 64-bit atomicMin per covered pixel, small triangles in the facet
