@@ -16,10 +16,13 @@ renders; most of it says nothing the axes alone do not. So:
 - block "tessellation": every surface x every lighting set-up x every mode x
   every tessellation level, at the central setting (fp32, perspective
   interpolation, barycentric raster, 1x sampling, 256 x 256);
-- blocks "precision", "interpolation", "raster", "supersampling",
-  "resolution": one axis at a time moved away from the central setting,
-  on the icosphere at three tessellation levels, under two set-ups (the
-  highlight between vertices, the close point light), every mode.
+- blocks "precision", "arithmetic", "interpolation", "raster",
+  "supersampling", "resolution": one axis at a time moved away from the
+  central setting, on the icosphere at three tessellation levels, under two
+  set-ups (the highlight between vertices, the close point light), every
+  mode. The arithmetic block renders each configuration exact and fast one
+  after the other (``[render] arithmetic``), both against the float64
+  reference of the same mesh as the precision block is.
 
 Lighting set-ups (directions computed for the unit sphere seen from the
 camera, so that on an icosphere of any level the mirror highlight's peak
@@ -61,7 +64,8 @@ MODES = MODE_NAMES
 TARGET = 1.0 / 255.0  # an RMSE below one 8-bit step
 # rays a pixel side of the true coverage silhouettes are measured against (to 1/64 of a pixel)
 SILHOUETTE_SAMPLES = 8
-CENTRAL = {"precision": "fp32", "interpolation": "perspective", "raster": "barycentric", "samples": 1, "size": 256}
+CENTRAL = {"precision": "fp32", "arithmetic": "exact", "interpolation": "perspective", "raster": "barycentric",
+           "samples": 1, "size": 256}
 MATERIAL = Material(color=(0.8, 0.3, 0.2), specular_color=(1.0, 1.0, 1.0), ka=0.1, kd=0.7, ks=0.5, shininess=32.0)
 EYE = np.array([0.0, 0.0, 3.2])
 SETUPS = ("between", "vertex", "point_near", "grazing")
@@ -196,6 +200,8 @@ class Sweep:
         kw = dict(mode=cfg["mode"], precision=cfg["precision"], interpolation=cfg["interpolation"])
         if cfg["raster"] != "barycentric":
             kw["raster"] = cfg["raster"]
+        if cfg.get("arithmetic", "exact") != "exact":
+            kw["arithmetic"] = cfg["arithmetic"]
         return kw
 
     def _render(self, scene, cfg):
@@ -243,12 +249,13 @@ class Sweep:
             "work": metrics.work(cfg["mode"], len(gs.prep.positions), len(gs.prep.faces), int(covered.sum())),
             "bytes": metrics.bytes_uploaded(gs),
         }
-        if block == "precision" or cfg.get("vs_reference"):
+        if block in ("precision", "arithmetic") or cfg.get("vs_reference"):
             rec["vs_reference"] = self._vs_reference(scene, cfg, f)
         self.results.append(rec)
         s = rec["shading"]
         self.log(f"{block:13s} {cfg['surface']:9s} L{cfg['level']} {cfg['setup']:10s} {cfg['mode']:7s} "
-                 f"{cfg['precision']} {cfg['interpolation'][:5]} {cfg['raster'][:4]} {k}x {size}px: "
+                 f"{cfg['precision']}{' fast' if cfg.get('arithmetic') == 'fast' else ''} "
+                 f"{cfg['interpolation'][:5]} {cfg['raster'][:4]} {k}x {size}px: "
                  f"RMSE {s['rmse'] if s['rmse'] is not None else float('nan'):.5f}, {rec['gpu_ms']:.2f} ms")
         return rec
 
@@ -282,6 +289,8 @@ def plan(quick: bool, scanline_ok: bool) -> tuple[dict, list[tuple[str, dict]]]:
     levels = (2,) if quick else (1, 3, 5)
     around = ("between",) if quick else ("between", "point_near")
     axes = [("precision", "precision", ("fp16", "fp64")),
+            # exact (the central point, again) and fast one after the other: a fair time ratio
+            ("arithmetic", "arithmetic", ("exact", "fast")),
             ("interpolation", "interpolation", ("screen",)),
             ("supersampling", "samples", (2,) if quick else (2, 4)),
             ("resolution", "size", (96,) if quick else (128, 512, 1024))]
@@ -611,6 +620,10 @@ def conclusions(data) -> list[str]:
                        f"fp64 is " + "; ".join(bits) + f"; the fp32 Phong image is {tess_err:.2e} from the truth, "
                        f"so {verdict}.")
 
+    s = _arithmetic_sentence(res)
+    if s:
+        out.append(s)
+
     # Mach bands
     for lv in (2, 3):
         g = _one(tess, mode="gouraud", surface="sphere", setup="between", level=lv)
@@ -639,6 +652,37 @@ def conclusions(data) -> list[str]:
         out.append(f"The fastest sphere configuration under 1/255 at {fastest['size']} px is {LABEL[fastest['mode']]} "
                    f"shading on {fastest['facets']} facets, {fastest['gpu_ms']:.2f} ms.")
     return out
+
+
+def _arithmetic_sentence(res) -> str:
+    """Fast against exact arithmetic: error against the float64 reference and the truth, and time."""
+    ar = [r for r in _sel(res, block="arithmetic", setup="between") if r.get("vs_reference")]
+    pairs = [(e, f) for e in _sel(ar, arithmetic="exact")
+             for f in [_one(ar, arithmetic="fast", mode=e["mode"], level=e["level"])] if f]
+    if not pairs:
+        return ""
+    lv = max(e["level"] for e, _ in pairs)
+    at = {e["mode"]: (e, f) for e, f in pairs if e["level"] == lv}
+    errors = "; ".join(f"{LABEL[m]} {at[m][0]['vs_reference']['rmse']:.2e} / {at[m][1]['vs_reference']['rmse']:.2e} "
+                       f"(max {at[m][0]['vs_reference']['max']:.1e} / {at[m][1]['vs_reference']['max']:.1e})"
+                       for m in MODES if m in at)
+    times = "; ".join(f"{LABEL[m]} {at[m][0]['passes_ms'].get('shade', 0):.2f} / "
+                      f"{at[m][1]['passes_ms'].get('shade', 0):.2f} ms" for m in MODES if m in at)
+    ratios = sorted(e["passes_ms"]["shade"] / f["passes_ms"]["shade"] for e, f in pairs
+                    if e["passes_ms"].get("shade") and f["passes_ms"].get("shade"))
+    median = ratios[len(ratios) // 2] if ratios else float("nan")
+    s = (f"Fast arithmetic (`[render] arithmetic = \"fast\"`, {pairs[0][0]['precision']}) against exact on the "
+         f"{next(iter(at.values()))[0]['facets']}-facet icosphere (light between): RMSE against the float64 reference "
+         f"exact / fast {errors}")
+    if "phong" in at:
+        e, f = at["phong"]
+        te, tf = _rmse(e), _rmse(f)
+        s += (f"; against the truth the Phong image's RMSE is {te:.5f} exact and {tf:.5f} fast, so the approximation's "
+              f"own error ({f['vs_reference']['rmse']:.1e}) is {f['vs_reference']['rmse'] / te:.1e} times the "
+              f"tessellation error there")
+    return (s + f"; shade pass exact / fast {times}; over the block's {len(pairs)} pairs at {pairs[0][0]['size']} px "
+            f"the shade pass's time exact / fast has median {median:.2f} (the 1024-pixel figures are in "
+            f"docs/benchmarks.md, \"Fast arithmetic\").")
 
 
 def report(data, pictures) -> str:
@@ -694,16 +738,18 @@ def report(data, pictures) -> str:
                                   "Mach G", "Mach P", "Mach truth"], rows), ""]
 
     lines += ["## Around the central setting (icosphere)", ""]
-    for block in ("precision", "interpolation", "raster", "supersampling", "resolution"):
+    for block in ("precision", "arithmetic", "interpolation", "raster", "supersampling", "resolution"):
         rows = []
         for r in _sel(res, block=block):
             vr = (r.get("vs_reference") or {}).get("rmse")
-            rows.append([r["setup"], r["level"], r["facets"], LABEL[r["mode"]], r["precision"], r["interpolation"],
+            rows.append([r["setup"], r["level"], r["facets"], LABEL[r["mode"]], r["precision"],
+                         r.get("arithmetic", "exact"), r["interpolation"],
                          r["raster"], f"{r['samples']}x", r["size"], _rmse(r), vr, r["shading"]["max"],
                          r["silhouette"]["pixels"], r["highlight"]["peak_error"], r["gpu_ms"], r["wall_ms"]])
         if rows:
             lines += [f"### {block}", "",
-                      _table(["light", "level", "facets", "mode", "precision", "interp.", "raster", "samples", "px",
+                      _table(["light", "level", "facets", "mode", "precision", "arithmetic", "interp.", "raster",
+                              "samples", "px",
                               "RMSE", "RMSE vs fp64 ref.", "max", "silhouette px", "peak err", "GPU ms", "wall ms"],
                              rows), ""]
         elif block == "raster":
@@ -745,7 +791,10 @@ def pareto_plot(data, dpi: int = 72) -> bytes:
 
     tess = _sel(data["results"], block="tessellation", setup="between")
     surfaces = list(dict.fromkeys(r["surface"] for r in tess))
-    n = len(surfaces)
+    # precision and arithmetic, away from the central setting: their own panel, against the float64 reference
+    vs_ref = [r for r in data["results"] if r["block"] in ("precision", "arithmetic") and r["setup"] == "between"
+              and (r.get("vs_reference") or {}).get("rmse")]
+    n = len(surfaces) + bool(vs_ref)
     cols = min(2, n)
     rows_ = -(-n // cols)
     fig, axes = plt.subplots(rows_, cols, figsize=(5.2 * cols, 4.0 * rows_), dpi=dpi, squeeze=False)
@@ -760,6 +809,13 @@ def pareto_plot(data, dpi: int = 72) -> bytes:
             all_pts += list(zip(x, y))
         front = [all_pts[i] for i in pareto_front(all_pts)]
         ax.plot([p[0] for p in front], [p[1] for p in front], "k:", lw=1, label="Pareto front")
+        fast = [r for r in _sel(data["results"], block="arithmetic", setup="between", surface=surface,
+                                arithmetic="fast") if r["shading"]["rmse"]]
+        for m in MODES:
+            rs = [r for r in fast if r["mode"] == m]
+            if rs:
+                ax.plot([r["gpu_ms"] for r in rs], [r["shading"]["rmse"] for r in rs], "x", color=colors[m], ms=7,
+                        label=f"{LABEL[m]}, arithmetic fast")
         ax.axhline(TARGET, color="gray", lw=0.8, ls="--")
         ax.text(min(p[0] for p in all_pts), TARGET * 1.1, "1/255", fontsize=7, color="gray")
         ax.set_xscale("log")
@@ -769,6 +825,26 @@ def pareto_plot(data, dpi: int = 72) -> bytes:
         ax.set_title(f"{surface}, light between vertices (tessellation rises along each curve)", fontsize=8)
         ax.grid(True, which="both", lw=0.3)
         ax.legend(fontsize=7)
+    if vs_ref:
+        ax = axes.ravel()[len(surfaces)]
+        markers = {("fp16", "exact"): "s", ("fp32", "exact"): "o", ("fp64", "exact"): "^", ("fp32", "fast"): "x"}
+        seen = set()
+        for r in vs_ref:
+            key = (r["precision"], r.get("arithmetic", "exact"))
+            label = f"{key[0]}{' fast' if key[1] == 'fast' else ''}"
+            ax.plot(r["gpu_ms"], r["vs_reference"]["rmse"], markers.get(key, "+"), color=colors[r["mode"]],
+                    ms=6, mfc="none" if key[1] == "exact" else None,
+                    label=None if (r["mode"], key) in seen else f"{LABEL[r['mode']]} {label}")
+            seen.add((r["mode"], key))
+        ax.axhline(TARGET, color="gray", lw=0.8, ls="--")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("GPU ms per frame (median)")
+        ax.set_ylabel("RMSE against the float64 reference, same mesh")
+        levels = ", ".join(str(lv) for lv in sorted({r["level"] for r in vs_ref}))
+        ax.set_title(f"icosphere, light between: precision and arithmetic (levels {levels})", fontsize=8)
+        ax.grid(True, which="both", lw=0.3)
+        ax.legend(fontsize=6, ncol=2)
     for ax in axes.ravel()[n:]:
         ax.set_axis_off()
     fig.tight_layout()
