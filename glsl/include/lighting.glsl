@@ -85,7 +85,9 @@ float fast_pow(float x, float n) {
     return intBitsToFloat(floatBitsToInt(q) + (int(k) << 23));
 }
 #undef POW_REAL
-#define POW_REAL(x, n) real(fast_pow(float(x), float(n)))
+// float(x) of a double just below 1 may round to 1.0, whose bits give e = 1,
+// f = 0.5 and a log2 off by the fit's error at f = 0.5: held below 1
+#define POW_REAL(x, n) real(fast_pow(min(float(x), 0.99999994), float(n)))
 #elif FAST_POW == 2
 #undef POW_REAL
 #define POW_REAL(x, n) real(exp2(float(n) * log2(float(x))))

@@ -56,7 +56,8 @@
 // cheaper ones with a bounded error; 0 (the default) compiles the exact
 // code, unchanged. Its parts, each on with it: FAST_POW (the specular
 // power, lighting.glsl), FAST_NORMALIZE (vectors.glsl, the Phong normal),
-// FAST_DIVIDE (attenuation and interpolation weights: one reciprocal).
+// FAST_DIVIDE (attenuation and interpolation weights: one reciprocal),
+// FAST_RV (Phong's R.V from N.V and L.V, lighting/phong.glsl).
 #ifndef FAST_ARITHMETIC
 #define FAST_ARITHMETIC 0
 #endif
@@ -68,6 +69,9 @@
 #endif
 #ifndef FAST_DIVIDE
 #define FAST_DIVIDE FAST_ARITHMETIC
+#endif
+#ifndef FAST_RV
+#define FAST_RV FAST_ARITHMETIC
 #endif
 
 #endif

@@ -19,8 +19,13 @@ real3 model_light(real3 N, real3 L, real3 V, real3 I, Material m) {
     c += m.kd * ndl * m.Cd;
 #endif
 #if SPECULAR
+#if FAST_RV
+    // arithmetic = "fast": R.V = 2 (N.L)(N.V) - L.V, two dots where R takes six operations more
+    c += m.ks * specular_power(R(2) * ndl * dot(N, V) - dot(L, V), m.shininess) * m.Cs;
+#else
     real3 Rv = R(2) * ndl * N - L;
     c += m.ks * specular_power(dot(Rv, V), m.shininess) * m.Cs;
+#endif
 #endif
     return I * c;
 }
