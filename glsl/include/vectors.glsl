@@ -29,26 +29,35 @@ real max_abs(real3 v) {
 // both sides of its branch). The scale keeps 1 / m normal for any finite
 // m, so zero stays zero and no finite v gives NaN or Inf (|v| itself
 // beyond REAL_MAX excepted, as in the exact path).
+// fp16 normalizes in float32 (then rounds once): the scaling, the
+// reciprocal and the inversesqrt each rounding in float16 put the unit
+// vector 1e-3 off, which a high exponent (n = 5000) turns into a wrong
+// highlight.
 #if PRECISION == 64
-#define FAST_SCALE_HI R(1.3407807929942597e154lf)  // 2^512
-#define FAST_SCALE_LO R(7.458340731200207e-155lf)  // 2^-512
-#elif PRECISION == 16
-#define FAST_SCALE_HI R(256.0)
-#define FAST_SCALE_LO R(0.00390625)
+#define nreal double
+#define nreal3 dvec3
+#define FAST_SCALE_HI 1.3407807929942597e154lf  // 2^512
+#define FAST_SCALE_LO 7.458340731200207e-155lf  // 2^-512
 #else
-#define FAST_SCALE_HI R(18446744073709551616.0)   // 2^64
-#define FAST_SCALE_LO R(5.421010862427522e-20)    // 2^-64
+#define nreal float
+#define nreal3 vec3
+#define FAST_SCALE_HI 18446744073709551616.0    // 2^64
+#define FAST_SCALE_LO 5.421010862427522e-20     // 2^-64
 #endif
-real3 fast_length_normalize(real3 v, out real len) {
-    real m = max_abs(v);
-    real s = m > FAST_SCALE_HI ? FAST_SCALE_LO : (m < FAST_SCALE_LO ? FAST_SCALE_HI : R(1));
-    real3 u = (s * v) * (R(1) / (s * m));  // max |u_i| = 1 (within an ulp)
-    real d2 = dot(u, u);                   // in [1, 3]
-    real q = inversesqrt(d2);
-    bool nonzero = m > R(0);
-    len = nonzero ? m * (d2 * q) : R(0);
-    return nonzero ? u * q : R3(0);
+real3 fast_length_normalize(real3 v_in, out real len) {
+    nreal3 v = nreal3(v_in);
+    nreal3 a = abs(v);
+    nreal m = max(a.x, max(a.y, a.z));
+    nreal s = m > FAST_SCALE_HI ? FAST_SCALE_LO : (m < FAST_SCALE_LO ? FAST_SCALE_HI : nreal(1));
+    nreal3 u = (s * v) * (nreal(1) / (s * m));  // max |u_i| = 1 (within an ulp)
+    nreal d2 = dot(u, u);                       // in [1, 3]
+    nreal q = inversesqrt(d2);
+    bool nonzero = m > nreal(0);
+    len = nonzero ? real(m * (d2 * q)) : R(0);
+    return nonzero ? real3(u * q) : R3(0);
 }
+#undef nreal
+#undef nreal3
 #endif
 
 #if FAST_NORMALIZE

@@ -466,12 +466,13 @@ def compare(gpu_color, gpu_ids, ref) -> tuple[float, float, int, int]:
 
 
 def measure(renderer, c: Case, mode: str, precision: str, size: int = 32, refs: dict | None = None,
-            lighting=None, reference_lighting=None) -> Result:
+            lighting=None, reference_lighting=None, arithmetic: str = "exact") -> Result:
     """Render case ``c`` in one mode and precision and hold it against the float64 reference.
 
     ``lighting``: the lighting model to render with (default the case's,
     Phong); ``reference_lighting`` the model whose twin the reference uses
-    (default the same).
+    (default the same). ``arithmetic="fast"`` renders with the cheaper
+    operations of ``[render] arithmetic`` (the reference is float64 either way).
     """
     refs = {} if refs is None else refs
     try:
@@ -484,7 +485,8 @@ def measure(renderer, c: Case, mode: str, precision: str, size: int = 32, refs: 
             refs[key] = (prep, reference.render(ref_prep))
         prep, ref = refs[key]
         t0 = time.perf_counter()
-        frame = renderer.render(prep, mode=mode, precision=precision)
+        extra = {} if arithmetic == "exact" else {"arithmetic": arithmetic}
+        frame = renderer.render(prep, mode=mode, precision=precision, **extra)
         ms = 1e3 * (time.perf_counter() - t0)
         mx, p999, nonfinite, mismatches = compare(frame.color, frame.visibility, ref)
         same = frame.visibility == ref.triangle
