@@ -1,0 +1,198 @@
+"""``[render] arithmetic``: exact against fast, shade-pass GPU ms at 1024², alternating in one run.
+
+    python bench/arithmetic.py [--rounds 5] [--frames 3] [--size 1024] [--scenes NAME ...]
+                               [--modes MODE ...] [--candidates] [--no-write]
+
+Every bench scene and mode (default: `ico6`, `soup2k`, `fullscreen4`, every
+mode) is rendered exact and fast by one Renderer, the two alternating round by
+round, each round the median of ``--frames`` frames after two warm-up frames:
+the table gives the medians over rounds and the median of the rounds' ratios
+exact / fast (above 1: fast is faster). For `fullscreen4` under Phong the
+graphics backend's draw (lavapipe's own fragment shader, which takes the same
+variant) is timed too, for the goal's ratio shade / draw.
+
+``--candidates``: the Phong pass on `fullscreen4` with each candidate part
+of the fast path alone (the shader defines FAST_POW = 1..5, FAST_NORMALIZE,
+FAST_DIVIDE, FAST_RV: glsl/include/real.glsl, lighting.glsl), so that only
+what measurably saves time is in the fast path.
+
+Writes the "fast-arithmetic" section of docs/benchmarks.md and
+bench/arithmetic.json (the figures and the machine) unless --no-write.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
+
+SCENES = ("ico6", "soup2k", "fullscreen4")
+MODES = ("flat", "gouraud", "phong")
+# one part of the fast path at a time, each against exact (the defines of glsl/include/real.glsl)
+CANDIDATES = {
+    "pow: degree-3 polynomials (FAST_POW=1, in fast)": {"FAST_POW": 1},
+    "pow: exp2(n log2 x) (FAST_POW=2)": {"FAST_POW": 2},
+    "pow: Schlick x / (n - n x + x) (FAST_POW=3)": {"FAST_POW": 3},
+    "pow: repeated squaring, integer n (FAST_POW=4)": {"FAST_POW": 4},
+    "pow: degree-5 polynomials (FAST_POW=5)": {"FAST_POW": 5},
+    "normalize: scaled reciprocal + inversesqrt (FAST_NORMALIZE=1, in fast)": {"FAST_NORMALIZE": 1},
+    "divide: one reciprocal (FAST_DIVIDE=1, in fast)": {"FAST_DIVIDE": 1},
+    "R.V = 2 (N.L)(N.V) - L.V (FAST_RV=1, in fast)": {"FAST_RV": 1},
+    "all of fast (FAST_ARITHMETIC=1)": {"FAST_ARITHMETIC": 1},
+}
+
+
+def _prep(name, mode, size):
+    from polyshade.cli.bench import bench_scene
+    from polyshade.scene.prepare import prepare
+
+    (ROOT / "bench" / "data").mkdir(parents=True, exist_ok=True)
+    base = prepare(bench_scene(name, ROOT / "bench" / "data", quick=False))
+    return dataclasses.replace(base, mode=mode, width=size, height=size)
+
+
+def _shade_ms(r, prep, frames, passname="shade"):
+    return statistics.median(r.render(prep).timings.get(passname, 0.0) for _ in range(frames))
+
+
+def modes_table(args, r, g):
+    """{scene/mode: {"exact": [ms per round], "fast": [...]}} and the fullscreen4 draw rows (Renderer ``g``:
+    after a graphics render a compute frame of the same Renderer reports its shade time as the payload
+    pass's, so the two backends are kept apart)."""
+    per = {}
+    for name in args.scenes:
+        for mode in args.modes:
+            base = _prep(name, mode, args.size)
+            preps = {"exact": base, "fast": dataclasses.replace(base, arithmetic="fast")}
+            if name == "fullscreen4" and mode == "phong":
+                preps["draw exact"] = dataclasses.replace(base, backend="graphics")
+                preps["draw fast"] = dataclasses.replace(base, backend="graphics", arithmetic="fast")
+            on = {k: g if k.startswith("draw") else r for k in preps}
+            for k, p in preps.items():
+                on[k].render(p), on[k].render(p)
+            got = {k: [] for k in preps}
+            for _ in range(args.rounds):
+                for k, p in preps.items():
+                    got[k].append(_shade_ms(on[k], p, args.frames, "draw" if k.startswith("draw") else "shade"))
+            per[f"{name}/{mode}"] = got
+            print(f"{name} {mode} done", file=sys.stderr, flush=True)
+    return per
+
+
+def candidates_table(args):
+    """{candidate: [ratio exact / candidate of each round]} on fullscreen4 Phong, alternating."""
+    from polyshade import Renderer
+
+    prep = _prep("fullscreen4", "phong", args.size)
+    renderers = {"exact": Renderer(), **{k: Renderer(shader_defines=v) for k, v in CANDIDATES.items()}}
+    try:
+        for r in renderers.values():
+            r.render(prep), r.render(prep)
+        ms = {k: [] for k in renderers}
+        for _ in range(args.rounds):
+            for k, r in renderers.items():
+                ms[k].append(_shade_ms(r, prep, args.frames))
+        return ms
+    finally:
+        for r in renderers.values():
+            r.close()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--scenes", nargs="+", default=list(SCENES))
+    ap.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES)
+    ap.add_argument("--candidates", action="store_true", help="also time each part of the fast path alone")
+    ap.add_argument("--no-write", action="store_true")
+    args = ap.parse_args(argv)
+
+    import report  # bench/report.py
+    from polyshade import Renderer
+
+    med = statistics.median
+    with Renderer() as r, Renderer() as g:
+        machine = report.machine(r.ctx.info)
+        per = modes_table(args, r, g)
+    rows, data = [], {"machine": machine, "size": args.size, "rounds": args.rounds, "frames": args.frames, "rows": []}
+    for key, got in per.items():
+        scene, mode = key.split("/")
+        ratio = med(a / b for a, b in zip(got["exact"], got["fast"]))
+        row = [scene, mode, f"{med(got['exact']):.2f}", f"{med(got['fast']):.2f}", f"{ratio:.2f}"]
+        rec = {"scene": scene, "mode": mode, "exact_ms": got["exact"], "fast_ms": got["fast"], "ratio": ratio}
+        if "draw exact" in got:
+            de, df = med(got["draw exact"]), med(got["draw fast"])
+            goal_e = med(a / b for a, b in zip(got["exact"], got["draw exact"]))
+            goal_f = med(a / b for a, b in zip(got["fast"], got["draw exact"]))
+            row.append(f"draw {de:.2f} exact, {df:.2f} fast; shade / draw (exact): exact {goal_e:.2f}, "
+                       f"fast {goal_f:.2f}")
+            rec.update(draw_exact_ms=got["draw exact"], draw_fast_ms=got["draw fast"], goal_exact=goal_e,
+                       goal_fast=goal_f)
+        else:
+            row.append("-")
+        rows.append(row)
+        data["rows"].append(rec)
+    table = report.markdown_table(["scene", "mode", "exact: shade ms", "fast: shade ms", "exact / fast",
+                                   "lavapipe's draw (graphics backend)"], rows)
+    print(f"Machine: {machine}\n\n{table}")
+    cand = ""
+    if args.candidates:
+        ms = candidates_table(args)
+        crow = []
+        for k in CANDIDATES:
+            ratio = med(a / b for a, b in zip(ms["exact"], ms[k]))
+            crow.append([k, f"{med(ms[k]):.2f}", f"{ratio:.2f}"])
+        data["candidates"] = {"exact_ms": ms["exact"], **{k: ms[k] for k in CANDIDATES}}
+        cand = report.markdown_table(["candidate, alone", "shade ms", "exact / candidate"], crow)
+        print(f"\nfullscreen4 Phong, exact {med(ms['exact']):.2f} ms:\n\n{cand}")
+    if not args.no_write:
+        body = (f"## Fast arithmetic\n\n"
+                f"`python bench/arithmetic.py{' --candidates' if args.candidates else ''}` at {args.size}x{args.size}. "
+                f"Machine: {machine}. `[render] arithmetic = \"exact\"` against `\"fast\"` (docs/lighting-models.md, "
+                f"\"Fast arithmetic\"), one Renderer, the two alternating round by round: GPU ms of the shade pass "
+                f"(timestamp queries), median over {args.rounds} rounds of each round's median of {args.frames} "
+                f"frames after 2 warm-up frames; the ratio is the median of the rounds' ratios, exact over fast "
+                f"(above 1: fast is faster). On `fullscreen4` (two triangles over every pixel, four point lights) "
+                f"the Phong row also times lavapipe's own draw of the same scene (the graphics backend, whose "
+                f"fragment shader takes the same variant) and gives the goal's ratio, compute shade pass over "
+                f"the exact draw (goal: at most 0.5).\n\n{table}\n")
+        if cand:
+            body += (f"\nEach candidate part of the fast path alone, Phong on `fullscreen4` (one Renderer a "
+                     f"candidate, alternating round by round; exact over the candidate, above 1: faster). Only the "
+                     f"parts marked \"in fast\" are in `arithmetic = \"fast\"`.\n\n{cand}\n")
+        body += NOTES
+        report.write_section(ROOT / "docs" / "benchmarks.md", "fast-arithmetic", body)
+        from polyshade.files import publish
+
+        publish(ROOT / "bench" / "arithmetic.json", json.dumps(data, indent=1) + "\n", force=True)
+        print("wrote docs/benchmarks.md, bench/arithmetic.json")
+    return 0
+
+
+NOTES = """
+What each part does and why only these: lavapipe's `pow` is exp2(log2 x) evaluated with its own
+polynomials and a division; the fast power (degree-3 fits, float32, no division, glsl/include/lighting.glsl)
+errs by less than 2.1e-4 in absolute terms on (0, 1) for any exponent, because its log2 has a small
+*relative* error however close the base is to 1. GLSL's exp2(n log2 x) is no faster than `pow`,
+repeated squaring is slower (a loop over the exponent's bits, and only for integer n), degree-5
+polynomials cost what `pow` does; Schlick's rational form is the cheapest but errs by up to 0.2 of
+the specular term (n = 32), a different highlight, not an approximation, so it is timed only. The
+scaled normalization keeps the exact path's guard (no overflow or underflow of |v|^2 for any finite
+v) with one reciprocal instead of six divisions and two square roots: lavapipe runs both sides of
+the exact path's branch, so that scaled path was paid at every pixel. The flat and Gouraud rows
+change little: their lighting runs once a facet or a vertex, so there only the weights' reciprocal
+is paid per pixel. Flat on `fullscreen4` runs the same code in both columns except for two facets:
+its spread is the noise.
+"""
+
+
+if __name__ == "__main__":
+    sys.exit(main())
