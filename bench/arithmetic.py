@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import resource
 import statistics
 import sys
 from pathlib import Path
@@ -57,8 +58,16 @@ def _prep(name, mode, size):
     return dataclasses.replace(base, mode=mode, width=size, height=size)
 
 
-def _shade_ms(r, prep, frames, passname="shade"):
-    return statistics.median(r.render(prep).timings.get(passname, 0.0) for _ in range(frames))
+def _shade_ms(r, prep, frames, passname="shade", cpu=None):
+    """The median GPU ms of pass ``passname`` over ``frames`` frames; the process's CPU ms a frame appended
+    to ``cpu`` (every pass, every lavapipe thread: unlike the timestamps it does not count the time other
+    processes held the cores)."""
+    t0 = resource.getrusage(resource.RUSAGE_SELF)
+    ms = statistics.median(r.render(prep).timings.get(passname, 0.0) for _ in range(frames))
+    t1 = resource.getrusage(resource.RUSAGE_SELF)
+    if cpu is not None:
+        cpu.append(1e3 * (t1.ru_utime - t0.ru_utime + t1.ru_stime - t0.ru_stime) / frames)
+    return ms
 
 
 def modes_table(args, r, g):
@@ -77,9 +86,11 @@ def modes_table(args, r, g):
             for k, p in preps.items():
                 on[k].render(p), on[k].render(p)
             got = {k: [] for k in preps}
+            got.update({f"{k} cpu": [] for k in preps})
             for _ in range(args.rounds):
                 for k, p in preps.items():
-                    got[k].append(_shade_ms(on[k], p, args.frames, "draw" if k.startswith("draw") else "shade"))
+                    got[k].append(_shade_ms(on[k], p, args.frames, "draw" if k.startswith("draw") else "shade",
+                                            got[f"{k} cpu"]))
             per[f"{name}/{mode}"] = got
             print(f"{name} {mode} done", file=sys.stderr, flush=True)
     return per
@@ -95,9 +106,10 @@ def candidates_table(args):
         for r in renderers.values():
             r.render(prep), r.render(prep)
         ms = {k: [] for k in renderers}
+        ms.update({f"{k} cpu": [] for k in renderers})
         for _ in range(args.rounds):
             for k, r in renderers.items():
-                ms[k].append(_shade_ms(r, prep, args.frames))
+                ms[k].append(_shade_ms(r, prep, args.frames, cpu=ms[f"{k} cpu"]))
         return ms
     finally:
         for r in renderers.values():
@@ -126,8 +138,11 @@ def main(argv=None) -> int:
     for key, got in per.items():
         scene, mode = key.split("/")
         ratio = med(a / b for a, b in zip(got["exact"], got["fast"]))
-        row = [scene, mode, f"{med(got['exact']):.2f}", f"{med(got['fast']):.2f}", f"{ratio:.2f}"]
-        rec = {"scene": scene, "mode": mode, "exact_ms": got["exact"], "fast_ms": got["fast"], "ratio": ratio}
+        cpu_ratio = med(a / b for a, b in zip(got["exact cpu"], got["fast cpu"]))
+        row = [scene, mode, f"{med(got['exact']):.2f}", f"{med(got['fast']):.2f}", f"{ratio:.2f}",
+               f"{med(got['exact cpu']):.1f}", f"{med(got['fast cpu']):.1f}", f"{cpu_ratio:.2f}"]
+        rec = {"scene": scene, "mode": mode, "exact_ms": got["exact"], "fast_ms": got["fast"], "ratio": ratio,
+               "exact_cpu_ms": got["exact cpu"], "fast_cpu_ms": got["fast cpu"], "cpu_ratio": cpu_ratio}
         if "draw exact" in got:
             de, df = med(got["draw exact"]), med(got["draw fast"])
             goal_e = med(a / b for a, b in zip(got["exact"], got["draw exact"]))
@@ -141,6 +156,7 @@ def main(argv=None) -> int:
         rows.append(row)
         data["rows"].append(rec)
     table = report.markdown_table(["scene", "mode", "exact: shade ms", "fast: shade ms", "exact / fast",
+                                   "exact: frame CPU ms", "fast: frame CPU ms", "CPU exact / fast",
                                    "lavapipe's draw (graphics backend)"], rows)
     print(f"Machine: {machine}\n\n{table}")
     cand = ""
@@ -149,10 +165,13 @@ def main(argv=None) -> int:
         crow = []
         for k in CANDIDATES:
             ratio = med(a / b for a, b in zip(ms["exact"], ms[k]))
-            crow.append([k, f"{med(ms[k]):.2f}", f"{ratio:.2f}"])
-        data["candidates"] = {"exact_ms": ms["exact"], **{k: ms[k] for k in CANDIDATES}}
-        cand = report.markdown_table(["candidate, alone", "shade ms", "exact / candidate"], crow)
-        print(f"\nfullscreen4 Phong, exact {med(ms['exact']):.2f} ms:\n\n{cand}")
+            cpu = med(a / b for a, b in zip(ms["exact cpu"], ms[f"{k} cpu"]))
+            crow.append([k, f"{med(ms[k]):.2f}", f"{ratio:.2f}", f"{med(ms[k + ' cpu']):.1f}", f"{cpu:.2f}"])
+        data["candidates"] = ms
+        cand = report.markdown_table(["candidate, alone", "shade ms", "exact / candidate", "frame CPU ms",
+                                      "CPU exact / candidate"], crow)
+        cand = f"Exact: {med(ms['exact']):.2f} ms, frame CPU {med(ms['exact cpu']):.1f} ms.\n\n{cand}"
+        print(f"\nfullscreen4 Phong:\n\n{cand}")
     if not args.no_write:
         body = (f"## Fast arithmetic\n\n"
                 f"`python bench/arithmetic.py{' --candidates' if args.candidates else ''}` at {args.size}x{args.size}. "
@@ -160,7 +179,9 @@ def main(argv=None) -> int:
                 f"\"Fast arithmetic\"), one Renderer, the two alternating round by round: GPU ms of the shade pass "
                 f"(timestamp queries), median over {args.rounds} rounds of each round's median of {args.frames} "
                 f"frames after 2 warm-up frames; the ratio is the median of the rounds' ratios, exact over fast "
-                f"(above 1: fast is faster). On `fullscreen4` (two triangles over every pixel, four point lights) "
+                f"(above 1: fast is faster). Frame CPU ms: the process's CPU time a frame (every pass, every "
+                f"lavapipe thread), which unlike the timestamps does not count the time other processes held the "
+                f"cores; only the lighting differs between the columns. On `fullscreen4` (two triangles over every pixel, four point lights) "
                 f"the Phong row also times lavapipe's own draw of the same scene (the graphics backend, whose "
                 f"fragment shader takes the same variant) and gives the goal's ratio, compute shade pass over "
                 f"the exact draw (goal: at most 0.5).\n\n{table}\n")
