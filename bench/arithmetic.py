@@ -75,24 +75,26 @@ def modes_table(args, r, g):
     after a graphics render a compute frame of the same Renderer reports its shade time as the payload
     pass's, so the two backends are kept apart)."""
     per = {}
-    for name in args.scenes:
-        for mode in args.modes:
-            base = _prep(name, mode, args.size)
-            preps = {"exact": base, "fast": dataclasses.replace(base, arithmetic="fast")}
-            if name == "fullscreen4" and mode == "phong":
-                preps["draw exact"] = dataclasses.replace(base, backend="graphics")
-                preps["draw fast"] = dataclasses.replace(base, backend="graphics", arithmetic="fast")
-            on = {k: g if k.startswith("draw") else r for k in preps}
+    rows = [(name, mode, "fp32") for name in args.scenes for mode in args.modes]
+    if "fullscreen4" in args.scenes and "phong" in args.modes:
+        rows.append(("fullscreen4", "phong", "fp64"))  # fp64's exact power is a float64 series
+    for name, mode, precision in rows:
+        base = dataclasses.replace(_prep(name, mode, args.size), precision=precision)
+        preps = {"exact": base, "fast": dataclasses.replace(base, arithmetic="fast")}
+        if name == "fullscreen4" and mode == "phong" and precision == "fp32":
+            preps["draw exact"] = dataclasses.replace(base, backend="graphics")
+            preps["draw fast"] = dataclasses.replace(base, backend="graphics", arithmetic="fast")
+        on = {k: g if k.startswith("draw") else r for k in preps}
+        for k, p in preps.items():
+            on[k].render(p), on[k].render(p)
+        got = {k: [] for k in preps}
+        got.update({f"{k} cpu": [] for k in preps})
+        for _ in range(args.rounds):
             for k, p in preps.items():
-                on[k].render(p), on[k].render(p)
-            got = {k: [] for k in preps}
-            got.update({f"{k} cpu": [] for k in preps})
-            for _ in range(args.rounds):
-                for k, p in preps.items():
-                    got[k].append(_shade_ms(on[k], p, args.frames, "draw" if k.startswith("draw") else "shade",
-                                            got[f"{k} cpu"]))
-            per[f"{name}/{mode}"] = got
-            print(f"{name} {mode} done", file=sys.stderr, flush=True)
+                got[k].append(_shade_ms(on[k], p, args.frames, "draw" if k.startswith("draw") else "shade",
+                                        got[f"{k} cpu"]))
+        per[f"{name}/{mode}/{precision}"] = got
+        print(f"{name} {mode} {precision} done", file=sys.stderr, flush=True)
     return per
 
 
@@ -136,12 +138,12 @@ def main(argv=None) -> int:
         per = modes_table(args, r, g)
     rows, data = [], {"machine": machine, "size": args.size, "rounds": args.rounds, "frames": args.frames, "rows": []}
     for key, got in per.items():
-        scene, mode = key.split("/")
+        scene, mode, precision = key.split("/")
         ratio = med(a / b for a, b in zip(got["exact"], got["fast"]))
         cpu_ratio = med(a / b for a, b in zip(got["exact cpu"], got["fast cpu"]))
-        row = [scene, mode, f"{med(got['exact']):.2f}", f"{med(got['fast']):.2f}", f"{ratio:.2f}",
+        row = [scene, mode, precision, f"{med(got['exact']):.2f}", f"{med(got['fast']):.2f}", f"{ratio:.2f}",
                f"{med(got['exact cpu']):.1f}", f"{med(got['fast cpu']):.1f}", f"{cpu_ratio:.2f}"]
-        rec = {"scene": scene, "mode": mode, "exact_ms": got["exact"], "fast_ms": got["fast"], "ratio": ratio,
+        rec = {"scene": scene, "mode": mode, "precision": precision, "exact_ms": got["exact"], "fast_ms": got["fast"], "ratio": ratio,
                "exact_cpu_ms": got["exact cpu"], "fast_cpu_ms": got["fast cpu"], "cpu_ratio": cpu_ratio}
         if "draw exact" in got:
             de, df = med(got["draw exact"]), med(got["draw fast"])
@@ -155,7 +157,7 @@ def main(argv=None) -> int:
             row.append("-")
         rows.append(row)
         data["rows"].append(rec)
-    table = report.markdown_table(["scene", "mode", "exact: shade ms", "fast: shade ms", "exact / fast",
+    table = report.markdown_table(["scene", "mode", "precision", "exact: shade ms", "fast: shade ms", "exact / fast",
                                    "exact: frame CPU ms", "fast: frame CPU ms", "CPU exact / fast",
                                    "lavapipe's draw (graphics backend)"], rows)
     print(f"Machine: {machine}\n\n{table}")
@@ -199,19 +201,22 @@ def main(argv=None) -> int:
 
 
 NOTES = """
-What each part does and why only these: lavapipe's `pow` is exp2(log2 x) evaluated with its own
-polynomials and a division; the fast power (degree-3 fits, float32, no division, glsl/include/lighting.glsl)
-errs by less than 2.1e-4 in absolute terms on (0, 1) for any exponent, because its log2 has a small
-*relative* error however close the base is to 1. GLSL's exp2(n log2 x) is no faster than `pow`,
-repeated squaring is slower (a loop over the exponent's bits, and only for integer n), degree-5
-polynomials cost what `pow` does; Schlick's rational form is the cheapest but errs by up to 0.2 of
-the specular term (n = 32), a different highlight, not an approximation, so it is timed only. The
-scaled normalization keeps the exact path's guard (no overflow or underflow of |v|^2 for any finite
-v) with one reciprocal instead of six divisions and two square roots: lavapipe runs both sides of
-the exact path's branch, so that scaled path was paid at every pixel. The flat and Gouraud rows
-change little: their lighting runs once a facet or a vertex, so there only the weights' reciprocal
-is paid per pixel. Flat on `fullscreen4` runs the same code in both columns except for two facets:
-its spread is the noise.
+What each part does, and why these: lavapipe's `pow` is exp2(log2 x) with its own polynomials and
+a division; the fast power (degree-3 fits, float32, no division, glsl/include/lighting.glsl) errs
+by less than 2.1e-4 on (0, 1) for any exponent, since its log2 has a small *relative* error however
+close the base is to 1. In fp64 the exact power is a float64 series (GLSL has no double pow): the
+fast path's float32 power is where it saves most (the fp64 row). The scaled normalization keeps
+the exact path's guard (no overflow or underflow of |v|^2 for any finite v) with one reciprocal
+where the exact path's scaled branch, which lavapipe runs at every pixel whatever the lanes take,
+pays six divisions and two square roots. Of the power's candidates, Schlick's rational form is the
+cheapest but errs by up to 0.2 of the specular term at n = 32 (a different highlight, not an
+approximation of this one): timed only. Repeated squaring is slower (a loop over the exponent's
+bits, integer n only); GLSL's exp2(n log2 x) and the degree-5 fits are within the noise of `pow`.
+The flat and Gouraud rows change little: their lighting runs once a facet or a vertex, and only
+the weights' reciprocal is per pixel; the flat shade pass runs the same code in both columns, so
+its spread is the noise. These runs shared the machine's 2 cores with other work (load average 3
+to 5): single ratios swing by 10-20%; the frame CPU ratios, which do not count the time others held
+the cores, are the steadier figures.
 """
 
 
