@@ -169,6 +169,15 @@ def test_bad_value_in_the_scene_is_one_line():
         scene().replace(arithmetic=3)
 
 
+def test_bad_value_on_a_prepared_scene_is_an_input_error(renderer):
+    # the path of `polyshade bench --compute-option arithmetic=...`: an override of a Prepared scene
+    prep = prepare(scene(8))
+    with pytest.raises(InputError, match=r"arithmetic 'bogus': one of exact, fast"):
+        renderer.render(prep, arithmetic="bogus")
+    with pytest.raises(InputError, match=r"arithmetic 'bogus': one of exact, fast"):
+        renderer.render(dataclasses.replace(prep, backend="graphics", arithmetic="bogus"))
+
+
 @pytest.mark.parametrize("how", ("scene", "option"))
 def test_bad_value_on_the_command_line_exits_2(tmp_path, how):
     path = tmp_path / "s.toml"

@@ -54,7 +54,7 @@ from polyshade.gpu.commands import Recording
 from polyshade.errors import DeviceError, InputError
 from polyshade.gpu.layouts import GRAPHICS_BINDINGS as BINDINGS
 from polyshade.gpu.layouts import GRAPHICS_PUSH, light_rows, material_rows
-from polyshade.shading.modes import ARITHMETIC_DEFINES, MODES, PRECISION_BITS
+from polyshade.shading.modes import MODES, PRECISION_BITS, arithmetic_defines
 from polyshade.gpu.memory import STORAGE, Buffer, Image
 from polyshade.render.backend import UPLOADED
 from polyshade.scene.prepared import Prepared
@@ -229,7 +229,7 @@ class GraphicsScene:
             # shade/lights.glsl: lighting terms present, light counts as specialization constants
             "LIT": 1,
             "SPECIALIZED": 1,
-            **ARITHMETIC_DEFINES[p.arithmetic],
+            **arithmetic_defines(p.arithmetic),
         }
         self.spec = {0: n_dir, 1: n_point}
         self._make_render_pass(W, rows)

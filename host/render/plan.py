@@ -26,7 +26,7 @@ import numpy as np
 from polyshade.render import tiles
 from polyshade.render.chunks import split
 from polyshade.scene.prepared import Prepared
-from polyshade.shading.modes import ARITHMETIC_DEFINES, MODES, PAYLOAD_MIN_PIXELS, PRECISION_BITS
+from polyshade.shading.modes import MODES, PAYLOAD_MIN_PIXELS, PRECISION_BITS, arithmetic_defines
 FAN_CAPACITY = 64  # fan-table entries to start with; the renderer grows it on overflow
 
 
@@ -362,7 +362,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         **{t.define: int(terms[t.name] or not specialize) for t in p.lighting.light_terms},
         "ORTHOGRAPHIC": (1 if constant_view else 0) if specialize else -1,
         "UNIFORM_MATERIAL": int(bool(uniform) and specialize),
-        **ARITHMETIC_DEFINES[p.arithmetic],  # none for "exact": its shaders are compiled as before
+        **arithmetic_defines(p.arithmetic),  # none for "exact": its shaders are compiled as before
     }
     spec = {"N_DIR": n_dir, "N_POINT": n_point} if specialize else {}
     return Plan(

@@ -79,6 +79,15 @@ PRECISIONS = tuple(PRECISION_BITS)
 ARITHMETICS = ("exact", "fast")
 # the shader define a setting compiles in; "exact" adds none, so its variant is the code as it was
 ARITHMETIC_DEFINES = {"exact": {}, "fast": {"FAST_ARITHMETIC": 1}}
+
+
+def arithmetic_defines(arithmetic: str) -> dict:
+    """The shader defines of a render.arithmetic setting; a bad one is an InputError (one line, exit 2)."""
+    if arithmetic not in ARITHMETIC_DEFINES:
+        from polyshade.errors import InputError
+
+        raise InputError(f"arithmetic {arithmetic!r}: one of {', '.join(ARITHMETICS)}")
+    return ARITHMETIC_DEFINES[arithmetic]
 INTERPOLATIONS = ("perspective", "screen")
 RASTERS = ("barycentric", "scanline")
 # how visibility is found: "atomic" (a 64-bit atomicMin per covered pixel, small triangles in the facet
