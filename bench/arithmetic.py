@@ -13,8 +13,9 @@ variant) is timed too, for the goal's ratio shade / draw.
 
 ``--candidates``: the Phong pass on `fullscreen4` with each candidate part
 of the fast path alone (the shader defines FAST_POW = 1..5, FAST_NORMALIZE,
-FAST_DIVIDE, FAST_RV: glsl/include/real.glsl, lighting.glsl), so that only
-what measurably saves time is in the fast path.
+FAST_DIVIDE, FAST_RV: glsl/include/real.glsl, lighting.glsl), and the fast
+path without each of its parts in turn (a part's share is the difference),
+so that only what measurably saves time is in the fast path.
 
 Writes the "fast-arithmetic" section of docs/benchmarks.md and
 bench/arithmetic.json (the figures and the machine) unless --no-write.
@@ -46,6 +47,11 @@ CANDIDATES = {
     "divide: one reciprocal (FAST_DIVIDE=1, in fast)": {"FAST_DIVIDE": 1},
     "R.V = 2 (N.L)(N.V) - L.V (FAST_RV=1, in fast)": {"FAST_RV": 1},
     "all of fast (FAST_ARITHMETIC=1)": {"FAST_ARITHMETIC": 1},
+    # and each part's share: fast without it
+    "fast without the power": {"FAST_ARITHMETIC": 1, "FAST_POW": 0},
+    "fast without the normalization": {"FAST_ARITHMETIC": 1, "FAST_NORMALIZE": 0},
+    "fast without the reciprocals": {"FAST_ARITHMETIC": 1, "FAST_DIVIDE": 0},
+    "fast without R.V": {"FAST_ARITHMETIC": 1, "FAST_RV": 0},
 }
 
 
@@ -188,9 +194,10 @@ def main(argv=None) -> int:
                 f"fragment shader takes the same variant) and gives the goal's ratio, compute shade pass over "
                 f"the exact draw (goal: at most 0.5).\n\n{table}\n")
         if cand:
-            body += (f"\nEach candidate part of the fast path alone, Phong on `fullscreen4` (one Renderer a "
-                     f"candidate, alternating round by round; exact over the candidate, above 1: faster). Only the "
-                     f"parts marked \"in fast\" are in `arithmetic = \"fast\"`.\n\n{cand}\n")
+            body += (f"\nEach candidate part of the fast path alone, then the fast path without each of its "
+                     f"parts, Phong on `fullscreen4` (one Renderer a candidate, alternating round by round; exact "
+                     f"over the candidate, above 1: faster; a part's share is \"all of fast\" less \"fast without "
+                     f"it\"). Only the parts marked \"in fast\" are in `arithmetic = \"fast\"`.\n\n{cand}\n")
         body += NOTES
         report.write_section(ROOT / "docs" / "benchmarks.md", "fast-arithmetic", body)
         from polyshade.files import publish
@@ -212,6 +219,9 @@ pays six divisions and two square roots. Of the power's candidates, Schlick's ra
 cheapest but errs by up to 0.2 of the specular term at n = 32 (a different highlight, not an
 approximation of this one): timed only. Repeated squaring is slower (a loop over the exponent's
 bits, integer n only); GLSL's exp2(n log2 x) and the degree-5 fits are within the noise of `pow`.
+In fp32 each part alone, and the fast path less any one part, is within this machine's noise of
+exact (a few percent either way); the parts together gained 1.03-1.15 on the Phong pass of
+`fullscreen4` over five runs of this table on 2026-12-15, and fp64 2.5-2.9 (its power).
 The flat and Gouraud rows change little: their lighting runs once a facet or a vertex, and only
 the weights' reciprocal is per pixel; the flat shade pass runs the same code in both columns, so
 its spread is the noise. These runs shared the machine's 2 cores with other work (load average 3
