@@ -224,7 +224,7 @@ exact (a few percent either way); the parts together gained 1.03-1.15 on the Pho
 `fullscreen4` over five runs of this table on 2026-12-15, and fp64 2.5-2.9 (its power).
 The flat and Gouraud rows change little: their lighting runs once a facet or a vertex, and only
 the weights' reciprocal is per pixel; the flat shade pass runs the same code in both columns, so
-its spread is the noise. These runs shared the machine's 2 cores with other work (load average 3
+its spread is the noise. These runs shared the machine's 2 cores with other work (load average 2
 to 5): single ratios swing by 10-20%; the frame CPU ratios, which do not count the time others held
 the cores, are the steadier figures.
 """
