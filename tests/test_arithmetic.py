@@ -100,8 +100,11 @@ def test_fast_within_the_derived_bound_and_not_exact(renderer, mode, precision):
     assert not np.array_equal(fast.color, exact.color)
 
 
-def test_fast_graphics_backend_within_the_bound(renderer):
-    prep = dataclasses.replace(prepare(scene(48)), mode="phong", backend="graphics")
+@pytest.mark.parametrize("path", ("graphics", "scanline"))
+def test_fast_on_the_other_paths_within_the_bound(renderer, path):
+    # lavapipe's own pipeline (its fragment shader takes the variant) and the scanline span pass
+    settings = {"backend": "graphics"} if path == "graphics" else {"raster": "scanline"}
+    prep = dataclasses.replace(prepare(scene(48)), mode="phong", **settings)
     ref = reference.render(prep)
     exact = renderer.render(prep)
     fast = renderer.render(dataclasses.replace(prep, arithmetic="fast"))

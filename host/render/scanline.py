@@ -30,7 +30,7 @@ from polyshade.gpu.commands import groups_1d
 from polyshade.gpu.layouts import JOB_PAIR_BITS, SCAN_COUNTERS, SCAN_DISPATCH_OFFSET, SPAN_JOB
 from polyshade.gpu.layouts import SCAN_BINDINGS as BINDINGS
 from polyshade.gpu.layouts import SCAN_PUSH as PUSH
-from polyshade.shading.modes import MODES, PRECISION_BITS
+from polyshade.shading.modes import MODES, PRECISION_BITS, arithmetic_defines
 
 # Loop iterations one span lane may spend: rows x (span columns x
 # pixel_cost + 1). Half of lavapipe's 65,535-iteration limit, so an
@@ -83,6 +83,7 @@ class ScanlinePath:
             "PERSPECTIVE": int(p.interpolation == "perspective" and MODES[p.mode].weights),
             "SPAN_GROUP": SPAN_GROUP,
             "POISON": 0,  # 1: covered pixels start at -1, so a pixel no span wrote shows (shader_defines)
+            **arithmetic_defines(p.arithmetic),  # none for "exact"
             **gs.shader_defines,
         }
         self.defines = defines
