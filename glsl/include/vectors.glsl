@@ -21,6 +21,62 @@ real max_abs(real3 v) {
     return max(a.x, max(a.y, a.z));
 }
 
+#if FAST_NORMALIZE
+// [render] arithmetic = "fast" (docs/lighting-models.md, "Fast arithmetic"):
+// v scaled by a power of two chosen from max |v_i| (exact), then by one
+// reciprocal of max |v_i| and normalized with inversesqrt: one division
+// where the exact scaled path pays six and two square roots (lavapipe runs
+// both sides of its branch). The scale keeps 1 / m normal for any finite
+// m, so zero stays zero and no finite v gives NaN or Inf (|v| itself
+// beyond REAL_MAX excepted, as in the exact path).
+// fp16 normalizes in float32 (then rounds once): the scaling, the
+// reciprocal and the inversesqrt each rounding in float16 put the unit
+// vector 1e-3 off, which a high exponent (n = 5000) turns into a wrong
+// highlight.
+#if PRECISION == 64
+#define nreal double
+#define nreal3 dvec3
+#define FAST_SCALE_HI 1.3407807929942597e154lf  // 2^512
+#define FAST_SCALE_LO 7.458340731200207e-155lf  // 2^-512
+#else
+#define nreal float
+#define nreal3 vec3
+#define FAST_SCALE_HI 18446744073709551616.0    // 2^64
+#define FAST_SCALE_LO 5.421010862427522e-20     // 2^-64
+#endif
+real3 fast_length_normalize(real3 v_in, out real len) {
+    nreal3 v = nreal3(v_in);
+    nreal3 a = abs(v);
+    nreal m = max(a.x, max(a.y, a.z));
+    nreal s = m > FAST_SCALE_HI ? FAST_SCALE_LO : (m < FAST_SCALE_LO ? FAST_SCALE_HI : nreal(1));
+    nreal3 u = (s * v) * (nreal(1) / (s * m));  // max |u_i| = 1 (within an ulp)
+    nreal d2 = dot(u, u);                       // in [1, 3]
+    nreal q = inversesqrt(d2);
+    bool nonzero = m > nreal(0);
+    len = nonzero ? real(m * (d2 * q)) : R(0);
+    return nonzero ? real3(u * q) : R3(0);
+}
+#undef nreal
+#undef nreal3
+#endif
+
+#if FAST_NORMALIZE
+real safe_length(real3 v) {
+    real len;
+    fast_length_normalize(v, len);
+    return len;
+}
+
+real3 safe_normalize(real3 v) {
+    real len;
+    return fast_length_normalize(v, len);
+}
+
+real3 safe_length_normalize(real3 v, out real len) {
+    return fast_length_normalize(v, len);
+}
+#else
+
 real safe_length(real3 v) {
 #if GUARD_SCALED_NORMALIZE
     real d2 = dot(v, v);
@@ -82,6 +138,7 @@ real3 safe_length_normalize(real3 v, out real len) {
     return v / length(v);
 #endif
 }
+#endif  // FAST_NORMALIZE
 
 real3 face_normal(real3 p0, real3 p1, real3 p2) {
     // half edges: exact, and never Inf however far apart the corners are
