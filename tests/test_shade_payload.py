@@ -138,3 +138,38 @@ def test_payload_buffers_only_where_read(on_off):
     # fp64 rows are doubles
     assert make_plan(dataclasses.replace(prep, mode="gouraud", precision="fp64"), payload=True).buffers["tri_colors"] \
         == 3 * 32 * nf
+
+
+@pytest.mark.parametrize("interpolation", ["perspective", "screen"])
+@pytest.mark.parametrize("mode", ["gouraud", "phong"])
+def test_payload_rows_written_for_exactly_the_drawn_triangles(on_off, tmp_path, mode, interpolation):
+    # The payload pass runs over the draw list and then the clip list, not over every face.
+    # It must write the rows of exactly the triangles a pixel can name (tri_flags bit 0: the
+    # draw list and the clip-list entries the clip pass kept) and nothing else. The scene has
+    # back faces (culled), triangles between pixel centres (a fine sphere far away) and
+    # near-clipped ones; the rows are filled with a NaN pattern no stored value has, then one
+    # frame is rendered in one band.
+    on, _ = on_off
+    scene = ground_through_near_plane(tmp_path).replace(mode=mode, interpolation=interpolation)
+    scene = dataclasses.replace(scene, objects=[*scene.objects, Object(
+        primitive="icosphere", params={"subdivisions": 5, "radius": 0.05}, translate=(-0.4, 0.5, -3.0))])
+    backend = on.upload(scene, mode=mode)
+    assert backend.payload and len(backend.bands) == 1 and len(backend.chunk_list) == 1
+    rows = ("tri_colors",) if mode == "gouraud" else ("tri_points", "tri_normals")
+    pattern = np.uint32(0x7FC0DEAD)
+    for name in rows:
+        backend.buffers[name].array(np.uint32)[:] = pattern
+    backend.run_band(0)
+    nf = len(backend.face_ids)
+    flags = backend.buffers["tri_flags"].array(np.uint32, nf)
+    drawn = (flags & 1) != 0
+    counters = backend.buffers["counters"].array(np.uint32, 24)
+    clipped, listed = int(counters[8]), int(counters[9])  # Counters.clip_count, draw_count (polyshade.gpu.layouts)
+    assert clipped >= 1 and 0 < listed < nf and drawn.sum() < nf // 2  # culled faces outnumber drawn ones
+    for name in rows:
+        words = backend.buffers[name].array(np.uint32, 12 * nf).reshape(nf, 12)
+        untouched = (words == pattern).all(axis=1)
+        # the w of some rows is a constant 0; the xyz words of every row of a drawn triangle are written
+        written = (words.reshape(nf, 3, 4)[:, :, :3] != pattern).all(axis=(1, 2))
+        assert np.array_equal(written, drawn), name
+        assert np.array_equal(untouched, ~drawn), name

@@ -42,6 +42,7 @@ struct Counters {
     uint pad1, pad2;
     uvec4 clip_dispatch;    // x, y, z workgroups for the clip pass
     uvec4 draw_dispatch;    // x, y, z workgroups for the draw variant of the facet pass
+    uvec4 payload_dispatch; // x, y, z workgroups for the payload pass (draw list, then clip list)
 };
 
 const int PIECE_TILE = 8;

@@ -1,6 +1,10 @@
 #version 460
-// Payload pass: one lane per triangle, after the facet and clip passes.
-// Every triangle the facet pass drew (tri_flags bit 0) gets the values its
+// Payload pass: one lane per listed triangle, after the facet and clip
+// passes, dispatched indirectly over the draw list and then the clip list
+// (glsl/passes/setup.comp), not over every face: on a fine mesh most faces
+// are culled, and a lane per face would run its gathers masked for them.
+// Every triangle the facet pass drew (tri_flags bit 0: every draw-list
+// entry, and the clip-list entries the clip pass kept) gets the values its
 // shade pass would otherwise gather from its corners for each run of
 // pixels (glsl/shade/gather.glsl), stored as three rows a triangle, so that
 // a shade lane's triangle load is a few fetches indexed by the triangle
@@ -23,6 +27,10 @@ layout(local_size_x = 64) in;
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 TEXEL_U4(1, Faces, faces);
 TEXEL_U1(10, TriFlags, tri_flags);
+layout(std430, binding = 15) readonly buffer CountersBlock { Counters counters; };
+layout(std430, binding = 17) readonly buffer ClipList { uint clip_list[]; };
+layout(std430, binding = 28) readonly buffer DrawList { uint draw_list[]; };
+DECLARE_PUSH_CONSTANTS;
 #if LIGHT_AT_VERTEX
 TEXEL_F4(6, Colors, colors);
 layout(std430, binding = 27) writeonly buffer TriColors { sreal4 tri_colors[]; };
@@ -35,10 +43,17 @@ layout(std430, binding = 24) writeonly buffer TriNormals { sreal4 tri_normals[];
 #include "../shade/gather.glsl"
 
 void main() {
-    uint t = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
-    if (t >= uint(frame.size.z)) return;
-    // a triangle no pixel of this band can name needs no record
-    if ((FETCH(tri_flags, t).x & 1u) == 0u) return;
+    uint id = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    uint drawn = counters.draw_count;
+    uint t;
+    if (id < drawn) {
+        t = draw_list[id];  // the draw variant set its flags: it draws
+    } else {
+        if (id - drawn >= min(counters.clip_count, pc.clip_capacity)) return;
+        t = clip_list[id - drawn];
+        // a clipped triangle the clip pass dropped (culled, nothing left) needs no record
+        if ((FETCH(tri_flags, t).x & 1u) == 0u) return;
+    }
 #if LIGHT_AT_VERTEX
     GouraudCorners g = gather_gouraud(t);
     tri_colors[3u * t] = sreal4(g.c0, 0);

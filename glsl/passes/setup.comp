@@ -1,6 +1,6 @@
 #version 460
 // Turns the append counters into indirect dispatches: the clip pass and the
-// facet pass's draw variant get one 64-lane workgroup per 64 listed triangles, raster_large one lane per
+// facet pass's draw variant (and the payload pass, over both lists) get one 64-lane workgroup per 64 listed triangles, raster_large one lane per
 // (piece, block) pair in 64-lane workgroups; both in rows of at most 65,535
 // (maxComputeWorkGroupCount per dimension).
 #extension GL_GOOGLE_include_directive : require
@@ -20,4 +20,6 @@ void main() {
     counters.dispatch = grid((uint(counters.pieces_pairs & 0xFFFFFFFFFFul) + 63u) / 64u);
     counters.clip_dispatch = grid((counters.clip_count + 63u) / 64u);
     counters.draw_dispatch = grid((counters.draw_count + 63u) / 64u);
+    // the payload pass: the draw list, then the clip list (it skips entries past the list's room)
+    counters.payload_dispatch = grid((counters.draw_count + counters.clip_count + 63u) / 64u);
 }

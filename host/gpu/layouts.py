@@ -33,15 +33,16 @@ PIECE = np.dtype(
 COUNTERS = np.dtype(
     {
         "names": ["pieces_pairs", "fan_count", "overflow", "dispatch", "clip_count", "draw_count", "pad1", "pad2",
-                  "clip_dispatch", "draw_dispatch"],
-        "formats": ["<u8", "<u4", "<u4", ("<u4", 4), "<u4", "<u4", "<u4", "<u4", ("<u4", 4), ("<u4", 4)],
-        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48, 64],
-        "itemsize": 80,
+                  "clip_dispatch", "draw_dispatch", "payload_dispatch"],
+        "formats": ["<u8", "<u4", "<u4", ("<u4", 4), "<u4", "<u4", "<u4", "<u4", ("<u4", 4), ("<u4", 4), ("<u4", 4)],
+        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48, 64, 80],
+        "itemsize": 96,
     }
 )
 COUNTERS_DISPATCH_OFFSET = 16
 COUNTERS_CLIP_DISPATCH_OFFSET = 48
 COUNTERS_DRAW_DISPATCH_OFFSET = 64
+COUNTERS_PAYLOAD_DISPATCH_OFFSET = 80
 
 # push constants of facet, raster_large and the shade passes
 PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<u4"), ("fan_capacity", "<u4"),

@@ -220,7 +220,8 @@ class ComputeScene:
                       *(["fan_shade"] if self.screen else []), *shade_binds],
         }
         if self.payload:
-            self._pass_binds["payload"] = [*MODES[p.mode].payload["reads"], *MODES[p.mode].payload["rows"]]
+            self._pass_binds["payload"] = ["counters", "clip_list", "draw_list", *MODES[p.mode].payload["reads"],
+                                           *MODES[p.mode].payload["rows"]]
         shaders = {
             "vertex": "passes/vertex.comp",
             "facet": "passes/facet.comp",
@@ -325,7 +326,7 @@ class ComputeScene:
     def _make_pass(self, name: str, shader: str):
         p, B = self.prep, L.BINDINGS
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "draw": L.PUSH.itemsize,
-                "raster_large": L.PUSH.itemsize,
+                "raster_large": L.PUSH.itemsize, "payload": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize, **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k == "frame" else "storage") for k in self._pass_binds[name]}
         if name == "shade" and self.texel_reads:
@@ -496,7 +497,8 @@ class ComputeScene:
             rec.mark("raster")
             if "payload" in P:  # each drawn triangle's record, for this band's shade pass
                 for i, ch in chunks:
-                    rec.dispatch(P["payload"], groups_1d(ch.n_faces), set_index=i)
+                    rec.dispatch_indirect(P["payload"], ch.buffers["counters"], L.COUNTERS_PAYLOAD_DISPATCH_OFFSET,
+                                          push[i], set_index=i)
                 rec.barrier()
                 rec.mark("payload")
             W = self.prep.width
