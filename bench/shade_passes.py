@@ -168,6 +168,9 @@ def main(argv=None) -> int:
     ap.add_argument("--data", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--defines", default="{}", help=argparse.SUPPRESS)
     ap.add_argument("--variant", action="append", default=[], help="NAME=VALUE: a column of this checkout with that define")
+    ap.add_argument("--define", action="append", default=[],
+                    help="NAME=VALUE: a shader define of every column (e.g. POLYSHADE_PAYLOAD=1 to time the payload "
+                         "pass of two checkouts); with it the table has each column's payload-pass ms")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), help=f"bench scenes (default: {' '.join(SCENES)})")
     ap.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES, help="shading modes (default: all)")
     ap.add_argument("--payload", action="store_true",
@@ -182,12 +185,13 @@ def main(argv=None) -> int:
     import report  # bench/report.py: the machine line and the Markdown section
 
     checkouts = {}
+    common = dict(v.partition("=")[::2] for v in args.define)
     if args.also:
-        checkouts[args.also_label or report.checkout_label(Path(args.also))] = (Path(args.also).resolve(), {})
-    checkouts[f"{report.checkout_label(ROOT)} (this)"] = (None, {})
+        checkouts[args.also_label or report.checkout_label(Path(args.also))] = (Path(args.also).resolve(), dict(common))
+    checkouts[f"{report.checkout_label(ROOT)} (this)"] = (None, dict(common))
     for v in args.variant:
         k, _, value = v.partition("=")
-        checkouts[f"{report.checkout_label(ROOT)} {k}={value}"] = (None, {k: value})
+        checkouts[f"{report.checkout_label(ROOT)} {k}={value}"] = (None, {**common, k: value})
     per = {k: {} for k in checkouts}
     machine = ""
     with tempfile.TemporaryDirectory() as tmp:
@@ -202,6 +206,8 @@ def main(argv=None) -> int:
     header = ["scene", "mode"] + [f"{n}: shade ms" for n in names]
     if len(names) >= 2:
         header.append("first / second (median of rounds)")
+    if common:
+        header += [f"{n}: payload ms" for n in names]
     header += [f"{n}: frame CPU ms" for n in names]
     if len(names) >= 2:
         header.append("first / second")
@@ -215,9 +221,12 @@ def main(argv=None) -> int:
             if len(names) >= 2:
                 # each round's ratio first: the rounds share the machine's state of the moment
                 row.append(f"{statistics.median(a / b for a, b in zip(per[names[0]][key], per[names[1]][key])):.2f}")
+            if common:
+                row += [f"{statistics.median(per[n][key + '/payload']):.2f}" for n in names]
             row += [f"{c:.1f}" for c in cpu]
             if len(names) >= 2:
-                row.append(f"{cpu[0] / cpu[1]:.2f}")
+                # each round's ratio first, as for the shade pass
+                row.append(f"{statistics.median(a / b for a, b in zip(per[names[0]][key + '/cpu'], per[names[1]][key + '/cpu'])):.2f}")
             rows.append(row)
     table = report.markdown_table(header, rows)
     print(table)

@@ -102,7 +102,9 @@ void append_to_clip_list(uint t) {
 const int SMALL = SMALL_BOX;
 
 #if NEED_WEIGHTS
-void write_rows(uint slot, dmat3 m, dvec2 origin, bool fan_table) {
+// row2.w: the triangle's fan pieces in the fan table (0 unless clipped into
+// more than one), which the payload pass's plane equations (PLANES) read
+void write_rows(uint slot, dmat3 m, dvec2 origin, bool fan_table, double fans) {
     // rows of m (column-major storage): row k = (m[0][k], m[1][k], m[2][k]);
     // a common scale keeps fp16/fp32 entries in range and b = e / sum(e)
     // does not see it
@@ -110,7 +112,7 @@ void write_rows(uint slot, dmat3 m, dvec2 origin, bool fan_table) {
     for (int k = 0; k < 3; ++k) s = max(s, max(abs(m[0][k]), max(abs(m[1][k]), abs(m[2][k]))));
     s = s > 0.0lf ? 1.0lf / s : 1.0lf;
     for (int k = 0; k < 3; ++k) {
-        double extra = k == 0 ? origin.x : (k == 1 ? origin.y : 0.0lf);
+        double extra = k == 0 ? origin.x : (k == 1 ? origin.y : fans);
         sreal4 row = sreal4(dvec4(m[0][k] * s, m[1][k] * s, m[2][k] * s, extra));
 #if SCREEN_INTERPOLATION
         if (fan_table) { fan_shade[3 * slot + k] = row; continue; }
@@ -358,9 +360,9 @@ void main() {
     Snapped snapped = snap_triangle(s0, s1, s2);
     dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
 #if NEED_WEIGHTS && SCREEN_INTERPOLATION
-    write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false);
+    write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false, 0.0lf);
 #elif NEED_WEIGHTS
-    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
+    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false, 0.0lf);
 #endif
     finish_triangle(t, f, back, 0u);
     emit_snapped(snapped, (chunk_first_face(frame) + t) << 2);
@@ -419,19 +421,19 @@ void main() {
 
     uint fan_base = 0u;
 #if NEED_WEIGHTS && SCREEN_INTERPOLATION
-    write_rows(t, screen_weights(S[0], S[1], S[2], B[0], B[1], B[2], origin), origin, false);
+    write_rows(t, screen_weights(S[0], S[1], S[2], B[0], B[1], B[2], origin), origin, false, double(max(n - 3, 0)));
     if (n > 3) {
         fan_base = atomicAdd(counters.fan_count, uint(n - 3));
         if (fan_base + uint(n - 3) > pc.fan_capacity) { atomicOr(counters.overflow, 2u); return; }
         for (int k = 1; k < 3; ++k) {
             if (k + 2 >= n) break;
             write_rows(fan_base + uint(k - 1),
-                       screen_weights(S[0], S[k + 1], S[k + 2], B[0], B[k + 1], B[k + 2], origin), origin, true);
+                       screen_weights(S[0], S[k + 1], S[k + 2], B[0], B[k + 1], B[k + 2], origin), origin, true, 0.0lf);
         }
         fan_base += 1u;
     }
 #elif NEED_WEIGHTS
-    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false);
+    write_rows(t, perspective_weights(c0, c1, c2, size, origin), origin, false, 0.0lf);
 #endif
     finish_triangle(t, f, back, fan_base);
     for (int k = 0; k < 3; ++k) {

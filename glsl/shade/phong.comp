@@ -30,10 +30,72 @@
 #ifndef PAYLOAD
 #define PAYLOAD 0
 #endif
+#ifndef PLANES
+#define PLANES 0
+#endif
 #if !PAYLOAD || !LIT
 TEXEL_U4(1, Faces, faces);
 #endif
-#if LIT
+#if LIT && PLANES
+// PLANES 1 (interpolants = "planes"): the position's and the normal's plane
+// equations from the payload pass (glsl/shade/planes.glsl), a few
+// multiply-adds a pixel; it rounds differently from the weights below
+#define PLANES_EVAL
+#include "planes.glsl"
+#include "plane_rows.glsl"
+
+struct TriangleData {
+    sreal4 r0, r1;      // the position's x and y coefficients (halves), the origin in w
+    ireal3 hz, mx, my, mz;
+#if !SCREEN_INTERPOLATION
+    ireal3 h0, n0, S;
+#endif
+    real3 face;
+    uint object;
+    bool back;
+    Material m;
+    real3 ambient;
+};
+
+#define SHADE_PREPARE() load_lights()
+
+TriangleData load_triangle(uint tri, uint fan) {
+    TriangleData d;
+    d.r0 = plane_row(tri, fan, 0); d.r1 = plane_row(tri, fan, 1);
+    sreal4 a2 = plane_row(tri, fan, 2), a3 = plane_row(tri, fan, 3), a4 = plane_row(tri, fan, 4),
+           a5 = plane_row(tri, fan, 5);
+    d.hz = ireal3(a2.xyz); d.mx = ireal3(a3.xyz); d.my = ireal3(a4.xyz); d.mz = ireal3(a5.xyz);
+#if !SCREEN_INTERPOLATION
+    d.h0 = ireal3(plane_row(tri, fan, 6).xyz); d.n0 = ireal3(plane_row(tri, fan, 7).xyz);
+    d.S = ireal3(plane_row(tri, fan, 8).xyz);
+#endif
+    d.face = real3(a3.w, a4.w, a5.w);
+    float obj = float(a2.w);  // (object + 1), negated for a back face
+    d.object = uint(abs(obj)) - 1u;
+    d.back = obj < 0.0;
+    d.m = material(d.object);
+    d.ambient = model_ambient(TO_REAL3(frame.ambient.xyz), d.m);
+    return d;
+}
+
+real3 shade_pixel(TriangleData d, ivec2 pixel) {
+    ireal2 q = plane_offsets(d.r0, d.r1, pixel);
+#if SCREEN_INTERPOLATION
+    ireal3 Pi = ireal(2) * eval_planes(ireal3(d.r0.xyz), ireal3(d.r1.xyz), d.hz, q);
+    ireal3 Ni = eval_planes(d.mx, d.my, d.mz, q);
+#else
+    ireal inv = eval_inverse(d.S, q);
+    ireal3 Pi = ireal(2) * eval_planes(ireal3(d.r0.xyz), ireal3(d.r1.xyz), d.hz, d.h0, q, inv);
+    ireal3 Ni = eval_planes(d.mx, d.my, d.mz, d.n0, q, inv);
+#endif
+    ireal len = length(Ni);
+    real3 N = (GUARD_SHORT_NORMAL != 0 && len < ireal(SHORT_NORMAL)) ? d.face : real3(Ni / len);
+    if (d.back) N = -N;
+    real3 P = TO_REAL3(Pi);
+    real3 V = view_vector(-P, dvec4(frame.view_vector));
+    return shade_point_with(P, N, V, d.m, d.ambient, LIGHT_COUNTS(frame.lights));
+}
+#elif LIT
 #if PAYLOAD
 TEXEL_F4(19, TriPoints, tri_points);
 TEXEL_F4(24, TriNormals, tri_normals);

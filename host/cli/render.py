@@ -33,6 +33,8 @@ def add_parser(sub):
     r.add_argument("--samples", type=int, help="k: k x k supersampling with a box filter (anti-aliasing), 1..16")
     r.add_argument("--raster", help="barycentric | scanline")
     r.add_argument("--rasterizer", help="atomic | tiled: how visibility is found (the same bits either way)")
+    r.add_argument("--interpolants", help="weights | planes: plane equations of the interpolated values, set up "
+                                          "once a triangle (rounds differently from the default weights)")
     r.add_argument("--backend", help="compute | graphics")
     r.add_argument("--lighting", help="lighting model: phong (default), another registered name, "
                                       "a .glsl file (its numpy twin the .py beside it) or module:name")
@@ -94,7 +96,7 @@ def _run(args) -> int:
         raise InputError(f"--raw {args.raw}: same file as -o")
     scene = scene.replace(width=args.width, height=args.height, precision=args.precision,
                           interpolation=args.interpolation, mode=args.mode, raster=args.raster,
-                          rasterizer=args.rasterizer,
+                          rasterizer=args.rasterizer, interpolants=args.interpolants,
                           tolerance=number_or_text(args.tolerance),
                           backend=args.backend, lighting=args.lighting, lighting_twin=args.lighting_twin,
                           fit=True if args.fit else None, samples=args.samples)

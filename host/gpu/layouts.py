@@ -111,6 +111,13 @@ BINDINGS = {
     "tile_entries": 25,
     "tile_counters": 26,
     "busy_tiles": 29,
+    # interpolants = "planes": the payload's plane equations (glsl/shade/planes.glsl), three rows a
+    # triangle in each tri_planes buffer and three a fan-table slot in each fan_planes buffer
+    "tri_planes0": 30,
+    "tri_planes1": 31,
+    "tri_planes2": 32,
+    "fan_planes0": 33,
+    "fan_planes1": 34,
 }
 
 

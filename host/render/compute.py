@@ -27,7 +27,7 @@ from polyshade.render import tiles
 from polyshade.render.backend import UPLOADED
 from polyshade.render.chunks import split
 from polyshade.render.frame import quantize_thresholds
-from polyshade.render.plan import FAN_CAPACITY, make_plan, piece_capacity
+from polyshade.render.plan import FAN_CAPACITY, make_plan, piece_capacity, plane_buffers
 from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import MODES
 
@@ -50,6 +50,10 @@ TEXEL_READ = {
     "tri_points": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
     "tri_normals": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
     "tri_colors": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    # interpolants = "planes": the planes' rows (glsl/shade/plane_rows.glsl)
+    "tri_planes0": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "tri_planes1": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
+    "tri_planes2": ("VK_FORMAT_R32G32B32A32_SFLOAT", 16),
 }
 
 # What the facet and clip passes gather per triangle, read as uniform texel
@@ -206,9 +210,17 @@ class ComputeScene:
                        *(["fan_shade"] if self.screen else []), *extra.get("facet", ()),
                        *(tiles.FACET_BINDS if self.tiled else [])]
         shade_binds = list(extra.get("shade", ()))
+        # the payload pass's rows: the corners' values, or (interpolants = "planes") plane equations
+        if self.plan.planes:
+            tri_planes, fan_planes = plane_buffers(p.mode, self.screen)
+            payload_rows = [*tri_planes, *fan_planes]
+            payload_reads = ["tri_shade", *(["fan_shade"] if self.screen else [])]
+        else:
+            payload_rows = list(MODES[p.mode].payload.get("rows", ()))
+            payload_reads = []
         if self.payload:  # the payload's rows in place of the corners' gathers
             shade_binds = [n for n in shade_binds if n not in MODES[p.mode].payload["replaces"]]
-            shade_binds += MODES[p.mode].payload["rows"]
+            shade_binds += payload_rows
         self._pass_binds = {
             "vertex": ["frame", "positions", "clip", *extra.get("vertex", ())],
             "facet": facet_binds,
@@ -221,7 +233,7 @@ class ComputeScene:
         }
         if self.payload:
             self._pass_binds["payload"] = ["counters", "clip_list", "draw_list", *MODES[p.mode].payload["reads"],
-                                           *MODES[p.mode].payload["rows"]]
+                                           *payload_reads, *payload_rows]
         shaders = {
             "vertex": "passes/vertex.comp",
             "facet": "passes/facet.comp",
@@ -337,7 +349,7 @@ class ComputeScene:
             if B[k] in kinds:
                 kinds[B[k]] = "sampled"
         if name == "payload" and self.texel_reads:  # it reads the corners as texels, writes its rows
-            for k in MODES[p.mode].payload["reads"]:
+            for k in [*MODES[p.mode].payload["reads"], *(["tri_shade"] if self.plan.planes else [])]:
                 if k in TEXEL_READ:
                     kinds[B[k]] = "sampled"
         if self.color_image and "color_out" in self._pass_binds[name]:
@@ -388,7 +400,8 @@ class ComputeScene:
             nrm = np.zeros((max(nv, 1), 4), real)
             nrm[:nv, :3] = sub.normals
             b["normals"] = self._upload(nrm, ch.name("normals"), (TEXEL,))
-        for name in ("colors", "tri_shade", "tri_flags", "facet_colors", "tri_points", "tri_normals", "tri_colors"):
+        for name in ("colors", "tri_shade", "tri_flags", "facet_colors", "tri_points", "tri_normals", "tri_colors",
+                     "tri_planes0", "tri_planes1", "tri_planes2"):
             if name in need:
                 b[name] = self._buffer(need[name], (TEXEL,), name=ch.name(name))
         for name, (fmt, _) in TEXEL_READ.items():  # the view's format, where the shade pass reads it as texels
@@ -420,6 +433,9 @@ class ComputeScene:
         if self.screen:
             real4 = 4 * (8 if self.prep.precision == "fp64" else 4)
             self._replace(ch, "fan_shade", max(ch.fan_capacity, 1) * 3 * real4)
+            if self.plan.planes:  # the fan pieces' planes, slot for slot
+                for name in plane_buffers(self.prep.mode, True)[1]:
+                    self._replace(ch, name, max(ch.fan_capacity, 1) * 3 * real4)
 
     def _bind_all(self):
         B = L.BINDINGS

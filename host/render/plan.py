@@ -23,10 +23,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from polyshade.errors import InputError
 from polyshade.render import tiles
 from polyshade.render.chunks import split
 from polyshade.scene.prepared import Prepared
-from polyshade.shading.modes import MODES, PAYLOAD_MIN_PIXELS, PRECISION_BITS
+from polyshade.shading.modes import INTERPOLANTS, MODES, PAYLOAD_MIN_PIXELS, PRECISION_BITS
 FAN_CAPACITY = 64  # fan-table entries to start with; the renderer grows it on overflow
 
 
@@ -95,6 +96,7 @@ class Plan:
     shade_run: int = 1  # consecutive pixels of a row a shade lane colours (shade_run_for)
     clip_pass: bool = True  # some triangle may cross near/far or the guard band (clip_pass_needed)
     payload: bool = False  # per-triangle shade payload set up once a frame (payload_for)
+    planes: bool = False  # interpolants = "planes": the payload holds plane equations (plane_buffers)
 
     @property
     def upload_bytes(self) -> int:
@@ -205,8 +207,18 @@ def payload_for(p: Prepared, lit: bool) -> bool:
     return p.width * p.height / max(len(p.faces), 1) >= PAYLOAD_MIN_PIXELS
 
 
+def plane_buffers(mode_name: str, screen: bool) -> tuple:
+    """The payload buffers of interpolants = "planes" (glsl/shade/planes.glsl): the triangles'
+    (three rows a triangle each) and, in screen interpolation, the fan pieces' (three rows a slot)."""
+    vectors = 1 if MODES[mode_name].light_at == "vertex" else 2
+    rows = 3 * vectors if screen else 4 * vectors + 1
+    tri = tuple(f"tri_planes{i}" for i in range(-(-rows // 3)))
+    fan = tuple(f"fan_planes{i}" for i in range(vectors)) if screen else ()
+    return tri, fan
+
+
 def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limit: int = 128 << 20,
-                  payload: bool = False) -> dict:
+                  payload: bool = False, planes: bool = False) -> dict:
     """Bytes of the buffers one chunk of faces owns (``p``: the chunk; the whole scene when unsplit)."""
     nv, nf = len(p.positions), len(p.faces)
     real = 8 if p.precision == "fp64" else 4
@@ -226,7 +238,13 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
         buffers["colors"] = 4 * real * max(nv, 1) * (2 if two_sided else 1)
     if mode.weights:
         buffers["tri_shade"] = 12 * real * max(nf, 1)
-    if payload:  # three rows a triangle in each of the mode's payload buffers
+    if planes:  # three rows a triangle (a fan slot) in each buffer of the planes
+        tri, fan = plane_buffers(mode.name, screen)
+        for name in tri:
+            buffers[name] = 12 * real * max(nf, 1)
+        for name in fan:
+            buffers[name] = 12 * real * FAN_CAPACITY
+    elif payload:  # three rows a triangle in each of the mode's payload buffers
         for name in mode.payload["rows"]:
             buffers[name] = 12 * real * max(nf, 1)
     buffers["tri_flags"] = 4 * max(nf, 1)
@@ -333,9 +351,14 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     if parts is None:
         parts = split(p, limit, max_chunk_faces)
     payload = payload_for(p, lit) if payload is None else bool(payload) and payload_available(p, lit)
+    if p.interpolants not in INTERPOLANTS:
+        raise InputError(f"interpolants {p.interpolants!r}: one of {', '.join(INTERPOLANTS)}")
+    # interpolants = "planes": the payload pass sets up plane equations (where there is a payload)
+    planes = p.interpolants == "planes" and payload_available(p, lit)
+    payload = payload or planes
     chunks, buffers = [], {}
     for first, sub in parts:
-        sizes = chunk_buffers(sub, lit, screen, band_rows, limit, payload)
+        sizes = chunk_buffers(sub, lit, screen, band_rows, limit, payload, planes)
         chunks.append({"first_face": first, "faces": len(sub.faces), "vertices": len(sub.positions),
                        "buffers": sizes})
         for k, v in sizes.items():
@@ -361,6 +384,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         **{t.define: int(terms[t.name] or not specialize) for t in p.lighting.light_terms},
         "ORTHOGRAPHIC": (1 if constant_view else 0) if specialize else -1,
         "UNIFORM_MATERIAL": int(bool(uniform) and specialize),
+        "PLANES": int(planes),
     }
     spec = {"N_DIR": n_dir, "N_POINT": n_point} if specialize else {}
     return Plan(
@@ -371,6 +395,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         buffers=buffers, defines=defines, spec=spec,
         counts={"vertices": nv, "faces": nf, "pixels": W * H, "bands": -(-H // band_rows), "chunks": len(chunks)},
         chunks=chunks, shade_run=shade_run_for(W * H, nf), clip_pass=clip_pass_needed(p), payload=payload,
+        planes=planes,
     )
 
 
@@ -382,7 +407,10 @@ def describe(plan: Plan, names: list | None = None) -> str:
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
     out.append(f"shade pass: {plan.shade_run} pixel(s) a lane; clip pass: "
                + ("yes (a triangle may cross near, far or the guard band)" if plan.clip_pass else "not needed"))
-    if plan.payload:
+    if plan.planes:
+        out.append("shade payload: plane equations (interpolants planes: the payload pass sets up each drawn "
+                   "triangle's planes once a frame)")
+    elif plan.payload:
         out.append("shade payload: yes (the payload pass stores each drawn triangle's corner values once a frame)")
     if len(plan.chunks) > 1:
         out.append(f"{len(plan.chunks)} chunks of faces (each buffer within the storage-buffer limit):")

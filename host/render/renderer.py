@@ -37,7 +37,8 @@ from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import AUTO
 
 BACKENDS = {"compute": ComputeScene, "graphics": GraphicsScene}
-PREPARED_OVERRIDES = ("mode", "interpolation", "precision", "raster", "rasterizer", "backend", "lighting")
+PREPARED_OVERRIDES = ("mode", "interpolation", "precision", "raster", "rasterizer", "backend", "lighting",
+                      "interpolants")
 # options of the scene made ready on the device, as opposed to overrides of the scene itself
 BACKEND_OPTIONS = ("specialize", "color_target", "max_chunk_faces", "output", "shade_run")
 

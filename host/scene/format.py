@@ -27,7 +27,7 @@ from polyshade.errors import InputError
 import polyshade.scene.limits as limits
 from polyshade.scene.meshes import MESH_FORMATS, PRIMITIVES
 from polyshade.shading import models
-from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERIZERS, RASTERS
+from polyshade.shading.modes import AUTO, BACKENDS, INTERPOLANTS, INTERPOLATIONS, MODE_NAMES, PRECISIONS, RASTERIZERS, RASTERS
 
 Vec3 = tuple[float, float, float]
 
@@ -126,6 +126,9 @@ class RenderSettings:
     precision: str = "fp32"
     raster: str = "barycentric"  # barycentric | scanline (the classic incremental span form)
     rasterizer: str = "atomic"  # atomic | tiled: how visibility is found (docs/rasterization.md)
+    # weights | planes: how the shade pass evaluates what it interpolates (planes: plane equations
+    # set up once a triangle; rounds differently, an option: docs/rasterization.md)
+    interpolants: str = "weights"
     tolerance: float = 1.0 / 255.0  # mode = "auto": largest error allowed, linear intensity
     backend: str = "compute"  # compute | graphics (lavapipe's own vertex + fragment pipeline)
     # a directional light along the view direction, for scenes with no lights of their own
@@ -273,6 +276,8 @@ class Scene:
                 render[key] = p.choice(value, opt, RASTERS)
             elif key == "rasterizer":
                 render[key] = p.choice(value, opt, RASTERIZERS)
+            elif key == "interpolants":
+                render[key] = p.choice(value, opt, INTERPOLANTS)
             elif key == "tolerance":
                 render[key] = p.tolerance(value, opt)
             elif key == "backend":
@@ -692,6 +697,7 @@ class _Parser:
             precision=self.choice(d["precision"], "render.precision", PRECISIONS),
             raster=self.choice(d["raster"], "render.raster", RASTERS),
             rasterizer=self.choice(d["rasterizer"], "render.rasterizer", RASTERIZERS),
+            interpolants=self.choice(d["interpolants"], "render.interpolants", INTERPOLANTS),
             tolerance=self.tolerance(d["tolerance"], "render.tolerance"),
             backend=self.choice(d["backend"], "render.backend", BACKENDS),
             lighting=self.lighting(d["lighting"], "render.lighting"),

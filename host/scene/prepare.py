@@ -290,6 +290,7 @@ def prepare(scene: Scene) -> Prepared:
         precision=scene.render.precision,
         raster=scene.render.raster,
         rasterizer=scene.render.rasterizer,
+        interpolants=scene.render.interpolants,
         backend=scene.render.backend,
         lighting=models.resolve(scene.render.lighting, twin=scene.render.lighting_twin),
         orthographic=orthographic_camera,

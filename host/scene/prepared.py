@@ -69,6 +69,7 @@ class Prepared:
     notes: list = field(default_factory=list)  # what prepare decided for the user (framing, headlight), in words
     raster: str = "barycentric"  # "barycentric" | "scanline"
     rasterizer: str = "atomic"  # "atomic" | "tiled": how the visibility buffer is made
+    interpolants: str = "weights"  # "weights" | "planes": how the shade pass evaluates the interpolated values
     backend: str = "compute"  # "compute" | "graphics"
     lighting: models.LightingModel = models.PHONG  # what is computed at a surface point
 

@@ -129,6 +129,8 @@ def render() -> dict:
         "raster": {"enum": list(F.RASTERS), "description": "scanline: the classic incremental span form"},
         "rasterizer": {"enum": list(F.RASTERIZERS), "description": "visibility: atomic per pixel, or tiled "
                                                                    "(binned to tiles, written once)"},
+        "interpolants": {"enum": list(F.INTERPOLANTS), "description": "weights, or planes: plane equations set "
+                                                                       "up once a triangle (rounds differently)"},
         "backend": {"enum": list(F.BACKENDS), "description": "graphics: lavapipe's own vertex + fragment pipeline"},
         "lighting": {"type": "string", "description": "one of " + ", ".join(models.registered())
                      + ", a .glsl file relative to the scene, or module:name"},

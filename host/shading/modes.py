@@ -68,6 +68,8 @@ MODES = {
 # (fp64 Phong: two buffers of three dvec4 rows), which the memory estimate counts
 PAYLOAD_MIN_PIXELS = 32
 PAYLOAD_MAX_BYTES = 2 * 3 * 32
+# interpolants = "planes": Phong in perspective interpolation, nine dvec4 rows a triangle at most (fp64)
+PLANES_MAX_BYTES = 3 * 3 * 32
 MODE_NAMES = tuple(sorted(MODES, key=lambda m: MODES[m].cost))  # cheapest first
 LABELS = {m: MODES[m].label for m in MODE_NAMES}
 AUTO = "auto"  # render.mode = "auto": the cheapest mode, precision and tessellation within a tolerance
@@ -75,6 +77,10 @@ AUTO = "auto"  # render.mode = "auto": the cheapest mode, precision and tessella
 PRECISION_BITS = {"fp16": 16, "fp32": 32, "fp64": 64}
 PRECISIONS = tuple(PRECISION_BITS)
 INTERPOLATIONS = ("perspective", "screen")
+# how the shade pass evaluates the interpolated values: "weights" (barycentric weights from the
+# facet pass's rows, then the corners' sum: the default) or "planes" (plane equations of the
+# interpolants set up once a triangle by the payload pass; rounds differently: docs/rasterization.md)
+INTERPOLANTS = ("weights", "planes")
 RASTERS = ("barycentric", "scanline")
 # how visibility is found: "atomic" (a 64-bit atomicMin per covered pixel, small triangles in the facet
 # pass) or "tiled" (triangles binned to 8 x 8 tiles, one workgroup a tile, the nearest kept in registers)
