@@ -100,6 +100,12 @@ void write_planes(bool fan, uint slot, dvec4 r0, dvec4 r1, dvec4 r2, uint t) {
 #if LIGHT_AT_VERTEX
     GouraudCorners g = gather_gouraud(t);
     Planes3 c = planes_of(r1.xyz, r2.xyz, S, dvec3(g.c0), dvec3(g.d1), dvec3(g.d2));
+#if SCREEN_INTERPOLATION
+    c = guarded(c, S, dvec3(g.c0));
+#else
+    Planes3 none = Planes3(dvec3(0.0lf), dvec3(0.0lf), dvec3(0.0lf));
+    if (!scale_planes(c, none, S)) { c = constant_planes(dvec3(g.c0)); S = dvec3(0.0lf, 0.0lf, 1.0lf); }
+#endif
     put_row(fan, slot, 0, c.x, r0.w);
     put_row(fan, slot, 1, c.y, r1.w);
     put_row(fan, slot, 2, c.z, 0.0lf);
@@ -118,6 +124,14 @@ void write_planes(bool fan, uint slot, dvec4 r0, dvec4 r1, dvec4 r2, uint t) {
     dvec3 half0 = dvec3(ireal(0.5) * d.p0);
     Planes3 h = planes_of(r1.xyz, r2.xyz, S, half0, dvec3(d.h1), dvec3(d.h2));
     Planes3 m = planes_of(r1.xyz, r2.xyz, S, dvec3(d.n0), dvec3(d.m1), dvec3(d.m2));
+#if SCREEN_INTERPOLATION
+    h = guarded(h, S, half0);
+    m = guarded(m, S, dvec3(d.n0));
+#else
+    if (!scale_planes(h, m, S)) {
+        h = constant_planes(half0); m = constant_planes(dvec3(d.n0)); S = dvec3(0.0lf, 0.0lf, 1.0lf);
+    }
+#endif
     double obj = double(d.object + 1u) * (d.back ? -1.0lf : 1.0lf);
     put_row(fan, slot, 0, h.x, r0.w);
     put_row(fan, slot, 1, h.y, r1.w);

@@ -30,10 +30,12 @@
 // path halves its differences: huge coordinates must not overflow), M the
 // normal, ox, oy the rows' origin, obj = object + 1, negated for a back
 // face, and Nf the stored face normal (the short-normal fallback).
-// Guards: the setup runs in float64; a triangle whose planes would not be
-// finite in the interpolation type over the image (a sliver with huge
-// coordinates, a degenerate fan piece: S.z = 0) gets constant planes, its
-// first corner's value, so no pixel can see a NaN or an infinity.
+// Guards: the setup runs in float64. In the perspective form P and S are
+// divided by a common power of two where the sums a pixel makes would pass
+// half float32's range (vertices at 3e38); a triangle whose planes still
+// cannot be finite over the image (screen: a sliver with huge coordinates,
+// a degenerate fan piece with S.z = 0) gets constant planes, its first
+// corner's value, so no pixel can see a NaN or an infinity.
 // Requires real.glsl, texel.glsl (and the payload pass's or shade pass's bindings).
 #ifndef SHADE_PLANES_GLSL
 #define SHADE_PLANES_GLSL
@@ -85,23 +87,44 @@ Planes3 planes_of(dvec3 r1, dvec3 r2, dvec3 S, dvec3 a0, dvec3 d1, dvec3 d2) {
     double inv = 1.0lf / S.z;
     p.x *= inv; p.y *= inv; p.z = a0 + p.z * inv;
 #endif
-    dvec3 m = (abs(p.x) + abs(p.y)) * double(frame.size.x + frame.size.y) + abs(p.z);
-    bool finite = all(lessThanEqual(m, dvec3(PLANE_LIMIT)));  // false for NaN too
-#if SCREEN_INTERPOLATION
-    finite = finite && S.z != 0.0lf;
-#else
-    finite = finite && any(notEqual(S, dvec3(0.0lf)));
-#endif
-    if (!finite) {  // constant: the first corner's value
-        p.x = dvec3(0.0lf); p.y = dvec3(0.0lf);
-#if SCREEN_INTERPOLATION
-        p.z = a0;
-#else
-        p.z = dvec3(0.0lf);
-#endif
-    }
     return p;
 }
+
+// the largest sum a pixel's evaluation of p makes (NaN propagates: the tests below fail)
+double plane_bound(Planes3 p) {
+    dvec3 m = (abs(p.x) + abs(p.y)) * double(frame.size.x + frame.size.y) + abs(p.z);
+    return max(m.x, max(m.y, m.z));
+}
+
+// constant planes: the first corner's value everywhere
+Planes3 constant_planes(dvec3 a0) {
+#if SCREEN_INTERPOLATION
+    return Planes3(dvec3(0.0lf), dvec3(0.0lf), a0);
+#else
+    return Planes3(dvec3(0.0lf), dvec3(0.0lf), dvec3(0.0lf));
+#endif
+}
+
+#if SCREEN_INTERPOLATION
+// screen: each attribute's planes are its values; past the bound (or S.z = 0) they are constant
+Planes3 guarded(Planes3 p, dvec3 S, dvec3 a0) {
+    return plane_bound(p) <= PLANE_LIMIT && S.z != 0.0lf ? p : constant_planes(a0);
+}
+#else
+// perspective: A = A0 + (P . q) / (S . q) does not change when P and S are divided by
+// the same power of two k, which brings the largest bound under PLANE_LIMIT (vertices at
+// 3e38 have P past float32's range); if that is not finite, or S is 0, every attribute is
+// constant (the caller's fallback)
+bool scale_planes(inout Planes3 a, inout Planes3 b, inout dvec3 S) {
+    double m = max(plane_bound(a), plane_bound(b));
+    if (isnan(m) || isinf(m) || all(equal(S, dvec3(0.0lf)))) return false;
+    int e = 0;
+    frexp(m / PLANE_LIMIT, e);  // m / PLANE_LIMIT < 2^e
+    double k = m > PLANE_LIMIT ? ldexp(1.0lf, e) : 1.0lf;
+    a.x /= k; a.y /= k; a.z /= k; b.x /= k; b.y /= k; b.z /= k; S /= k;
+    return max(abs(S.x), max(abs(S.y), abs(S.z))) >= 1e-30lf;  // S stays normal in float32
+}
+#endif
 #endif
 
 #ifdef PLANES_EVAL
