@@ -17,7 +17,8 @@ renders; most of it says nothing the axes alone do not. So:
   every tessellation level, at the central setting (fp32, perspective
   interpolation, barycentric raster, 1x sampling, 256 x 256);
 - blocks "precision", "interpolation", "raster", "supersampling",
-  "resolution": one axis at a time moved away from the central setting,
+  "resolution", "interpolants" (plane equations, ``interpolants =
+  "planes"``): one axis at a time moved away from the central setting,
   on the icosphere at three tessellation levels, under two set-ups (the
   highlight between vertices, the close point light), every mode.
 
@@ -196,6 +197,8 @@ class Sweep:
         kw = dict(mode=cfg["mode"], precision=cfg["precision"], interpolation=cfg["interpolation"])
         if cfg["raster"] != "barycentric":
             kw["raster"] = cfg["raster"]
+        if cfg.get("interpolants", "weights") != "weights":  # the interpolants block (plane equations)
+            kw["interpolants"] = cfg["interpolants"]
         return kw
 
     def _render(self, scene, cfg):
@@ -243,7 +246,7 @@ class Sweep:
             "work": metrics.work(cfg["mode"], len(gs.prep.positions), len(gs.prep.faces), int(covered.sum())),
             "bytes": metrics.bytes_uploaded(gs),
         }
-        if block == "precision" or cfg.get("vs_reference"):
+        if block in ("precision", "interpolants") or cfg.get("vs_reference"):
             rec["vs_reference"] = self._vs_reference(scene, cfg, f)
         self.results.append(rec)
         s = rec["shading"]
@@ -284,7 +287,8 @@ def plan(quick: bool, scanline_ok: bool) -> tuple[dict, list[tuple[str, dict]]]:
     axes = [("precision", "precision", ("fp16", "fp64")),
             ("interpolation", "interpolation", ("screen",)),
             ("supersampling", "samples", (2,) if quick else (2, 4)),
-            ("resolution", "size", (96,) if quick else (128, 512, 1024))]
+            ("resolution", "size", (96,) if quick else (128, 512, 1024)),
+            ("interpolants", "interpolants", ("planes",))]
     if scanline_ok:
         axes.insert(2, ("raster", "raster", ("scanline",)))
     for block, key, values in axes:
@@ -292,7 +296,7 @@ def plan(quick: bool, scanline_ok: bool) -> tuple[dict, list[tuple[str, dict]]]:
             for level in levels if block != "resolution" or quick else (3, 5):
                 for value in values:
                     for mode in MODES:
-                        if key == "interpolation" and mode == "flat":
+                        if key in ("interpolation", "interpolants") and mode == "flat":
                             continue  # flat shading interpolates nothing
                         cfg = dict(surface="sphere", setup=setup, level=level, mode=mode, size=size)
                         cfg[key] = value
@@ -537,6 +541,31 @@ def _need_sentence(results, surface, setup) -> str:
             + "; ".join(parts) + ".")
 
 
+def _interpolants_sentence(res) -> list[str]:
+    """The interpolants block: plane equations against the weights (the precision block's fp32
+    point of the same mesh), error against the float64 reference and shade + payload ms."""
+    planes = [r for r in _sel(res, block="interpolants", setup="between") if r.get("vs_reference")]
+    if not planes:
+        return []
+    lv = max(r["level"] for r in planes)
+    bits = []
+    for m in MODES:
+        p = _one(planes, mode=m, level=lv)
+        w = _one(_sel(res, block="precision", setup="between", precision="fp32"), mode=m, level=lv)
+        if not (p and w and w.get("vs_reference")):
+            continue
+        ms = {k: r["passes_ms"].get("shade", 0.0) + r["passes_ms"].get("payload", 0.0) for k, r in (("p", p), ("w", w))}
+        bits.append(f"{LABEL[m]} {p['vs_reference']['rmse']:.2e} against {w['vs_reference']['rmse']:.2e} "
+                    f"(max {p['vs_reference']['max']:.1e} against {w['vs_reference']['max']:.1e}), "
+                    f"{ms['p']:.2f} against {ms['w']:.2f} ms")
+    if not bits:
+        return []
+    return [f"Plane equations of the interpolants (`interpolants = \"planes\"`, set up once a triangle) against "
+            f"the default weights on the {_one(planes, level=lv)['facets']}-facet icosphere at "
+            f"{planes[0]['size']} px: RMSE against the float64 reference of the same mesh, "
+            f"and GPU ms of the shade and payload passes: " + "; ".join(bits) + "."]
+
+
 def conclusions(data) -> list[str]:
     res, out = data["results"], []
     tess = _sel(res, block="tessellation")
@@ -610,6 +639,8 @@ def conclusions(data) -> list[str]:
             out.append(f"Against the float64 reference of the same {g['facets']}-facet mesh the RMSE of fp16 / fp32 / "
                        f"fp64 is " + "; ".join(bits) + f"; the fp32 Phong image is {tess_err:.2e} from the truth, "
                        f"so {verdict}.")
+
+    out += _interpolants_sentence(res)
 
     # Mach bands
     for lv in (2, 3):
@@ -694,7 +725,7 @@ def report(data, pictures) -> str:
                                   "Mach G", "Mach P", "Mach truth"], rows), ""]
 
     lines += ["## Around the central setting (icosphere)", ""]
-    for block in ("precision", "interpolation", "raster", "supersampling", "resolution"):
+    for block in ("precision", "interpolation", "raster", "supersampling", "resolution", "interpolants"):
         rows = []
         for r in _sel(res, block=block):
             vr = (r.get("vs_reference") or {}).get("rmse")
@@ -758,6 +789,13 @@ def pareto_plot(data, dpi: int = 72) -> bytes:
             y = [r["shading"]["rmse"] for r in rs]
             ax.plot(x, y, "o-", color=colors[m], label=LABEL[m], ms=4, lw=1.2)
             all_pts += list(zip(x, y))
+            # the interpolants block (plane equations) on the same surface and light, as crosses
+            pl = [r for r in _sel(data["results"], block="interpolants", setup="between", surface=surface, mode=m)
+                  if r["shading"]["rmse"]]
+            if pl:
+                ax.plot([r["gpu_ms"] for r in pl], [r["shading"]["rmse"] for r in pl], "x", color=colors[m], ms=7,
+                        label=f"{LABEL[m]}, planes")
+                all_pts += [(r["gpu_ms"], r["shading"]["rmse"]) for r in pl]
         front = [all_pts[i] for i in pareto_front(all_pts)]
         ax.plot([p[0] for p in front], [p[1] for p in front], "k:", lw=1, label="Pareto front")
         ax.axhline(TARGET, color="gray", lw=0.8, ls="--")
