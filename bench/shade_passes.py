@@ -122,11 +122,14 @@ def worker(size: int, frames: int, data: str, defines: dict, scenes, modes=MODES
     from polyshade.scene.prepare import prepare
 
     out = {}
+    # lower-case names are render settings (interpolants=planes, interpolation=screen), the rest shader defines
+    settings = {k: v for k, v in defines.items() if k.islower()}
+    defines = {k: v for k, v in defines.items() if not k.islower()}
     with Renderer(shader_defines=defines) as r:
         for name in scenes:
             base = prepare(bench_scene(name, Path(data), quick=False))
             for mode in modes:
-                prep = dataclasses.replace(base, mode=mode, width=size, height=size)
+                prep = dataclasses.replace(base, mode=mode, width=size, height=size, **settings)
                 for _ in range(2):
                     r.render(prep)
                 t0 = resource.getrusage(resource.RUSAGE_SELF)
@@ -167,7 +170,9 @@ def main(argv=None) -> int:
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--data", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--defines", default="{}", help=argparse.SUPPRESS)
-    ap.add_argument("--variant", action="append", default=[], help="NAME=VALUE: a column of this checkout with that define")
+    ap.add_argument("--variant", action="append", default=[],
+                    help="NAME=VALUE: a column of this checkout with that define (upper case) or render setting "
+                         "(lower case: interpolants=planes)")
     ap.add_argument("--define", action="append", default=[],
                     help="NAME=VALUE: a shader define of every column (e.g. POLYSHADE_PAYLOAD=1 to time the payload "
                          "pass of two checkouts); with it the table has each column's payload-pass ms")
