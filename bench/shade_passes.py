@@ -174,8 +174,8 @@ def main(argv=None) -> int:
                     help="NAME=VALUE: a column of this checkout with that define (upper case) or render setting "
                          "(lower case: interpolants=planes)")
     ap.add_argument("--define", action="append", default=[],
-                    help="NAME=VALUE: a shader define of every column (e.g. POLYSHADE_PAYLOAD=1 to time the payload "
-                         "pass of two checkouts); with it the table has each column's payload-pass ms")
+                    help="NAME=VALUE: a shader define (or lower-case render setting) of every column, e.g. "
+                         "POLYSHADE_PAYLOAD=1 to time the payload pass of two checkouts")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), help=f"bench scenes (default: {' '.join(SCENES)})")
     ap.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES, help="shading modes (default: all)")
     ap.add_argument("--payload", action="store_true",
@@ -211,7 +211,9 @@ def main(argv=None) -> int:
     header = ["scene", "mode"] + [f"{n}: shade ms" for n in names]
     if len(names) >= 2:
         header.append("first / second (median of rounds)")
-    if common:
+    # the payload pass's ms, where a column has one
+    with_payload = any(t for n in names for k, v in per[n].items() if k.endswith("/payload") for t in v)
+    if with_payload:
         header += [f"{n}: payload ms" for n in names]
     header += [f"{n}: frame CPU ms" for n in names]
     if len(names) >= 2:
@@ -226,7 +228,7 @@ def main(argv=None) -> int:
             if len(names) >= 2:
                 # each round's ratio first: the rounds share the machine's state of the moment
                 row.append(f"{statistics.median(a / b for a, b in zip(per[names[0]][key], per[names[1]][key])):.2f}")
-            if common:
+            if with_payload:
                 row += [f"{statistics.median(per[n][key + '/payload']):.2f}" for n in names]
             row += [f"{c:.1f}" for c in cpu]
             if len(names) >= 2:

@@ -192,3 +192,23 @@ def test_render_cli_planes(tmp_path):
         assert res.returncode == 0, res.stderr
     ca, cb = np.load(a), np.load(b)
     assert np.abs(ca - cb).max() <= X.BOUNDS["fp32"] and (ca != cb).any()
+
+
+def test_tradeoff_has_an_interpolants_axis():
+    from polyshade.cli import tradeoff as T
+
+    _, runs = T.plan(quick=True, scanline_ok=False)
+    block = [cfg for b, cfg in runs if b == "interpolants"]
+    assert block and {c["mode"] for c in block} == {"gouraud", "phong"}  # flat interpolates nothing
+    assert all(c["interpolants"] == "planes" for c in block)
+    assert T.Sweep._settings({**T.CENTRAL, **block[0]})["interpolants"] == "planes"
+    assert "interpolants" not in T.Sweep._settings({**T.CENTRAL, "mode": "phong"})
+    # the sentence compares the block with the precision block's fp32 point of the same mesh
+    rec = {"setup": "between", "level": 2, "facets": 320, "size": 48, "mode": "gouraud",
+           "passes_ms": {"shade": 1.0, "payload": 0.25}}
+    res = [{**rec, "block": "interpolants", "vs_reference": {"rmse": 2e-8, "max": 1e-7}},
+           {**rec, "block": "precision", "precision": "fp32", "passes_ms": {"shade": 2.0},
+            "vs_reference": {"rmse": 3e-8, "max": 2e-7}}]
+    (sentence,) = T._interpolants_sentence(res)
+    assert "320-facet" in sentence and "Gouraud 2.00e-08 against 3.00e-08" in sentence
+    assert "1.25 against 2.00 ms" in sentence

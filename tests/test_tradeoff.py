@@ -142,7 +142,7 @@ def test_quick_sweep_command(tmp_path):
     meta, res = data["meta"], data["results"]
     assert meta["quick"] and "Mesa" in meta["driver"] and meta["machine"]
     blocks = {r["block"] for r in res}
-    assert {"tessellation", "precision", "interpolation", "supersampling", "resolution"} <= blocks
+    assert {"tessellation", "precision", "interpolation", "supersampling", "resolution", "interpolants"} <= blocks
     assert ("raster" in blocks) == (meta["raster_scanline"] == "available")
     for r in res:
         assert r["shading"]["rmse"] > 0 and r["gpu_ms"] > 0 and r["wall_ms"] > 0
