@@ -167,6 +167,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--no-write", action="store_true")
+    ap.add_argument("--json", help="also write the figures (every round's medians, the table, the machine) "
+                                   "to this file, e.g. bench/data/planes.json")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--data", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--defines", default="{}", help=argparse.SUPPRESS)
@@ -236,7 +238,13 @@ def main(argv=None) -> int:
                 row.append(f"{statistics.median(a / b for a, b in zip(per[names[0]][key + '/cpu'], per[names[1]][key + '/cpu'])):.2f}")
             rows.append(row)
     table = report.markdown_table(header, rows)
-    print(table)
+    print(f"Machine: {machine}\n\n{table}")
+    if args.json:
+        from polyshade.files import publish
+
+        figures = {"machine": machine, "argv": sys.argv[1:], "columns": {n: checkouts[n][1] for n in names},
+                   "rounds": per, "header": header, "rows": rows}
+        publish(Path(args.json), json.dumps(figures, indent=1) + "\n", force=True, flag="--json")
     if not args.no_write:
         body = (f"## Shade passes\n\n"
                 f"`python bench/shade_passes.py --also OTHER_CHECKOUT` at {args.size}x{args.size}. "
