@@ -134,12 +134,14 @@ def worker(size: int, frames: int, data: str, defines: dict, scenes, modes=MODES
                     r.render(prep)
                 t0 = resource.getrusage(resource.RUSAGE_SELF)
                 timings = [r.render(prep).timings for _ in range(frames)]
+                # the frames' CPU time only: not the plan made below for the default column (on
+                # 1.3M triangles it took about 1 s, which used to be counted over the frames)
+                t1 = resource.getrusage(resource.RUSAGE_SELF)
                 out[f"{name}/{mode}"] = [t.get("shade", 0.0) for t in timings]
                 out[f"{name}/{mode}/payload"] = [t.get("payload", 0.0) for t in timings]
                 out[f"{name}/{mode}/frame"] = [sum(t.values()) for t in timings]  # every pass's GPU ms
                 out[f"{name}/{mode}/default"] = [float(r.upload(prep).plan.payload if not defines else
                                                        payload_default(prep))]
-                t1 = resource.getrusage(resource.RUSAGE_SELF)
                 # CPU time of the whole frame (every pass, every lavapipe thread): unlike the
                 # timestamps, it does not count the time other processes held the cores
                 out[f"{name}/{mode}/cpu"] = [1e3 * ((t1.ru_utime - t0.ru_utime) + (t1.ru_stime - t0.ru_stime))
