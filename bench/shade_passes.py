@@ -267,9 +267,12 @@ def main(argv=None) -> int:
 
 
 PAYLOAD_NOTES = """\
-What the payload is: `glsl/passes/payload.comp`, one lane per triangle after the facet, clip
-and raster passes, stores for every triangle the facet pass drew (tri_flags bit 0) what the
-shade pass would otherwise gather from its corners through `faces`: for Gouraud C0, C1 - C0 and
+What the payload is: `glsl/passes/payload.comp`, after the facet, clip and raster passes,
+an indirect dispatch over the facet pass's draw list and then the clip list (one lane per
+listed triangle, not per face: on a fine mesh most faces are culled), stores for every
+triangle the facet pass drew (tri_flags bit 0: every draw-list entry and the clip-list
+entries the clip pass kept) what the shade pass would otherwise gather from its corners
+through `faces`: for Gouraud C0, C1 - C0 and
 C2 - C0 (`tri_colors`, three rows a triangle); for Phong p0, the halved differences h1, h2, n0,
 the normal differences m1, m2, the stored face normal of the short-normal fallback, the object
 and the back flag (`tri_points` and `tri_normals`, three rows each). A shade lane's triangle

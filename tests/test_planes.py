@@ -212,3 +212,13 @@ def test_tradeoff_has_an_interpolants_axis():
     (sentence,) = T._interpolants_sentence(res)
     assert "320-facet" in sentence and "Gouraud 2.00e-08 against 3.00e-08" in sentence
     assert "1.25 against 2.00 ms" in sentence
+
+
+def test_memory_estimate_counts_the_planes():
+    from polyshade.scene import limits
+
+    # 1000 triangles on 100 pixels: the default payload is made for at most 100 / 32 = 3 of them
+    # (192 bytes each); the planes' for all 1000, at most nine float64 rows (288 bytes) each
+    weights = limits.check_memory("s", 1000, 0, 100)
+    planes = limits.check_memory("s", 1000, 0, 100, planes=True)
+    assert planes - weights == 1000 * 9 * 32 - 3 * 192

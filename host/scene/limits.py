@@ -20,7 +20,7 @@ import re
 import stat
 
 from polyshade.errors import InputError
-from polyshade.shading.modes import PAYLOAD_MAX_BYTES, PAYLOAD_MIN_PIXELS
+from polyshade.shading.modes import PAYLOAD_MAX_BYTES, PAYLOAD_MIN_PIXELS, PLANES_MAX_BYTES
 
 MAX_SCENE_BYTES = 1 << 20  # a scene file: keys and numbers, never near a megabyte
 MAX_TOML_DEPTH = 32  # nested arrays / inline tables in a scene file
@@ -47,7 +47,8 @@ BYTES_PER_FILE_BYTE = 12
 BASE_BYTES = 200 << 20  # the process, the Vulkan driver and the shader compiler
 # the per-triangle shade payload (polyshade.render.plan payload_for): made by default only where
 # the image has PAYLOAD_MIN_PIXELS pixels a triangle, so for at most pixels / PAYLOAD_MIN_PIXELS
-# triangles, PAYLOAD_MAX_BYTES each
+# triangles, PAYLOAD_MAX_BYTES each; with interpolants = "planes" for every triangle,
+# PLANES_MAX_BYTES each
 
 _max_memory: int | None = None  # set by --max-memory (bytes)
 
@@ -204,18 +205,22 @@ def primitive_faces(name: str, p: dict) -> int:
     return 2
 
 
-def check_memory(source: str, faces: int, file_bytes: int, pixels: int, images: int = 1) -> int:
+def check_memory(source: str, faces: int, file_bytes: int, pixels: int, images: int = 1,
+                 planes: bool = False) -> int:
     """Refuse (InputError with the estimate) a scene that would need more memory than the limit; the estimate.
 
     ``faces``: triangles of the primitives (upper bounds), ``file_bytes``:
     bytes of its mesh files, ``pixels``: output pixels (width x height),
-    ``images``: frames held at once (the demo's three modes).
+    ``images``: frames held at once (the demo's three modes); ``planes``: interpolants = "planes"
+    (a payload for every triangle).
     """
     if faces > MAX_FACES:
         raise InputError(f"{source}: the scene asks for {faces:,} triangles, more than the limit of {MAX_FACES:,}")
     held = pixels * images
     pixel_bytes = BYTES_PER_PIXEL * min(held, BAND_PIXELS) + BYTES_PER_HELD_PIXEL * max(0, held - BAND_PIXELS)
     payload_bytes = PAYLOAD_MAX_BYTES * min(faces, pixels // PAYLOAD_MIN_PIXELS) if faces else 0
+    if planes:  # the planes' payload is made whatever the triangles' size
+        payload_bytes = PLANES_MAX_BYTES * faces
     need = BASE_BYTES + BYTES_PER_FACE * faces + payload_bytes + BYTES_PER_FILE_BYTE * file_bytes + pixel_bytes
     limit, where = memory_limit()
     if limit is not None and need > limit:

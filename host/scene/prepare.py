@@ -160,7 +160,8 @@ def prepare(scene: Scene) -> Prepared:
     # the memory the scene needs, estimated before anything is made (limits.check_memory)
     prim_faces = sum(limits.primitive_faces(o.primitive, o.params) for o in scene.objects if o.primitive)
     file_bytes = sum(os.path.getsize(m) for m in {o.mesh for o in scene.objects if o.mesh} if os.path.isfile(m))
-    limits.check_memory(src, prim_faces, file_bytes, img.width * img.height)
+    limits.check_memory(src, prim_faces, file_bytes, img.width * img.height,
+                        planes=scene.render.interpolants == "planes")
 
     positions, normals, faces, face_ids, face_object, vertex_object, names = [], [], [], [], [], [], []
     n_vertices = n_faces = 0
