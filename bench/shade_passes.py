@@ -299,6 +299,28 @@ triangles the payload pass takes 14-30 ms, more than the shade pass saves (paylo
 against shade alone, GPU ms: 0.75-0.92 over the two runs; the frame CPU ratios there are as
 noisy as the flat row's 0.92-1.13): off by the rule.
 
+Over the draw list instead of every face (2026-12-15, same machine, load average 2-4): the
+payload pass used to run one lane per face and return unless tri_flags bit 0 was set, and
+lavapipe ran the gathers of a SIMD group whatever its lanes' masks, so on `ico8` (1.3M faces,
+70% culled) it paid for every face. Now an indirect dispatch (`glsl/passes/setup.comp`) runs it
+over the draw list and the clip list, exactly the triangles bit 0 names (tested:
+`tests/test_shade_payload.py` fills the rows with a NaN pattern and finds written the rows of
+exactly those triangles, near-clipped ones included; the images are the same bytes as without
+the payload, as before). `python bench/shade_passes.py --also MAIN --define POLYSHADE_PAYLOAD=1
+--scenes ico8 ico6 --modes gouraud phong --rounds 5 --frames 4` (figures in
+`bench/data/payload_draw_list.json`), before / after, the median of the rounds' ratios: the
+payload pass 1.75x faster on `ico8` Gouraud (21.1 -> 10.2 ms), 1.34x on `ico8` Phong (33.0 ->
+23.2 ms), 1.54x and 1.70x on `ico6` (1.5 -> 0.6 ms, 2.0 -> 1.1 ms); frame CPU 1.03 and 1.02 on
+`ico8`, where the pass is a tenth of the frame. An earlier run of 3 rounds: `ico8` 9.5 -> 8.4 ms
+(Gouraud) and 15.8 -> 8.5 ms (Phong). The crossover, measured again after the change (`--payload
+--scenes ico6 ico8 rock --modes gouraud phong --rounds 4 --frames 4`), frame CPU off / on:
+`ico8` 1.01 (Gouraud) and 0.95 (Phong), frame GPU 1.09 and 0.96; `ico6` 0.87 and 0.96; the rock
+1.07 and 1.14, frame GPU 1.04 and 0.96. The payload still does not pay below 32 pixels a
+triangle beyond the noise, so `PAYLOAD_MIN_PIXELS` stays 32. Frame CPU in this script's
+columns with a shader define used to include the plan made for the "default" column (about 1 s
+of host work on `ico8`, divided over the frames, in both columns: the table above has it, and
+its `ico8` CPU ratios lean towards 1); the worker now stops the clock before it.
+
 Memory: the payload exists only where the plan turns it on: 48 bytes a triangle for Gouraud
 (fp64: 96), 96 for Phong (fp64: 192), in buffers of 48 (96) bytes a triangle each, the size of
 the weight rows, so it never changes how a mesh is split into chunks. On the 10-million-triangle
