@@ -17,6 +17,7 @@ def add_parser(sub):
     p.add_argument("--mode", help="flat | gouraud | phong (default: the scene's; auto plans phong)")
     p.add_argument("--precision", help="fp16 | fp32 | fp64")
     p.add_argument("--interpolation", help="perspective | screen")
+    p.add_argument("--interpolants", help="weights | planes")
     p.add_argument("--width", type=int)
     p.add_argument("--height", type=int)
     p.add_argument("--json", action="store_true", help="machine-readable output")
@@ -30,7 +31,7 @@ def run(args) -> int:
 
     scene = Scene.load(args.scene) if args.scene else demo_scene()
     scene = scene.replace(mode=args.mode, precision=args.precision, interpolation=args.interpolation,
-                          width=args.width, height=args.height)
+                          interpolants=args.interpolants, width=args.width, height=args.height)
     note = None
     if scene.render.mode == "auto":
         note = "mode auto: the plan below is Phong's; `polyshade render` measures the cheaper candidates"
