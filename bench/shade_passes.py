@@ -102,8 +102,8 @@ Phong frame when measured). They are compiled in on devices other than CPUs.
 Per-triangle data set up once a frame: the payload pass (below, "Per-triangle payload") stores
 what the Gouraud and Phong shade passes gathered from a triangle's corners, where triangles are
 large enough to pay for it. Plane equations of the interpolants (colour as an affine function of
-x, y) are not done: they would change the arithmetic, so they could only be an option with its
-error measured.
+x, y) change the arithmetic, so they are an option with its error measured (`interpolants =
+"planes"`, below: "Plane equations of the interpolants").
 """
 MODES = ("flat", "gouraud", "phong")
 
