@@ -38,7 +38,7 @@ from polyshade.render.plan import make_plan
 from polyshade.scene.prepare import prepare
 from polyshade.science import extremes as X
 from polyshade.science import reference
-from test_render_vs_reference import ground_through_near_plane
+from test_render_vs_reference import ground_through_near_plane, overlapping_objects
 
 GOURAUD_BOUND = 32 * 2.0 ** -24
 
@@ -95,6 +95,20 @@ def test_near_clipped_fans_have_planes_of_their_own(r, tmp_path):
     ref = reference.render(prep)
     mx, _, nonfinite, mismatches = X.compare(frame.color, frame.visibility, ref)
     assert fans.sum() > 1000 and nonfinite == 0 and mismatches == 0 and mx <= GOURAUD_BOUND, mx
+
+
+@pytest.mark.parametrize("interpolation", ["perspective", "screen"])
+def test_planes_in_chunks_and_bands(r, tmp_path, interpolation):
+    # every chunk of faces has its planes' buffers, every band its payload pass over its lists
+    scene = overlapping_objects(tmp_path).replace(mode="gouraud", interpolation=interpolation)
+    prep = prepare(scene)
+    nf = len(prep.faces)
+    frame = r.render(prep, interpolants="planes", max_chunk_faces=-(-nf // 3), max_band_rows=29)
+    assert frame.chunks == 3 and frame.bands >= 3
+    whole = r.render(prep, interpolants="planes")
+    assert np.array_equal(frame.visibility, whole.visibility)
+    mx, _, nonfinite, mismatches = X.compare(frame.color, frame.visibility, reference.render(prep))
+    assert nonfinite == 0 and mismatches == 0 and mx <= GOURAUD_BOUND, mx
 
 
 @pytest.mark.parametrize("precision", ["fp16", "fp64"])
