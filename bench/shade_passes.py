@@ -102,8 +102,8 @@ Phong frame when measured). They are compiled in on devices other than CPUs.
 Per-triangle data set up once a frame: the payload pass (below, "Per-triangle payload") stores
 what the Gouraud and Phong shade passes gathered from a triangle's corners, where triangles are
 large enough to pay for it. Plane equations of the interpolants (colour as an affine function of
-x, y) are not done: they would change the arithmetic, so they could only be an option with its
-error measured.
+x, y) change the arithmetic, so they are an option with its error measured (`interpolants =
+"planes"`, below: "Plane equations of the interpolants").
 """
 MODES = ("flat", "gouraud", "phong")
 
@@ -122,21 +122,26 @@ def worker(size: int, frames: int, data: str, defines: dict, scenes, modes=MODES
     from polyshade.scene.prepare import prepare
 
     out = {}
+    # lower-case names are render settings (interpolants=planes, interpolation=screen), the rest shader defines
+    settings = {k: v for k, v in defines.items() if k.islower()}
+    defines = {k: v for k, v in defines.items() if not k.islower()}
     with Renderer(shader_defines=defines) as r:
         for name in scenes:
             base = prepare(bench_scene(name, Path(data), quick=False))
             for mode in modes:
-                prep = dataclasses.replace(base, mode=mode, width=size, height=size)
+                prep = dataclasses.replace(base, mode=mode, width=size, height=size, **settings)
                 for _ in range(2):
                     r.render(prep)
                 t0 = resource.getrusage(resource.RUSAGE_SELF)
                 timings = [r.render(prep).timings for _ in range(frames)]
+                # the frames' CPU time only: not the plan made below for the default column (on
+                # 1.3M triangles it took about 1 s, which used to be counted over the frames)
+                t1 = resource.getrusage(resource.RUSAGE_SELF)
                 out[f"{name}/{mode}"] = [t.get("shade", 0.0) for t in timings]
                 out[f"{name}/{mode}/payload"] = [t.get("payload", 0.0) for t in timings]
                 out[f"{name}/{mode}/frame"] = [sum(t.values()) for t in timings]  # every pass's GPU ms
                 out[f"{name}/{mode}/default"] = [float(r.upload(prep).plan.payload if not defines else
                                                        payload_default(prep))]
-                t1 = resource.getrusage(resource.RUSAGE_SELF)
                 # CPU time of the whole frame (every pass, every lavapipe thread): unlike the
                 # timestamps, it does not count the time other processes held the cores
                 out[f"{name}/{mode}/cpu"] = [1e3 * ((t1.ru_utime - t0.ru_utime) + (t1.ru_stime - t0.ru_stime))
@@ -164,10 +169,17 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--size", type=int, default=1024)
     ap.add_argument("--no-write", action="store_true")
+    ap.add_argument("--json", help="also write the figures (every round's medians, the table, the machine) "
+                                   "to this file, e.g. bench/data/planes.json")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--data", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--defines", default="{}", help=argparse.SUPPRESS)
-    ap.add_argument("--variant", action="append", default=[], help="NAME=VALUE: a column of this checkout with that define")
+    ap.add_argument("--variant", action="append", default=[],
+                    help="NAME=VALUE: a column of this checkout with that define (upper case) or render setting "
+                         "(lower case: interpolants=planes)")
+    ap.add_argument("--define", action="append", default=[],
+                    help="NAME=VALUE: a shader define (or lower-case render setting) of every column, e.g. "
+                         "POLYSHADE_PAYLOAD=1 to time the payload pass of two checkouts")
     ap.add_argument("--scenes", nargs="+", default=list(SCENES), help=f"bench scenes (default: {' '.join(SCENES)})")
     ap.add_argument("--modes", nargs="+", default=list(MODES), choices=MODES, help="shading modes (default: all)")
     ap.add_argument("--payload", action="store_true",
@@ -182,12 +194,13 @@ def main(argv=None) -> int:
     import report  # bench/report.py: the machine line and the Markdown section
 
     checkouts = {}
+    common = dict(v.partition("=")[::2] for v in args.define)
     if args.also:
-        checkouts[args.also_label or report.checkout_label(Path(args.also))] = (Path(args.also).resolve(), {})
-    checkouts[f"{report.checkout_label(ROOT)} (this)"] = (None, {})
+        checkouts[args.also_label or report.checkout_label(Path(args.also))] = (Path(args.also).resolve(), dict(common))
+    checkouts[f"{report.checkout_label(ROOT)} (this)"] = (None, dict(common))
     for v in args.variant:
         k, _, value = v.partition("=")
-        checkouts[f"{report.checkout_label(ROOT)} {k}={value}"] = (None, {k: value})
+        checkouts[f"{report.checkout_label(ROOT)} {k}={value}"] = (None, {**common, k: value})
     per = {k: {} for k in checkouts}
     machine = ""
     with tempfile.TemporaryDirectory() as tmp:
@@ -202,6 +215,10 @@ def main(argv=None) -> int:
     header = ["scene", "mode"] + [f"{n}: shade ms" for n in names]
     if len(names) >= 2:
         header.append("first / second (median of rounds)")
+    # the payload pass's ms, where a column has one
+    with_payload = any(t for n in names for k, v in per[n].items() if k.endswith("/payload") for t in v)
+    if with_payload:
+        header += [f"{n}: payload ms" for n in names]
     header += [f"{n}: frame CPU ms" for n in names]
     if len(names) >= 2:
         header.append("first / second")
@@ -215,12 +232,21 @@ def main(argv=None) -> int:
             if len(names) >= 2:
                 # each round's ratio first: the rounds share the machine's state of the moment
                 row.append(f"{statistics.median(a / b for a, b in zip(per[names[0]][key], per[names[1]][key])):.2f}")
+            if with_payload:
+                row += [f"{statistics.median(per[n][key + '/payload']):.2f}" for n in names]
             row += [f"{c:.1f}" for c in cpu]
             if len(names) >= 2:
-                row.append(f"{cpu[0] / cpu[1]:.2f}")
+                # each round's ratio first, as for the shade pass
+                row.append(f"{statistics.median(a / b for a, b in zip(per[names[0]][key + '/cpu'], per[names[1]][key + '/cpu'])):.2f}")
             rows.append(row)
     table = report.markdown_table(header, rows)
-    print(table)
+    print(f"Machine: {machine}\n\n{table}")
+    if args.json:
+        from polyshade.files import publish
+
+        figures = {"machine": machine, "argv": sys.argv[1:], "columns": {n: checkouts[n][1] for n in names},
+                   "rounds": per, "header": header, "rows": rows}
+        publish(Path(args.json), json.dumps(figures, indent=1) + "\n", force=True, flag="--json")
     if not args.no_write:
         body = (f"## Shade passes\n\n"
                 f"`python bench/shade_passes.py --also OTHER_CHECKOUT` at {args.size}x{args.size}. "
@@ -241,9 +267,12 @@ def main(argv=None) -> int:
 
 
 PAYLOAD_NOTES = """\
-What the payload is: `glsl/passes/payload.comp`, one lane per triangle after the facet, clip
-and raster passes, stores for every triangle the facet pass drew (tri_flags bit 0) what the
-shade pass would otherwise gather from its corners through `faces`: for Gouraud C0, C1 - C0 and
+What the payload is: `glsl/passes/payload.comp`, after the facet, clip and raster passes,
+an indirect dispatch over the facet pass's draw list and then the clip list (one lane per
+listed triangle, not per face: on a fine mesh most faces are culled), stores for every
+triangle the facet pass drew (tri_flags bit 0: every draw-list entry and the clip-list
+entries the clip pass kept) what the shade pass would otherwise gather from its corners
+through `faces`: for Gouraud C0, C1 - C0 and
 C2 - C0 (`tri_colors`, three rows a triangle); for Phong p0, the halved differences h1, h2, n0,
 the normal differences m1, m2, the stored face normal of the short-normal fallback, the object
 and the back flag (`tri_points` and `tri_normals`, three rows each). A shade lane's triangle
@@ -269,6 +298,28 @@ while the payload pass costs 1-3 ms on `ico6` and the rock (11-28 ns a triangle)
 triangles the payload pass takes 14-30 ms, more than the shade pass saves (payload + shade
 against shade alone, GPU ms: 0.75-0.92 over the two runs; the frame CPU ratios there are as
 noisy as the flat row's 0.92-1.13): off by the rule.
+
+Over the draw list instead of every face (2026-12-15, same machine, load average 2-4): the
+payload pass used to run one lane per face and return unless tri_flags bit 0 was set, and
+lavapipe ran the gathers of a SIMD group whatever its lanes' masks, so on `ico8` (1.3M faces,
+70% culled) it paid for every face. Now an indirect dispatch (`glsl/passes/setup.comp`) runs it
+over the draw list and the clip list, exactly the triangles bit 0 names (tested:
+`tests/test_shade_payload.py` fills the rows with a NaN pattern and finds written the rows of
+exactly those triangles, near-clipped ones included; the images are the same bytes as without
+the payload, as before). `python bench/shade_passes.py --also MAIN --define POLYSHADE_PAYLOAD=1
+--scenes ico8 ico6 --modes gouraud phong --rounds 5 --frames 4` (figures in
+`bench/data/payload_draw_list.json`), before / after, the median of the rounds' ratios: the
+payload pass 1.75x faster on `ico8` Gouraud (21.1 -> 10.2 ms), 1.34x on `ico8` Phong (33.0 ->
+23.2 ms), 1.54x and 1.70x on `ico6` (1.5 -> 0.6 ms, 2.0 -> 1.1 ms); frame CPU 1.03 and 1.02 on
+`ico8`, where the pass is a tenth of the frame. An earlier run of 3 rounds: `ico8` 9.5 -> 8.4 ms
+(Gouraud) and 15.8 -> 8.5 ms (Phong). The crossover, measured again after the change (`--payload
+--scenes ico6 ico8 rock --modes gouraud phong --rounds 4 --frames 4`), frame CPU off / on:
+`ico8` 1.01 (Gouraud) and 0.95 (Phong), frame GPU 1.09 and 0.96; `ico6` 0.87 and 0.96; the rock
+1.07 and 1.14, frame GPU 1.04 and 0.96. The payload still does not pay below 32 pixels a
+triangle beyond the noise, so `PAYLOAD_MIN_PIXELS` stays 32. Frame CPU in this script's
+columns with a shader define used to include the plan made for the "default" column (about 1 s
+of host work on `ico8`, divided over the frames, in both columns: the table above has it, and
+its `ico8` CPU ratios lean towards 1); the worker now stops the clock before it.
 
 Memory: the payload exists only where the plan turns it on: 48 bytes a triangle for Gouraud
 (fp64: 96), 96 for Phong (fp64: 192), in buffers of 48 (96) bytes a triangle each, the size of

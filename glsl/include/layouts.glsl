@@ -43,6 +43,7 @@ struct Counters {
     uvec4 clip_dispatch;    // x, y, z workgroups for the clip pass
     uvec4 draw_dispatch;    // x, y, z workgroups for the draw variant of the facet pass
     uvec4 count_dispatch;   // the exclusive-blocks count pass (raster_large.comp): as dispatch, or none
+    uvec4 payload_dispatch; // x, y, z workgroups for the payload pass (draw list, then clip list)
 };
 
 const int PIECE_TILE = 8;

@@ -46,7 +46,7 @@ layout(std430, binding = 14) readonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) readonly buffer CountersBlock { Counters counters; };
 #if EXCLUSIVE_BLOCKS
 // large pieces that may cover each 8x8 block of the band, row by row of blocks
-layout(std430, binding = 30) buffer BlockCounts { uint block_counts[]; };
+layout(std430, binding = 35) buffer BlockCounts { uint block_counts[]; };
 #endif
 
 DECLARE_PUSH_CONSTANTS;

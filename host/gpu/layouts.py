@@ -33,17 +33,18 @@ PIECE = np.dtype(
 COUNTERS = np.dtype(
     {
         "names": ["pieces_pairs", "fan_count", "overflow", "dispatch", "clip_count", "draw_count", "pad1", "pad2",
-                  "clip_dispatch", "draw_dispatch", "count_dispatch"],
+                  "clip_dispatch", "draw_dispatch", "count_dispatch", "payload_dispatch"],
         "formats": ["<u8", "<u4", "<u4", ("<u4", 4), "<u4", "<u4", "<u4", "<u4", ("<u4", 4), ("<u4", 4),
-                    ("<u4", 4)],
-        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48, 64, 80],
-        "itemsize": 96,
+                    ("<u4", 4), ("<u4", 4)],
+        "offsets": [0, 8, 12, 16, 32, 36, 40, 44, 48, 64, 80, 96],
+        "itemsize": 112,
     }
 )
 COUNTERS_DISPATCH_OFFSET = 16
 COUNTERS_CLIP_DISPATCH_OFFSET = 48
 COUNTERS_DRAW_DISPATCH_OFFSET = 64
 COUNTERS_COUNT_DISPATCH_OFFSET = 80  # the exclusive-blocks count pass (glsl/passes/setup.comp)
+COUNTERS_PAYLOAD_DISPATCH_OFFSET = 96
 
 # push constants of facet, raster_large and the shade passes
 PUSH = np.dtype([("band_y0", "<i4"), ("band_rows", "<i4"), ("piece_capacity", "<u4"), ("fan_capacity", "<u4"),
@@ -112,8 +113,15 @@ BINDINGS = {
     "tile_entries": 25,
     "tile_counters": 26,
     "busy_tiles": 29,
+    # interpolants = "planes": the payload's plane equations (glsl/shade/planes.glsl), three rows a
+    # triangle in each tri_planes buffer and three a fan-table slot in each fan_planes buffer
+    "tri_planes0": 30,
+    "tri_planes1": 31,
+    "tri_planes2": 32,
+    "fan_planes0": 33,
+    "fan_planes1": 34,
     # large pieces that may cover each 8x8 block (glsl/passes/raster_large.comp, EXCLUSIVE_BLOCKS)
-    "block_counts": 30,
+    "block_counts": 35,
 }
 
 
