@@ -28,7 +28,6 @@ import dataclasses
 import subprocess
 import sys
 import textwrap
-from pathlib import Path
 
 import numpy as np
 import pytest
