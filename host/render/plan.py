@@ -24,6 +24,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from polyshade.errors import InputError
+from polyshade.gpu import layouts as L
 from polyshade.render import tiles
 from polyshade.render.chunks import split
 from polyshade.scene.prepared import Prepared
@@ -251,7 +252,7 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
     buffers["tri_flags"] = 4 * max(nf, 1)
     if mode.light_at == "facet":
         buffers["facet_colors"] = 4 * real * max(nf, 1)
-    buffers["counters"] = 96
+    buffers["counters"] = L.COUNTERS.itemsize  # the Counters struct of glsl/include/layouts.glsl
     buffers["clip_list"] = 4 * (clip_candidates(p) + 16)
     buffers["draw_list"] = 4 * max(nf, 1)  # the triangles that draw, for the facet pass's draw variant
     buffers["pieces"] = 96 * piece_capacity(nf)
