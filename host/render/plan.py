@@ -251,7 +251,7 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
     buffers["tri_flags"] = 4 * max(nf, 1)
     if mode.light_at == "facet":
         buffers["facet_colors"] = 4 * real * max(nf, 1)
-    buffers["counters"] = 96
+    buffers["counters"] = 112  # polyshade.gpu.layouts COUNTERS
     buffers["clip_list"] = 4 * (clip_candidates(p) + 16)
     buffers["draw_list"] = 4 * max(nf, 1)  # the triangles that draw, for the facet pass's draw variant
     buffers["pieces"] = 96 * piece_capacity(nf)
