@@ -24,10 +24,7 @@ Prints a Markdown table; ``--json FILE`` writes every figure with the machine.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import hashlib
 import json
-import resource
 import statistics
 import sys
 import tempfile
@@ -39,46 +36,10 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 def worker(args) -> None:
     """Run inside a checkout's process: print the figures of every scene and mode as JSON."""
-    import numpy as np
+    import report  # bench/report.py: the timing loop shared with exclusive_blocks.py
 
-    from polyshade import Renderer
-    from polyshade.cli.bench import bench_scene
-    from polyshade.scene.prepare import prepare
-    from polyshade.science.report import machine
-
-    def cpu():
-        u = resource.getrusage(resource.RUSAGE_SELF)
-        return u.ru_utime + u.ru_stime
-
-    out = {}
-    with Renderer() as rc, Renderer() as rg:
-        for name in args.scenes:
-            base = prepare(bench_scene(name, Path(args.data), quick=False))
-            for mode in args.modes:
-                prep = dataclasses.replace(base, mode=mode, width=args.size, height=args.size)
-                graphics = dataclasses.replace(prep, backend="graphics")
-                for _ in range(2):
-                    rc.render(prep)
-                    rg.render(graphics)
-                facet, gpu, ggpu, frame_cpu = [], [], [], []
-                for _ in range(args.frames):
-                    c0 = cpu()
-                    f = rc.render(prep)
-                    frame_cpu.append(1e3 * (cpu() - c0))
-                    facet.append(f.timings.get("facet", 0.0))
-                    gpu.append(f.gpu_ms)
-                    ggpu.append(rg.render(graphics).gpu_ms)
-                digest = hashlib.sha256(np.ascontiguousarray(f.color, np.float32).tobytes()
-                                        + np.ascontiguousarray(f.visibility, np.int64).tobytes()).hexdigest()
-                med = statistics.median
-                out[f"{name}/{mode}"] = dict(triangles=len(base.faces), facet_ms=med(facet), gpu_ms=med(gpu),
-                                             graphics_ms=med(ggpu), frame_cpu_ms=med(frame_cpu), hash=digest)
-        out["_machine"] = machine(rc.ctx.info)
-    print(json.dumps(out))
-
-
-
-
+    rows = [(name, name, args.size) for name in args.scenes]
+    print(json.dumps(report.time_pass(rows, args.modes, args.frames, args.data, "facet")))
 
 
 def main(argv=None) -> int:

@@ -38,3 +38,51 @@ def run_in_checkout(script: str, argv: list, root: Path | None, tmp: str) -> dic
     if res.returncode != 0:
         raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
     return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def time_pass(rows, modes, frames: int, data, pass_name: str) -> dict:
+    """Inside a checkout's worker process: for each (label, scene of `polyshade bench`, size) and
+    mode, the medians over ``frames`` frames (after two warm-up frames) of ``pass_name``'s
+    timestamp span, the compute and graphics GPU ms and the frame's process CPU ms, with the hash
+    of the last frame's colour and visibility; keyed "label/mode", plus "_machine"."""
+    import dataclasses
+    import hashlib
+    import resource
+    import statistics
+
+    import numpy as np
+
+    from polyshade import Renderer
+    from polyshade.cli.bench import bench_scene
+    from polyshade.scene.prepare import prepare
+
+    def cpu():
+        u = resource.getrusage(resource.RUSAGE_SELF)
+        return u.ru_utime + u.ru_stime
+
+    out = {}
+    with Renderer() as rc, Renderer() as rg:
+        for label, name, size in rows:
+            base = prepare(bench_scene(name, Path(data), quick=False))
+            for mode in modes:
+                prep = dataclasses.replace(base, mode=mode, width=size, height=size)
+                graphics = dataclasses.replace(prep, backend="graphics")
+                for _ in range(2):
+                    rc.render(prep)
+                    rg.render(graphics)
+                span, gpu, ggpu, frame_cpu = [], [], [], []
+                for _ in range(frames):
+                    c0 = cpu()
+                    f = rc.render(prep)
+                    frame_cpu.append(1e3 * (cpu() - c0))
+                    span.append(f.timings.get(pass_name, 0.0))
+                    gpu.append(f.gpu_ms)
+                    ggpu.append(rg.render(graphics).gpu_ms)
+                digest = hashlib.sha256(np.ascontiguousarray(f.color, np.float32).tobytes()
+                                        + np.ascontiguousarray(f.visibility, np.int64).tobytes()).hexdigest()
+                med = statistics.median
+                out[f"{label}/{mode}"] = {"triangles": len(base.faces), f"{pass_name}_ms": med(span),
+                                          "gpu_ms": med(gpu), "graphics_ms": med(ggpu),
+                                          "frame_cpu_ms": med(frame_cpu), "hash": digest}
+        out["_machine"] = machine(rc.ctx.info)
+    return out
