@@ -174,7 +174,7 @@ def test_bad_value_is_one_line_exit_2(tmp_path):
         primitive = "icosphere"
     """))
     for args in (("render", str(scene), "-o", str(tmp_path / "a.png")),
-                 ("render", str(scene).replace("s.toml", "s.toml"), "-o", str(tmp_path / "b.png"),
+                 ("render", str(scene), "-o", str(tmp_path / "b.png"),
                   "--interpolants", "bogus")):
         if "--interpolants" in args:  # the command line's value, on a file whose own is valid
             scene.write_text(scene.read_text().replace('"triangles"', '"planes"'))
