@@ -1,7 +1,9 @@
-"""The shade passes' ways of reading and skipping change no bit: texel-buffer
-reads against storage-buffer reads, and the SIMD-group early-outs (forced on,
-since lavapipe leaves them out) against none; both against the float64
-reference."""
+"""The passes' ways of reading and skipping change no bit: texel-buffer reads
+against storage-buffer reads, the materials' and lights' rows in uniform
+buffers against storage buffers, and the SIMD-group early-outs (forced on,
+since lavapipe leaves them out) against none; all against the float64
+reference. A scene with more lights than a uniform buffer holds falls back
+to storage buffers and still matches the reference."""
 
 from __future__ import annotations
 
@@ -14,7 +16,8 @@ from polyshade import Renderer
 from polyshade.science import extremes as X
 from polyshade.science import reference
 
-VARIANTS = {"storage reads": {"POLYSHADE_NO_TEXEL_READS": 1}, "early-outs": {"POLYSHADE_EARLY_OUT": 1}}
+VARIANTS = {"storage reads": {"POLYSHADE_NO_TEXEL_READS": 1}, "early-outs": {"POLYSHADE_EARLY_OUT": 1},
+            "storage rows": {"POLYSHADE_UNIFORM_ROWS": 0}}
 
 
 @pytest.fixture(scope="module")
@@ -60,3 +63,46 @@ def test_the_early_outs_have_work_to_skip(renderer):
                                                         point_intensity=prep.point_intensity * 0.0))
     lit = np.abs(ref.color - ambient_only.color).max(axis=-1) > 1e-9
     assert drawn.sum() > 500 and (drawn & ~lit).sum() > 50 and (drawn & lit).sum() > 50
+
+
+# lavapipe's maxUniformBufferRange is 65,536 bytes; the Vulkan minimum is 16,384
+UBO_BYTES = 65536
+
+
+@pytest.mark.parametrize("precision", ["fp32", "fp64"])
+def test_rows_are_uniform_buffers_where_they_fit(renderer, precision):
+    # two lights and one material: 9 rows of 16 (fp32) or 32 (fp64) bytes, far below the range
+    # the pass that lights: the facet pass (flat), the vertex pass (Gouraud), the shade pass (Phong)
+    for mode, lighting in (("flat", "facet"), ("gouraud", "vertex"), ("phong", "shade")):
+        gs = renderer.upload(dataclasses.replace(scenes()["sphere"], mode=mode), precision=precision)
+        assert gs.uniform_rows
+        kinds = gs.passes[lighting].bindings
+        assert kinds.get(7) == "uniform" and kinds.get(8) == "uniform", (mode, kinds)  # materials, lights
+        # the declared arrays: the whole range, in rows of the precision's vec4
+        assert gs.defines["UNIFORM_ROWS_MAX"] == min(renderer.ctx.info.max_uniform_buffer_range, UBO_BYTES) // (
+            32 if precision == "fp64" else 16)
+
+
+@pytest.mark.parametrize("mode", ["gouraud", "phong"])
+def test_too_many_lights_fall_back_to_storage_buffers(renderer, mode):
+    # 1,400 point lights: 4,200 rows of 16 bytes = 67,200 bytes, above the 65,536 a uniform buffer
+    # may hold on lavapipe (4,096 rows); the rows go to storage buffers and the image is still the
+    # reference's. Each light is dim (0.6 / 1400 of white), spread on a ring around the sphere.
+    n = 1400
+    k = np.arange(n)
+    ring = np.stack([3.0 * np.cos(2 * np.pi * k / n), 1.5 * np.sin(7 * np.pi * k / n),
+                     3.0 * np.sin(2 * np.pi * k / n)], axis=1)
+    points = tuple((tuple(p), (0.6 / n,) * 3, (1.0, 0.0, 0.0)) for p in ring)
+    prep = dataclasses.replace(X.sphere_scene(24, points=points), mode=mode)
+    limit = min(renderer.ctx.info.max_uniform_buffer_range, UBO_BYTES)
+    assert 3 * n * 16 > limit
+    gs = renderer.upload(prep)
+    assert not gs.uniform_rows
+    assert gs.passes["shade" if mode == "phong" else "vertex"].bindings.get(8) == "storage"
+    f = renderer.render(prep)
+    ref = reference.render(prep)
+    mx, _, nonfinite, mismatches = X.compare(f.color, f.visibility, ref)
+    assert nonfinite == 0 and mismatches == 0 and mx <= X.BOUNDS["fp32"], mx
+    # and the sum of 1,400 lights is not the ambient term alone
+    lit = ref.color[ref.triangle >= 0]
+    assert lit.max() > 0.2

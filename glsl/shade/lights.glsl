@@ -31,11 +31,27 @@ layout(constant_id = 1) const int N_POINT = 0;
 #define LIGHT_COUNTS(frame_lights) ivec2((frame_lights).xy)
 #endif
 
+// UNIFORM_ROWS 1 (the host's choice where both fit the device's uniform-buffer
+// range): the materials' and lights' rows are uniform buffers. Every lane
+// reads them, mostly at the same address; on lavapipe a storage-buffer read
+// is a loop of scalar loads, a uniform-buffer read one load (or one gather),
+// measured 13x cheaper in a lane's loop (glsl/bench/uload.comp). The arrays
+// are declared at the largest size the range allows and bound at the rows'
+// own size (std140 gives an array of vec4 or dvec4 the std430 stride: the
+// same bytes either way).
+#ifndef UNIFORM_ROWS
+#define UNIFORM_ROWS 0
+#endif
+#if UNIFORM_ROWS
+#define ROW_BLOCK(b, Block, name) layout(std140, binding = b) uniform Block { sreal4 name[UNIFORM_ROWS_MAX]; }
+#else
+#define ROW_BLOCK(b, Block, name) layout(std430, binding = b) readonly buffer Block { sreal4 name[]; }
+#endif
 // per object: (Cd, ka), (Cs, kd), (ks, shininess, two_sided, 0)
-layout(std430, binding = 7) readonly buffer Materials { sreal4 materials[]; };
+ROW_BLOCK(7, Materials, materials);
 #if LIT
 // per light: directional (to_light, 0), (I, 0), unused; point (P_eye_rel, 0), (I, 0), (c, l, q, 0)
-layout(std430, binding = 8) readonly buffer Lights { sreal4 lights[]; };
+ROW_BLOCK(8, Lights, lights);
 #endif
 
 // V, the unit vector towards the eye from eye-relative position P; `view`

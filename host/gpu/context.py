@@ -54,6 +54,7 @@ class DeviceInfo:
     timestamp_period_ns: float
     driver: str = ""  # e.g. "llvmpipe: Mesa 22.3.6 (LLVM 15.0.6)"
     max_texel_buffer_elements: int = 65536  # the Vulkan minimum, where a device was described without it
+    max_uniform_buffer_range: int = 16384  # the Vulkan minimum, likewise
 
 
 _TYPES = {0: "other", 1: "integrated", 2: "discrete", 3: "virtual", 4: "cpu"}
@@ -106,6 +107,7 @@ def _describe(vk, index, physical) -> DeviceInfo:
         max_workgroup_count=tuple(limits.maxComputeWorkGroupCount),
         timestamp_period_ns=float(limits.timestampPeriod),
         max_texel_buffer_elements=int(limits.maxTexelBufferElements),
+        max_uniform_buffer_range=int(limits.maxUniformBufferRange),
         driver=f"{vk.ffi.string(p12.driverName).decode()}: {vk.ffi.string(p12.driverInfo).decode()}",
     )
 

@@ -84,6 +84,8 @@ class ScanlinePath:
             "SPAN_GROUP": SPAN_GROUP,
             "POISON": 0,  # 1: covered pixels start at -1, so a pixel no span wrote shows (shader_defines)
             **arithmetic_defines(p.arithmetic),  # none for "exact"
+            # the materials' and lights' rows as the compute scene made them (uniform buffers where they fit)
+            **{k: d[k] for k in ("UNIFORM_ROWS", "UNIFORM_ROWS_MAX") if k in d},
             **gs.shader_defines,
         }
         self.defines = defines
@@ -101,7 +103,8 @@ class ScanlinePath:
         n_dir, n_point = len(p.dir_to_light), len(p.point_position)
         self.passes = {}
         for name, binds in self._binds.items():
-            kinds = {BINDINGS[k]: ("uniform" if k == "frame" else "image" if k == "color_out" else "storage")
+            uniform = {"frame", *(("materials", "lights") if gs.uniform_rows else ())}
+            kinds = {BINDINGS[k]: ("uniform" if k in uniform else "image" if k == "color_out" else "storage")
                      for k in binds}
             cp = ComputePass(self.ctx, f"scanline/{name}.comp", bindings=kinds, defines=defines, model=p.lighting.glsl,
                              push_size=0 if name == "dispatch" else PUSH.itemsize,

@@ -1,0 +1,160 @@
+"""A host switch of the compute backend off against on, per pass, alternating in one run.
+
+    python bench/switch.py POLYSHADE_UNIFORM_ROWS [--rows ico8@1024 ...] [--modes ...]
+                           [--rounds 3] [--frames 3] [--json FILE] [--section NAME]
+
+SWITCH is a key of ``Renderer(shader_defines=...)`` that the compute
+backend reads as a host switch (1 on, 0 off; e.g. POLYSHADE_UNIFORM_ROWS,
+POLYSHADE_EXCLUSIVE_BLOCKS, POLYSHADE_NO_TEXEL_READS with the sense
+reversed: ``--on 0 --off 1``). One Renderer renders with the switch off,
+another with it on, frame after frame in turn, on the scenes of
+`polyshade bench` at the sizes given as scene@size, since this machine's
+speed swings by up to 2x for minutes at a time: compare within one run
+only. Per row and setting: the GPU ms of each pass (timestamp spans:
+Frame.timings) and of the frame, and the frame's CPU ms (the process's CPU
+time a frame, every lavapipe thread: unlike the timestamps it does not
+count time other processes held the cores), each the median over rounds of
+the round's median of ``--frames`` frames after 2 warm-up frames; the
+off / on ratios of frame GPU ms and CPU ms (median and range over the
+rounds: above 1 the switch makes it faster); whether the two settings give
+the same bits (colour and visibility). Prints a Markdown table;
+``--json FILE`` writes every figure with the machine; ``--section NAME``
+also writes the table into docs/benchmarks.md under that section name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import resource
+import statistics
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "bench"))
+
+ROWS = ["ico8@1024", "ico6@1024", "rock@1024", "soup2k@1024", "fullscreen@1024", "fullscreen4@1024"]
+PASSES = ("vertex", "facet", "raster", "payload", "shade")
+
+
+def _cpu() -> float:
+    u = resource.getrusage(resource.RUSAGE_SELF)
+    return u.ru_utime + u.ru_stime
+
+
+def _digest(frame) -> str:
+    import numpy as np
+
+    return hashlib.sha256(np.ascontiguousarray(frame.color, np.float32).tobytes()
+                          + np.ascontiguousarray(frame.visibility, np.int64).tobytes()).hexdigest()
+
+
+def measure(args) -> dict:
+    """{row/mode: {"off": [round figures], "on": [...]}, "_machine": ...}."""
+    import report  # bench/report.py
+    from polyshade import Renderer
+    from polyshade.cli.bench import bench_scene
+    from polyshade.scene.prepare import prepare
+
+    settings = {"off": {args.switch: int(args.off)}, "on": {args.switch: int(args.on)}}
+    renderers = {k: Renderer(shader_defines=v) for k, v in settings.items()}
+    out = {}
+    try:
+        data = Path(args.data)
+        data.mkdir(parents=True, exist_ok=True)
+        for spec in args.rows:
+            name, size = spec.split("@")
+            base = prepare(bench_scene(name, data, quick=False))
+            for mode in args.modes:
+                prep = dataclasses.replace(base, mode=mode, width=int(size), height=int(size))
+                for r in renderers.values():
+                    r.render(prep), r.render(prep)
+                got = {k: [] for k in settings}
+                for _ in range(args.rounds):
+                    frames = {k: [] for k in settings}
+                    cpus = {k: [] for k in settings}
+                    for _ in range(args.frames):
+                        for k, r in renderers.items():
+                            c0 = _cpu()
+                            frames[k].append(r.render(prep))
+                            cpus[k].append(1e3 * (_cpu() - c0))
+                    for k, fs in frames.items():
+                        med = statistics.median
+                        got[k].append({"triangles": len(base.faces), "gpu_ms": med(f.gpu_ms for f in fs),
+                                       "frame_cpu_ms": med(cpus[k]), "hash": _digest(fs[-1]),
+                                       **{f"{p}_ms": med(f.timings.get(p, 0.0) for f in fs) for p in PASSES}})
+                out[f"{spec}/{mode}"] = got
+                print(f"{spec} {mode} done", file=sys.stderr, flush=True)
+        out["_machine"] = report.machine(renderers["on"].ctx.info)
+    finally:
+        for r in renderers.values():
+            r.close()
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("switch", help="the shader_defines key, e.g. POLYSHADE_UNIFORM_ROWS")
+    ap.add_argument("--off", default="0", help="its value for the 'off' renderer (default 0)")
+    ap.add_argument("--on", default="1", help="its value for the 'on' renderer (default 1)")
+    ap.add_argument("--rows", nargs="+", default=ROWS, help="scene@size, scenes of `polyshade bench`")
+    ap.add_argument("--modes", nargs="+", default=["flat", "gouraud", "phong"])
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--data", default=str(ROOT / "bench" / "data"))
+    ap.add_argument("--json", default=None, help="write every figure, with the machine, to this file")
+    ap.add_argument("--section", default=None, help="write the table into docs/benchmarks.md under this name")
+    args = ap.parse_args(argv)
+
+    import report  # bench/report.py
+
+    per = measure(args)
+    machine = per.pop("_machine")
+    med = statistics.median
+    header = ["scene", "image", "mode"]
+    for k in ("off", "on"):
+        header += [f"{k}: {p} ms" for p in PASSES] + [f"{k}: GPU ms"]
+    header += ["GPU off / on (range)", "frame CPU off / on (range)", "same bits"]
+    rows, figures = [], {"machine": machine, "switch": args.switch, "off": args.off, "on": args.on,
+                         "rounds": args.rounds, "frames": args.frames, "rows": {}}
+    for key, got in per.items():
+        spec, mode = key.split("/")
+        scene, size = spec.split("@")
+        row = [scene, f"{size}²", mode]
+        fig = {}
+        for k in ("off", "on"):
+            rs = got[k]
+            fig[k] = {q: med(r[q] for r in rs) for q in rs[0] if q.endswith("_ms")}
+            fig[k]["hashes"] = sorted({r["hash"] for r in rs})
+            fig[k]["per_round"] = rs
+            row += [f"{fig[k][f'{p}_ms']:.2f}" for p in PASSES] + [f"{fig[k]['gpu_ms']:.1f}"]
+        for q in ("gpu_ms", "frame_cpu_ms"):
+            r = [a[q] / b[q] for a, b in zip(got["off"], got["on"])]
+            row.append(f"{med(r):.2f} ({min(r):.2f}-{max(r):.2f})")
+            fig[f"{q} off / on"] = r
+        same = fig["off"]["hashes"] == fig["on"]["hashes"]
+        row.append("yes" if same else "NO")
+        fig["same_bits"] = same
+        rows.append(row)
+        figures["rows"][key] = fig
+    table = report.markdown_table(header, rows)
+    print(f"Machine: {machine}\n")
+    print(table)
+    if args.json:
+        from polyshade.files import publish
+
+        publish(args.json, json.dumps(figures, indent=1) + "\n", force=True, flag="--json")
+    if args.section:
+        cmd = " ".join(["python bench/switch.py", args.switch, "--off", args.off, "--on", args.on, "--rows",
+                        *args.rows, "--rounds", str(args.rounds), "--frames", str(args.frames)])
+        body = (f"Machine: {machine}. `{cmd}`: {args.switch}={args.off} (off) and {args.switch}={args.on} (on), "
+                f"frame by frame in turn; medians over {args.rounds} rounds of {args.frames} frames.\n\n{table}\n")
+        report.write_section(ROOT / "docs" / "benchmarks.md", args.section, body)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
