@@ -15,13 +15,45 @@ layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #if LIGHT_AT_VERTEX
 #include "lights.glsl"
 #endif
+// VERTEX_TEXEL_READS 1 (the host's choice, ComputeScene._vertex_sampled):
+// what a lane reads (its position; with Gouraud lighting, its shading
+// position and normal) goes through uniform texel buffers, as in the facet
+// pass: on lavapipe a texelFetch whose index differs between lanes is one
+// vector gather, a storage-buffer read a loop over the lanes. A float64 is
+// read as its two 32-bit words: the same bits.
+#ifndef VERTEX_TEXEL_READS
+#define VERTEX_TEXEL_READS 0
+#endif
+#ifndef VERTEX_TEXEL_SHADING
+#define VERTEX_TEXEL_SHADING 0
+#endif
+#if VERTEX_TEXEL_READS
+// eye-relative world position (xyz) and object index (w), as two RGBA32UI texels of (low, high) words
+layout(binding = 2) uniform usamplerBuffer position_texels;
+dvec4 position_at(uint v) {
+    uvec4 xy = texelFetch(position_texels, int(2u * v)), zw = texelFetch(position_texels, int(2u * v + 1u));
+    return dvec4(packDouble2x32(xy.xy), packDouble2x32(xy.zw), packDouble2x32(zw.xy), packDouble2x32(zw.zw));
+}
+#else
 // eye-relative world position (xyz) and object index (w)
 layout(std430, binding = 2) readonly buffer Positions { dvec4 positions[]; };
+dvec4 position_at(uint v) { return positions[v]; }
+#endif
 layout(std430, binding = 3) writeonly buffer Clip { dvec4 clip[]; };
 #if LIGHT_AT_VERTEX
 #if LIT
+#if VERTEX_TEXEL_SHADING
+// float32 shading positions and normals (fp32 only): an RGBA32F texel each
+layout(binding = 4) uniform samplerBuffer shade_position_texels;
+layout(binding = 5) uniform samplerBuffer normal_texels;
+#define SHADE_POSITION(v) texelFetch(shade_position_texels, int(v))
+#define NORMAL(v) texelFetch(normal_texels, int(v))
+#else
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
 layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
+#define SHADE_POSITION(v) shade_positions[v]
+#define NORMAL(v) normals[v]
+#endif
 #endif
 layout(std430, binding = 6) writeonly buffer Colors { sreal4 colors[]; };
 #endif
@@ -29,14 +61,14 @@ layout(std430, binding = 6) writeonly buffer Colors { sreal4 colors[]; };
 void main() {
     uint v = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
     if (v >= uint(frame.size.w)) return;
-    dvec4 p = positions[v];
+    dvec4 p = position_at(v);
     clip[v] = frame.clip_from_eye * dvec4(p.xyz, 1.0lf);
 #if LIGHT_AT_VERTEX
     uint object = uint(p.w);
     real3 ambient = TO_REAL3(frame.ambient.xyz);
 #if LIT
-    real3 P = TO_REAL3(shade_positions[v].xyz);
-    real3 N = real3(normals[v].xyz);
+    real3 P = TO_REAL3(SHADE_POSITION(v).xyz);
+    real3 N = real3(NORMAL(v).xyz);
     real3 V = view_vector(-P, dvec4(frame.view_vector));
     real3 front = shade_point(P, N, V, object, ambient, LIGHT_COUNTS(frame.lights));
 #if TWO_SIDED

@@ -64,6 +64,8 @@ TEXEL_READ = {
 # bytes a texel. The clip positions are float64: two RGBA32UI texels each
 # (glsl/passes/facet.comp FACET_TEXEL_READS).
 FACET_TEXEL_READ = {"faces": 16, "clip": 16, "shade_positions": 16}
+# the vertex pass's texel reads (glsl/passes/vertex.comp VERTEX_TEXEL_READS): bytes a texel
+VERTEX_TEXEL_READ = {"positions": 16, "shade_positions": 16, "normals": 16}
 
 
 class _Chunk:
@@ -215,6 +217,7 @@ class ComputeScene:
         # --- passes
         self.texel_reads = self._texel_reads_fit()
         self.facet_texel_reads = self._facet_texel_reads_fit()
+        self.vertex_texel_reads = self._texels_fit(VERTEX_TEXEL_READ)
         # exact SIMD-group early-outs in the Phong pass (glsl/shade/lights.glsl): lavapipe's
         # compiled code runs both sides of every branch under a lane mask, so there the votes
         # only cost (10% of the Phong pass under four point lights, measured); other devices
@@ -350,15 +353,39 @@ class ComputeScene:
         holds more texels than the device allows, or with
         ``shader_defines={"POLYSHADE_NO_TEXEL_READS": 1}``.
         """
+        return self._texels_fit(FACET_TEXEL_READ)
+
+    def _texels_fit(self, texel_bytes: dict) -> bool:
+        """Whether every buffer named in ``texel_bytes`` ({name: bytes a texel}) holds no more texels than
+        the device allows in a texel buffer; False with ``shader_defines={"POLYSHADE_NO_TEXEL_READS": 1}``."""
         if int(self.shader_defines.get("POLYSHADE_NO_TEXEL_READS", 0)):
             return False
         limit = self.ctx.info.max_texel_buffer_elements
         for ch in self.chunk_list:
-            for k, texel_bytes in FACET_TEXEL_READ.items():
+            for k, n in texel_bytes.items():
                 b = ch.buffers.get(k, self.shared.get(k))
-                if b is not None and b.size // texel_bytes > limit:
+                if b is not None and b.size // n > limit:
                     return False
         return True
+
+    def _sampled(self, name: str) -> set:
+        """The bindings pass ``name`` reads as uniform texel buffers (the shade pass's: TEXEL_READ)."""
+        return self._facet_sampled(name) | self._vertex_sampled(name)
+
+    def _vertex_sampled(self, name: str) -> set:
+        """The bindings the vertex pass reads as uniform texel buffers (glsl/passes/vertex.comp
+        VERTEX_TEXEL_READS): its float64 positions as pairs of 32-bit words, and where it lights the
+        vertices in float32 (Gouraud), their shading positions and normals. The same trade as the
+        facet pass's, where every buffer fits (``_texels_fit``). Not the shading reads in float16:
+        there texel reads changed low bits of a Gouraud image against storage reads on lavapipe
+        (tests/test_shade_reads.py holds every way to the same bits), so fp16 keeps the storage
+        buffers for them."""
+        if name != "vertex" or not self.vertex_texel_reads:
+            return set()
+        sampled = {"positions"}
+        if self.prep.precision == "fp32" and {"shade_positions", "normals"} <= set(self._pass_binds["vertex"]):
+            sampled |= {"shade_positions", "normals"}
+        return sampled
 
     def _facet_sampled(self, name: str) -> set:
         """The bindings pass ``name`` reads as uniform texel buffers (facet and clip passes)."""
@@ -372,6 +399,9 @@ class ComputeScene:
     def _variant(self, name: str) -> dict:
         """The defines of pass ``name``: the plan's, the pass's own, then the caller's shader_defines."""
         variant = dict(self.defines, CLIP_PASS=int(name == "clip"), DRAW_PASS=int(name == "draw"))
+        if name == "vertex":
+            sampled = self._vertex_sampled(name)
+            variant.update(VERTEX_TEXEL_READS=int(bool(sampled)), VERTEX_TEXEL_SHADING=int("normals" in sampled))
         if name in ("facet", "clip", "draw"):
             sampled = self._facet_sampled(name)
             variant.update(FACET_TEXEL_READS=int(bool(sampled)),
@@ -408,7 +438,7 @@ class ComputeScene:
             for k in TEXEL_READ:
                 if B[k] in kinds:
                     kinds[B[k]] = "sampled"
-        for k in self._facet_sampled(name):
+        for k in self._sampled(name):
             if B[k] in kinds:
                 kinds[B[k]] = "sampled"
         if name == "payload" and self.texel_reads:  # it reads the corners as texels, writes its rows
@@ -452,7 +482,7 @@ class ComputeScene:
         # `polyshade plan` to report exactly what a render uploads)
         b["frame"] = self._upload(frame, ch.name("frame"), (UNIFORM,))
         b["faces"] = self._upload(faces, ch.name("faces"), (TEXEL,))
-        b["positions"] = self._upload(pos, ch.name("positions"))
+        b["positions"] = self._upload(pos, ch.name("positions"), (TEXEL,))
         b["clip"] = self._buffer(max(nv, 1) * 32, (TEXEL,), name=ch.name("clip"))
         b["clip"].texel_format = self.ctx.vk.VK_FORMAT_R32G32B32A32_UINT
         if "shade_positions" in need:
@@ -470,6 +500,9 @@ class ComputeScene:
         for name, (fmt, _) in TEXEL_READ.items():  # the view's format, where the shade pass reads it as texels
             if name in b:
                 b[name].texel_format = getattr(self.ctx.vk, fmt)
+        # the vertex pass's view of the float64 positions: two words a float64 (in fp64 they are also
+        # the shading positions, which no pass then reads as texels)
+        b["positions"].texel_format = self.ctx.vk.VK_FORMAT_R32G32B32A32_UINT
         b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name=ch.name("counters"))
         ch.overflow = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["overflow"][1])
         ch.clip_count = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["clip_count"][1])
