@@ -133,6 +133,61 @@ def test_pareto_front():
     assert sorted(T.pareto_front(pts)) == [0, 1, 3, 4]
 
 
+def _point(block, mode, level, facets, ms, rmse, setup="between", surface="sphere", **options):
+    """A record as Sweep.measure writes it, with only what the plot and its sentences read."""
+    return {"block": block, "surface": surface, "setup": setup, "mode": mode, "level": level, "facets": facets,
+            "size": 256, "samples": 1, "precision": "fp32", "arithmetic": "exact", "interpolation": "perspective",
+            "raster": "barycentric", **options, "gpu_ms": ms, "shading": {"rmse": rmse}}
+
+
+# hand-made points (GPU ms, RMSE) on the sphere, light between; the front worked out by hand below
+T1 = _point("tessellation", "flat", 0, 20, 1.0, 0.10)
+F1 = _point("arithmetic", "flat", 1, 80, 1.5, 0.06, arithmetic="fast")  # beats T2 on time, T1 on error: on it
+T2 = _point("tessellation", "flat", 1, 80, 2.0, 0.05)
+T3 = _point("tessellation", "phong", 0, 20, 3.0, 0.01)
+F2 = _point("arithmetic", "phong", 0, 20, 3.5, 0.012, arithmetic="fast")  # slower and worse than T3: off it
+T4 = _point("tessellation", "flat", 2, 320, 4.0, 0.02)  # slower and worse than T3: off it
+F3 = _point("arithmetic", "phong", 1, 80, 4.5, 0.003, arithmetic="fast")  # the fastest under 1/255 = 0.0039
+P1 = _point("interpolants", "phong", 1, 80, 5.0, 0.002, interpolants="planes")
+T5 = _point("tessellation", "phong", 1, 80, 6.0, 0.001)
+# not on the sphere's panel under the light between: another light, another surface
+ELSEWHERE = [_point("arithmetic", "flat", 1, 80, 0.2, 1e-4, setup="point_near", arithmetic="fast"),
+             _point("tessellation", "phong", 1, 80, 0.1, 1e-5, surface="torus")]
+# the arithmetic block's exact renders repeat T3 and T5 (timed beside the fast ones, not drawn):
+# 1.5 / 3.0 and 3.3 / 6.0, median (of two, the upper) 0.55
+EXACT = [_point("arithmetic", "phong", 0, 20, 1.5, 0.01), _point("arithmetic", "phong", 1, 80, 3.3, 0.001)]
+POINTS = [T4, F2, P1, T1, F3, T5, T2, F1, T3, *ELSEWHERE, *EXACT]
+
+
+def test_the_pareto_front_takes_fast_arithmetic_too():
+    assert T.front_candidates(POINTS, "sphere") == [T4, F2, P1, T1, F3, T5, T2, F1, T3]
+    front = T.front_of(POINTS, "sphere")
+    assert front == [T1, F1, T2, T3, F3, P1, T5]  # fastest first
+    assert F1 in front and F3 in front and F2 not in front
+    # the front is one across the modes: on a panel of Phong points alone T3 P1 T5 and F3 are it
+    assert T.front_of([T3, F2, F3, P1, T5], "sphere") == [T3, F3, P1, T5]
+
+
+def test_the_report_names_the_front_it_draws():
+    fastest, front, timing = T._front_sentences(POINTS)
+    assert "of the 9 the Pareto plot draws, is Phong with fast arithmetic on 80 facets, 4.50 ms (RMSE 0.00300)" in fastest
+    names = ["flat on 20 facets, 1.00 ms", "flat with fast arithmetic on 80 facets, 1.50 ms",
+             "flat on 80 facets, 2.00 ms", "Phong on 20 facets, 3.00 ms", "Phong with fast arithmetic on 80 facets, 4.50 ms",
+             "Phong with plane equations on 80 facets, 5.00 ms", "Phong on 80 facets, 6.00 ms"]
+    at = [front.index(n) for n in names]
+    assert at == sorted(at), front
+    assert "3.50 ms" not in front and "4.00 ms" not in front  # F2 and T4, off the front
+    assert "(7 points, 2 with fast arithmetic, 1 with plane equations)" in front
+    assert "a median 0.55 times the tessellation block's GPU time for the same 2 configurations" in timing
+    # with no fast point under 1/255 the fastest there is the plane-equation point
+    assert "is Phong with plane equations on 80 facets, 5.00 ms" in T._front_sentences([p for p in POINTS if p is not F3])[0]
+
+
+def test_pareto_plot_draws_the_hand_made_points():
+    png = T.pareto_plot({"results": POINTS})
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10000
+
+
 def test_quick_sweep_command(tmp_path):
     env = dict(os.environ, POLYSHADE_VALIDATION="1")
     cmd = [sys.executable, "-m", "polyshade", "tradeoff", "--quick", "-o", str(tmp_path)]

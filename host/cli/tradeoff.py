@@ -7,7 +7,9 @@ levels, with every shading mode, and measures each image against the
 float64 ray-cast truth (``polyshade.science.truth``) with ``polyshade.science.metrics``.
 Writes into DIR (default ``docs``): ``tradeoff.json`` (every number),
 ``tradeoff.md`` (tables and conclusions computed from the numbers),
-``tradeoff_pareto.png`` (GPU time against error, one curve per mode) and
+``tradeoff_pareto.png`` (GPU time against error, one curve per mode, and one
+Pareto front across the modes over every point drawn: fast arithmetic and
+plane equations included) and
 ``compare_*.png`` (the comparison pictures of ``polyshade compare``).
 
 Sweep design. The full cross product of the axes is tens of thousands of
@@ -676,12 +678,48 @@ def conclusions(data) -> list[str]:
             out.append(f"At {size}x{size} on {row['phong']['facets']} facets a frame costs "
                        + ", ".join(f"{LABEL[m]} {row[m]['gpu_ms']:.1f} ms (shade pass {row[m]['passes_ms'].get('shade', 0):.1f} ms)"
                                    for m in MODES) + " of GPU time.")
-    c = cheapest_under(_sel(tess, surface="sphere", setup="between"))
-    if c:
-        fastest = min((r for r in _sel(tess, surface="sphere", setup="between")
-                       if r["shading"]["rmse"] is not None and r["shading"]["rmse"] < TARGET), key=lambda r: r["gpu_ms"])
-        out.append(f"The fastest sphere configuration under 1/255 at {fastest['size']} px is {LABEL[fastest['mode']]} "
-                   f"shading on {fastest['facets']} facets, {fastest['gpu_ms']:.2f} ms.")
+    out += _front_sentences(res)
+    return out
+
+
+def _config(r) -> str:
+    """A point of the Pareto plot in words: mode, the options away from the central setting, facets."""
+    opts = [o for o, on in (("fast arithmetic", r.get("arithmetic") == "fast"),
+                            ("plane equations", r.get("interpolants", "weights") == "planes")) if on]
+    return f"{LABEL[r['mode']]}{' with ' + ' and '.join(opts) if opts else ''} on {r['facets']} facets"
+
+
+def _front_sentences(res, surface: str = "sphere", setup: str = "between") -> list[str]:
+    """The sphere panel's Pareto front (``front_of``: every point drawn, fast arithmetic and plane
+    equations included), its fastest point under 1/255, and how far apart the blocks' timings lie."""
+    points = front_candidates(res, surface, setup)
+    if not points:
+        return []
+    front = front_of(res, surface, setup)
+    out = []
+    under = [r for r in points if r["shading"]["rmse"] < TARGET]
+    if under:
+        fastest = min(under, key=lambda r: (r["gpu_ms"], r["shading"]["rmse"]))
+        out.append(f"The fastest {surface.replace('_', ' ')} configuration under 1/255 at {fastest['size']} px "
+                   f"(light {setup}), of the {len(points)} the Pareto plot draws, is {_config(fastest)}, "
+                   f"{fastest['gpu_ms']:.2f} ms (RMSE {fastest['shading']['rmse']:.5f}).")
+    n_fast = sum(r.get("arithmetic") == "fast" for r in front)
+    n_planes = sum(r.get("interpolants", "weights") == "planes" for r in front)
+    out.append(f"The Pareto front of GPU time against RMSE on the {surface.replace('_', ' ')} (light {setup}), "
+               f"across the modes and over every point of the plot, fast arithmetic and plane equations included: "
+               + "; ".join(f"{_config(r)}, {r['gpu_ms']:.2f} ms, RMSE {_f(r['shading']['rmse'], 5)}" for r in front)
+               + f" ({len(front)} points, {n_fast} with fast arithmetic, {n_planes} with plane equations).")
+    # the same configurations timed in two blocks: how much of a point's place is when it was timed
+    ratios = sorted(a["gpu_ms"] / t["gpu_ms"] for a in _sel(res, block="arithmetic", arithmetic="exact",
+                                                               surface=surface, setup=setup)
+                    for t in [_one(res, block="tessellation", surface=surface, setup=setup, mode=a["mode"],
+                                   level=a["level"], size=a["size"])] if t and t["gpu_ms"])
+    if (n_fast or n_planes) and ratios:
+        out.append(f"The blocks were timed at different moments on a shared machine: the arithmetic block's exact "
+                   f"renders took a median {ratios[len(ratios) // 2]:.2f} times the tessellation block's GPU time for "
+                   f"the same {len(ratios)} configurations, so where a fast-arithmetic or plane-equation point "
+                   f"lies against the curves is partly the machine's; within a block (the exact / fast shade pass "
+                   f"above) the options compare like with like.")
     return out
 
 
@@ -813,6 +851,24 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
     return front
 
 
+def front_candidates(results, surface: str, setup: str = "between") -> list[dict]:
+    """The configurations a surface's panel of the Pareto plot draws, every one a candidate for its front:
+    the tessellation block (every mode and level), the interpolants block (plane equations, drawn +) and
+    the arithmetic block's fast renders (x), on ``surface`` under ``setup``, where the RMSE was measured.
+    (The arithmetic block's exact renders are configurations of the tessellation block timed again
+    beside the fast ones; they are not drawn.)"""
+    return [r for r in results if r["surface"] == surface and r["setup"] == setup and r["shading"]["rmse"]
+            and (r["block"] in ("tessellation", "interpolants")
+                 or (r["block"] == "arithmetic" and r.get("arithmetic") == "fast"))]
+
+
+def front_of(results, surface: str, setup: str = "between") -> list[dict]:
+    """The Pareto front of GPU time against RMSE across every mode of a panel (``front_candidates``),
+    fastest first."""
+    points = front_candidates(results, surface, setup)
+    return [points[i] for i in pareto_front([(r["gpu_ms"], r["shading"]["rmse"]) for r in points])]
+
+
 def pareto_plot(data, dpi: int = 72) -> bytes:
     """GPU ms against RMSE, one curve per mode (tessellation rising along it), one panel per surface: PNG bytes."""
     import matplotlib
@@ -831,31 +887,24 @@ def pareto_plot(data, dpi: int = 72) -> bytes:
     fig, axes = plt.subplots(rows_, cols, figsize=(5.2 * cols, 4.0 * rows_), dpi=dpi, squeeze=False)
     colors = dict(zip(MODES, ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")))
     for ax, surface in zip(axes.ravel(), surfaces):
-        pts, all_pts = _sel(tess, surface=surface), []
+        points = front_candidates(data["results"], surface)
         for m in MODES:
-            rs = sorted((r for r in pts if r["mode"] == m and r["shading"]["rmse"]), key=lambda r: r["facets"])
-            x = [r["gpu_ms"] for r in rs]
-            y = [r["shading"]["rmse"] for r in rs]
-            ax.plot(x, y, "o-", color=colors[m], label=LABEL[m], ms=4, lw=1.2)
-            all_pts += list(zip(x, y))
-            # the interpolants block (plane equations) on the same surface and light, as crosses
-            pl = [r for r in _sel(data["results"], block="interpolants", setup="between", surface=surface, mode=m)
-                  if r["shading"]["rmse"]]
-            if pl:
-                ax.plot([r["gpu_ms"] for r in pl], [r["shading"]["rmse"] for r in pl], "+", color=colors[m], ms=8,
-                        label=f"{LABEL[m]}, planes")
-                all_pts += [(r["gpu_ms"], r["shading"]["rmse"]) for r in pl]
-        front = [all_pts[i] for i in pareto_front(all_pts)]
-        ax.plot([p[0] for p in front], [p[1] for p in front], "k:", lw=1, label="Pareto front")
-        fast = [r for r in _sel(data["results"], block="arithmetic", setup="between", surface=surface,
-                                arithmetic="fast") if r["shading"]["rmse"]]
-        for m in MODES:
-            rs = [r for r in fast if r["mode"] == m]
-            if rs:
-                ax.plot([r["gpu_ms"] for r in rs], [r["shading"]["rmse"] for r in rs], "x", color=colors[m], ms=7,
-                        label=f"{LABEL[m]}, arithmetic fast")
+            rs = sorted((r for r in _sel(points, block="tessellation", mode=m)), key=lambda r: r["facets"])
+            ax.plot([r["gpu_ms"] for r in rs], [r["shading"]["rmse"] for r in rs], "o-", color=colors[m],
+                    label=LABEL[m], ms=4, lw=1.2)
+            # the interpolants block (plane equations) as +, the arithmetic block's fast renders as x
+            for block, marker, ms, label in (("interpolants", "+", 8, "planes"), ("arithmetic", "x", 7,
+                                                                                 "arithmetic fast")):
+                rs = _sel(points, block=block, mode=m)
+                if rs:
+                    ax.plot([r["gpu_ms"] for r in rs], [r["shading"]["rmse"] for r in rs], marker, color=colors[m],
+                            ms=ms, label=f"{LABEL[m]}, {label}")
+        # one front across every mode and every point drawn
+        front = front_of(data["results"], surface)
+        ax.plot([r["gpu_ms"] for r in front], [r["shading"]["rmse"] for r in front], "k:", lw=1,
+                label="Pareto front (every point)")
         ax.axhline(TARGET, color="gray", lw=0.8, ls="--")
-        ax.text(min(p[0] for p in all_pts), TARGET * 1.1, "1/255", fontsize=7, color="gray")
+        ax.text(min(r["gpu_ms"] for r in points), TARGET * 1.1, "1/255", fontsize=7, color="gray")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("GPU ms per frame (median)")
