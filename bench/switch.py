@@ -1,13 +1,15 @@
-"""A host switch of the compute backend off against on, per pass, alternating in one run.
+"""A host switch of a backend off against on, per pass, alternating in one run.
 
-    python bench/switch.py POLYSHADE_UNIFORM_ROWS [--rows ico8@1024 ...] [--modes ...]
-                           [--rounds 3] [--frames 3] [--json FILE] [--section NAME]
+    python bench/switch.py POLYSHADE_UNIFORM_ROWS [--backend compute|graphics] [--rows ico8@1024 ...]
+                           [--modes ...] [--rounds 3] [--frames 3] [--json FILE] [--section NAME]
 
-SWITCH is a key of ``Renderer(shader_defines=...)`` that the compute
-backend reads as a host switch (1 on, 0 off; e.g. POLYSHADE_UNIFORM_ROWS,
-POLYSHADE_EXCLUSIVE_BLOCKS, POLYSHADE_NO_TEXEL_READS with the sense
-reversed: ``--on 0 --off 1``). One Renderer renders with the switch off,
-another with it on, frame after frame in turn, on the scenes of
+SWITCH is a key of ``Renderer(shader_defines=...)`` that the backend
+(``--backend``, default compute) reads as a host switch (1 on, 0 off; e.g.
+POLYSHADE_UNIFORM_ROWS, which both backends read, POLYSHADE_EXCLUSIVE_BLOCKS,
+POLYSHADE_NO_TEXEL_READS with the sense reversed: ``--on 0 --off 1``). The
+passes timed: the compute backend's vertex, facet, raster, payload and
+shade; the graphics backend's clear, draw and copy. One Renderer renders
+with the switch off, another with it on, frame after frame in turn, on the scenes of
 `polyshade bench` at the sizes given as scene@size, since this machine's
 speed swings by up to 2x for minutes at a time: compare within one run
 only. Per row and setting: the GPU ms of each pass (timestamp spans:
@@ -37,7 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "bench"))
 
 ROWS = ["ico8@1024", "ico6@1024", "rock@1024", "soup2k@1024", "fullscreen@1024", "fullscreen4@1024"]
-PASSES = ("vertex", "facet", "raster", "payload", "shade")
+PASSES = {"compute": ("vertex", "facet", "raster", "payload", "shade"), "graphics": ("clear", "draw", "copy")}
 
 
 def _cpu() -> float:
@@ -60,6 +62,7 @@ def measure(args) -> dict:
     from polyshade.scene.prepare import prepare
 
     settings = {"off": {args.switch: int(args.off)}, "on": {args.switch: int(args.on)}}
+    passes = PASSES[args.backend]
     renderers = {k: Renderer(shader_defines=v) for k, v in settings.items()}
     out = {}
     try:
@@ -71,7 +74,7 @@ def measure(args) -> dict:
             for mode in args.modes:
                 prep = dataclasses.replace(base, mode=mode, width=int(size), height=int(size))
                 for r in renderers.values():
-                    r.render(prep), r.render(prep)
+                    r.render(prep, backend=args.backend), r.render(prep, backend=args.backend)
                 got = {k: [] for k in settings}
                 for _ in range(args.rounds):
                     frames = {k: [] for k in settings}
@@ -79,13 +82,13 @@ def measure(args) -> dict:
                     for _ in range(args.frames):
                         for k, r in renderers.items():
                             c0 = _cpu()
-                            frames[k].append(r.render(prep))
+                            frames[k].append(r.render(prep, backend=args.backend))
                             cpus[k].append(1e3 * (_cpu() - c0))
                     for k, fs in frames.items():
                         med = statistics.median
                         got[k].append({"triangles": len(base.faces), "gpu_ms": med(f.gpu_ms for f in fs),
                                        "frame_cpu_ms": med(cpus[k]), "hash": _digest(fs[-1]),
-                                       **{f"{p}_ms": med(f.timings.get(p, 0.0) for f in fs) for p in PASSES}})
+                                       **{f"{p}_ms": med(f.timings.get(p, 0.0) for f in fs) for p in passes}})
                 out[f"{spec}/{mode}"] = got
                 print(f"{spec} {mode} done", file=sys.stderr, flush=True)
         out["_machine"] = report.machine(renderers["on"].ctx.info)
@@ -100,6 +103,7 @@ def main(argv=None) -> int:
     ap.add_argument("switch", help="the shader_defines key, e.g. POLYSHADE_UNIFORM_ROWS")
     ap.add_argument("--off", default="0", help="its value for the 'off' renderer (default 0)")
     ap.add_argument("--on", default="1", help="its value for the 'on' renderer (default 1)")
+    ap.add_argument("--backend", choices=sorted(PASSES), default="compute", help="the backend timed")
     ap.add_argument("--rows", nargs="+", default=ROWS, help="scene@size, scenes of `polyshade bench`")
     ap.add_argument("--modes", nargs="+", default=["flat", "gouraud", "phong"])
     ap.add_argument("--rounds", type=int, default=3)
@@ -114,12 +118,13 @@ def main(argv=None) -> int:
     per = measure(args)
     machine = per.pop("_machine")
     med = statistics.median
+    passes = PASSES[args.backend]
     header = ["scene", "image", "mode"]
     for k in ("off", "on"):
-        header += [f"{k}: {p} ms" for p in PASSES] + [f"{k}: GPU ms"]
+        header += [f"{k}: {p} ms" for p in passes] + [f"{k}: GPU ms"]
     header += ["GPU off / on (range)", "frame CPU off / on (range)", "same bits"]
-    rows, figures = [], {"machine": machine, "switch": args.switch, "off": args.off, "on": args.on,
-                         "rounds": args.rounds, "frames": args.frames, "rows": {}}
+    rows, figures = [], {"machine": machine, "backend": args.backend, "switch": args.switch, "off": args.off,
+                         "on": args.on, "rounds": args.rounds, "frames": args.frames, "rows": {}}
     for key, got in per.items():
         spec, mode = key.split("/")
         scene, size = spec.split("@")
@@ -130,7 +135,7 @@ def main(argv=None) -> int:
             fig[k] = {q: med(r[q] for r in rs) for q in rs[0] if q.endswith("_ms")}
             fig[k]["hashes"] = sorted({r["hash"] for r in rs})
             fig[k]["per_round"] = rs
-            row += [f"{fig[k][f'{p}_ms']:.2f}" for p in PASSES] + [f"{fig[k]['gpu_ms']:.1f}"]
+            row += [f"{fig[k][f'{p}_ms']:.2f}" for p in passes] + [f"{fig[k]['gpu_ms']:.1f}"]
         for q in ("gpu_ms", "frame_cpu_ms"):
             r = [a[q] / b[q] for a, b in zip(got["off"], got["on"])]
             row.append(f"{med(r):.2f} ({min(r):.2f}-{max(r):.2f})")
@@ -141,16 +146,18 @@ def main(argv=None) -> int:
         rows.append(row)
         figures["rows"][key] = fig
     table = report.markdown_table(header, rows)
-    print(f"Machine: {machine}\n")
+    print(f"Machine: {machine}; backend {args.backend}\n")
     print(table)
     if args.json:
         from polyshade.files import publish
 
         publish(args.json, json.dumps(figures, indent=1) + "\n", force=True, flag="--json")
     if args.section:
-        cmd = " ".join(["python bench/switch.py", args.switch, "--off", args.off, "--on", args.on, "--rows",
-                        *args.rows, "--rounds", str(args.rounds), "--frames", str(args.frames)])
-        body = (f"Machine: {machine}. `{cmd}`: {args.switch}={args.off} (off) and {args.switch}={args.on} (on), "
+        cmd = " ".join(["python bench/switch.py", args.switch, "--backend", args.backend, "--off", args.off,
+                        "--on", args.on, "--rows", *args.rows, "--rounds", str(args.rounds),
+                        "--frames", str(args.frames)])
+        body = (f"Machine: {machine}. Backend {args.backend}. `{cmd}`: {args.switch}={args.off} (off) and "
+                f"{args.switch}={args.on} (on), "
                 f"frame by frame in turn; medians over {args.rounds} rounds of {args.frames} frames.\n\n{table}\n")
         report.write_section(ROOT / "docs" / "benchmarks.md", args.section, body)
     return 0

@@ -239,3 +239,106 @@ def test_backend_option_on_the_command_line(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "polyshade", "render", "s.toml", "-o", "x.png", "--backend", "opengl"],
                          cwd=tmp_path, capture_output=True, text=True, env=env, timeout=300)
     assert bad.returncode == 2 and "backend" in bad.stderr
+
+
+# --- the materials' and lights' rows in uniform buffers (polyshade.render.uniform_rows), as in the
+# compute backend: the same bits as storage buffers, and a scene with more rows than a uniform
+# buffer holds falls back to storage buffers; both against the float64 reference
+
+# lavapipe's maxUniformBufferRange is 65,536 bytes; the Vulkan minimum is 16,384
+UBO_BYTES = 65536
+
+
+@pytest.fixture(scope="module")
+def storage_rows():
+    from polyshade import Renderer
+
+    r = Renderer(validation=True, shader_defines={"POLYSHADE_UNIFORM_ROWS": 0})
+    yield r
+    r.close()
+
+
+def lit_sphere():
+    # a point light beside the sphere and a directional light from behind it
+    from polyshade.science import extremes as X
+
+    return X.sphere_scene(48, points=(((2.5, 0.2, -0.5), (0.9, 0.8, 0.7), (1.0, 0.1, 0.05)),),
+                          directional=(((0.3, -0.2, 1.0), (0.6, 0.6, 0.6)),))
+
+
+def expected_kinds(uniform: bool, mode: str) -> dict:
+    # faces and positions always, normals unless flat (lit at the facet): storage buffers
+    kinds = {1: "storage", 2: "storage", **({} if mode == "flat" else {5: "storage"})}
+    rows = "uniform" if uniform else "storage"
+    return {**kinds, 7: rows, 8: rows}  # materials, lights
+
+
+@pytest.mark.parametrize("precision", ["fp16", "fp32", "fp64"])
+@pytest.mark.parametrize("mode", MODES)
+def test_uniform_rows_same_bits_as_storage_rows(renderer, storage_rows, mode, precision):
+    import dataclasses
+
+    from polyshade.science import extremes as X
+    from polyshade.science import reference
+
+    info = renderer.ctx.info
+    if (precision == "fp64" and not info.float64) or (precision == "fp16" and not info.float16):
+        pytest.skip(f"no {precision} shading")
+    vk = renderer.ctx.vk
+    vk_type = {"uniform": vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, "storage": vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}
+    for name, prep in (("sphere", dataclasses.replace(lit_sphere(), mode=mode)),
+                       ("mixed", prepare(mixed_cull_overlapping()))):
+        # the scenes the renders below draw (each Renderer keeps what it uploaded)
+        on = renderer.upload(prep, mode=mode, precision=precision, backend="graphics")
+        off = storage_rows.upload(prep, mode=mode, precision=precision, backend="graphics")
+        for gs, uniform in ((on, True), (off, False)):
+            assert gs.uniform_rows is uniform
+            want = expected_kinds(uniform, mode)
+            assert gs.bindings == want, (name, uniform)
+            assert gs.descriptor_types == {n: vk_type[k] for n, k in want.items()}
+            assert ("UNIFORM_ROWS" in gs.defines) is uniform
+        # the declared arrays: the whole range, in rows of the precision's vec4
+        assert on.defines["UNIFORM_ROWS_MAX"] == min(info.max_uniform_buffer_range, UBO_BYTES) // (
+            32 if precision == "fp64" else 16)
+        a = renderer.render(prep, mode=mode, precision=precision, backend="graphics")
+        b = storage_rows.render(prep, mode=mode, precision=precision, backend="graphics")
+        assert np.array_equal(a.visibility, b.visibility), name
+        assert np.array_equal(a.color, b.color), name
+        if name == "sphere":  # the extremes' scene: against the float64 reference
+            ref = reference.render(prep)
+            mx, _, nonfinite, mismatches = X.compare(a.color, a.visibility, ref)
+            assert nonfinite == 0 and mismatches <= coverage_bound(ref.triangle), (mismatches, name)
+            assert mx <= X.BOUNDS[precision], (mx, name)
+            assert (ref.triangle >= 0).sum() > 500
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_too_many_lights_fall_back_to_storage_buffers(renderer, mode):
+    # 1,400 point lights: 4,200 rows of 16 bytes = 67,200 bytes, above the 65,536 a uniform buffer
+    # may hold on lavapipe (4,096 rows); both row arrays go to storage buffers and the image is still
+    # the reference's. Each light is dim (0.6 / 1400 of white), spread on a ring around the sphere.
+    import dataclasses
+
+    from polyshade.science import extremes as X
+    from polyshade.science import reference
+
+    n = 1400
+    k = np.arange(n)
+    ring = np.stack([3.0 * np.cos(2 * np.pi * k / n), 1.5 * np.sin(7 * np.pi * k / n),
+                     3.0 * np.sin(2 * np.pi * k / n)], axis=1)
+    points = tuple((tuple(p), (0.6 / n,) * 3, (1.0, 0.0, 0.0)) for p in ring)
+    prep = dataclasses.replace(X.sphere_scene(24, points=points), mode=mode)
+    assert 3 * n * 16 > min(renderer.ctx.info.max_uniform_buffer_range, UBO_BYTES)
+    gs = renderer.upload(prep, backend="graphics")
+    assert not gs.uniform_rows and "UNIFORM_ROWS" not in gs.defines
+    assert gs.bindings == expected_kinds(False, mode)
+    vk = renderer.ctx.vk
+    assert set(gs.descriptor_types.values()) == {vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER}
+    f = renderer.render(prep, backend="graphics")
+    ref = reference.render(prep)
+    mx, _, nonfinite, mismatches = X.compare(f.color, f.visibility, ref)
+    assert nonfinite == 0 and mismatches <= coverage_bound(ref.triangle), mismatches
+    assert mx <= X.BOUNDS["fp32"], mx
+    # and the sum of 1,400 lights is not the ambient term alone
+    lit = ref.color[ref.triangle >= 0]
+    assert lit.max() > 0.2

@@ -28,6 +28,7 @@ from polyshade.render.backend import UPLOADED
 from polyshade.render.chunks import split
 from polyshade.render.frame import quantize_thresholds
 from polyshade.render.plan import FAN_CAPACITY, make_plan, piece_capacity, plane_buffers
+from polyshade.render.uniform_rows import uniform_rows_defines
 from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import MODES
 
@@ -173,11 +174,12 @@ class ComputeScene:
         need = self.plan.buffers
         shared = {}
         # the materials' and lights' rows: uniform buffers where both fit the device's range
-        # (glsl/shade/lights.glsl UNIFORM_ROWS), storage buffers otherwise
+        # (polyshade.render.uniform_rows, glsl/shade/lights.glsl UNIFORM_ROWS), storage buffers otherwise
         row_arrays = {"materials": L.material_rows(p, real)}
         if "lights" in need:
             row_arrays["lights"] = L.light_rows(p, real)
-        self.uniform_rows = self._uniform_rows_fit(row_arrays)
+        row_defines = uniform_rows_defines(ctx.info, p.precision, row_arrays.values(), self.shader_defines)
+        self.uniform_rows = bool(row_defines)
         for k, a in row_arrays.items():
             shared[k] = self._upload(a, k, (STORAGE, UNIFORM) if self.uniform_rows else (STORAGE,))
         shared["visibility"] = self._buffer(need["visibility"], (TEXEL,), name="visibility")
@@ -221,8 +223,7 @@ class ComputeScene:
         # branch. shader_defines={"POLYSHADE_EARLY_OUT": 1} forces them on, 0 off.
         self.early_out = bool(int(self.shader_defines.get("POLYSHADE_EARLY_OUT", self.ctx.info.type != "cpu")))
         defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image), TILED=int(self.tiled))
-        if self.uniform_rows:
-            defines.update(UNIFORM_ROWS=1, UNIFORM_ROWS_MAX=self._uniform_rows_max())
+        defines.update(row_defines)
         spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
         self.defines = defines
         extra = MODES[p.mode].binds
@@ -316,28 +317,6 @@ class ComputeScene:
                 if b is not None and b.size // texel_bytes > limit:
                     return False
         return True
-
-    def _uniform_row_bytes(self) -> int:
-        return 32 if self.prep.precision == "fp64" else 16  # a dvec4 or a vec4
-
-    def _uniform_rows_max(self) -> int:
-        """The rows a uniform array of glsl/shade/lights.glsl is declared with: as many as the range allows."""
-        return min(self.ctx.info.max_uniform_buffer_range, 65536) // self._uniform_row_bytes()
-
-    def _uniform_rows_fit(self, rows: dict) -> bool:
-        """Whether the materials' and lights' rows go in uniform buffers (glsl/shade/lights.glsl UNIFORM_ROWS).
-
-        Every lane of the vertex, facet and shade passes reads them, nearly
-        always at the same address; on lavapipe a storage-buffer read is a
-        loop of scalar loads and a uniform-buffer read one load, 13x cheaper
-        in a lane's loop (glsl/bench/uload.comp, docs/benchmarks.md "Uniform
-        rows"). Where either array is larger than the device's uniform-buffer
-        range (a scene of thousands of lights or objects) both stay storage
-        buffers; ``shader_defines={"POLYSHADE_UNIFORM_ROWS": 0}`` forces that.
-        """
-        if not int(self.shader_defines.get("POLYSHADE_UNIFORM_ROWS", 1)):
-            return False
-        return all(a.size // (a.shape[-1] if a.ndim > 1 else 1) <= self._uniform_rows_max() for a in rows.values())
 
     def _facet_texel_reads_fit(self) -> bool:
         """Whether the facet and clip passes gather faces and clip positions through texel buffers.

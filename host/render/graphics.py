@@ -8,8 +8,9 @@ independent second implementation of the contract. One frame per band:
     with the same cull mode, in face order) -> copy colour and keys to buffers
 
 What it shares with the compute backend: Prepared, the eye-relative vertex
-data, the lighting include (shade/lights.glsl, bindings 7 and 8) and the
-visibility-key format. What it does not share: clipping, snapping, coverage
+data, the lighting include (shade/lights.glsl, bindings 7 and 8, uniform
+buffers where both fit the device's range: polyshade.render.uniform_rows)
+and the visibility-key format. What it does not share: clipping, snapping, coverage
 and interpolation are lavapipe's fixed function (rasterization.md's rules are
 Vulkan's defaults, so the images agree; tests/test_graphics_backend.py says
 how closely and why not exactly).
@@ -55,8 +56,9 @@ from polyshade.errors import DeviceError, InputError
 from polyshade.gpu.layouts import GRAPHICS_BINDINGS as BINDINGS
 from polyshade.gpu.layouts import GRAPHICS_PUSH, light_rows, material_rows
 from polyshade.shading.modes import MODES, PRECISION_BITS, arithmetic_defines
-from polyshade.gpu.memory import STORAGE, Buffer, Image
+from polyshade.gpu.memory import STORAGE, UNIFORM, Buffer, Image
 from polyshade.render.backend import UPLOADED
+from polyshade.render.uniform_rows import uniform_rows_defines
 from polyshade.scene.prepared import Prepared
 from polyshade.gpu.shaders import compile_glsl
 
@@ -130,14 +132,14 @@ class GraphicsScene:
 
     # -- construction ----------------------------------------------------------
 
-    def _buffer(self, size, name=""):
-        b = Buffer(self.ctx, size, (STORAGE,), name)
+    def _buffer(self, size, name="", usage=(STORAGE,)):
+        b = Buffer(self.ctx, size, usage, name)
         self._owned.append(b)
         return b
 
-    def _upload(self, array, name):
+    def _upload(self, array, name, usage=(STORAGE,)):
         array = np.ascontiguousarray(array)
-        b = self._buffer(array.nbytes, name)
+        b = self._buffer(array.nbytes, name, usage)
         b.write(array)
         return b
 
@@ -185,9 +187,16 @@ class GraphicsScene:
             nrm[:nv, :3] = p.normals
             b["normals"] = self._upload(nrm, "normals")
         n_dir, n_point = len(p.dir_to_light), len(p.point_position)
-        b["materials"] = self._upload(material_rows(p, real), "materials")
-        b["lights"] = self._upload(light_rows(p, real), "lights")
+        # the materials' and lights' rows: uniform buffers where both fit the device's range, as
+        # in the compute backend (polyshade.render.uniform_rows, glsl/shade/lights.glsl UNIFORM_ROWS)
+        row_arrays = {"materials": material_rows(p, real), "lights": light_rows(p, real)}
+        row_defines = uniform_rows_defines(ctx.info, p.precision, row_arrays.values(), self.shader_defines)
+        self.uniform_rows = bool(row_defines)
+        for k, a in row_arrays.items():
+            b[k] = self._upload(a, k, (UNIFORM,) if self.uniform_rows else (STORAGE,))
         self.buffers = b
+        # binding -> "uniform" or "storage", as the descriptor set layout declares it
+        self.bindings = {BINDINGS[k]: "uniform" if self.uniform_rows and k in row_arrays else "storage" for k in b}
 
         push = np.zeros(1, GRAPHICS_PUSH)
         R4 = np.eye(4)
@@ -230,6 +239,7 @@ class GraphicsScene:
             "LIT": 1,
             "SPECIALIZED": 1,
             **arithmetic_defines(p.arithmetic),
+            **row_defines,  # UNIFORM_ROWS, UNIFORM_ROWS_MAX where the rows are uniform buffers
         }
         self.spec = {0: n_dir, 1: n_point}
         self._make_render_pass(W, rows)
@@ -284,9 +294,11 @@ class GraphicsScene:
         ctx, vk, dev, h = self.ctx, self.ctx.vk, self.ctx.device, self._handles
         stages = vk.VK_SHADER_STAGE_VERTEX_BIT | vk.VK_SHADER_STAGE_FRAGMENT_BIT
         bindings = {k: v for k, v in BINDINGS.items() if k in self.buffers}
+        kind = {"storage": vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, "uniform": vk.VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER}
+        types = {n: kind[self.bindings[n]] for n in bindings.values()}
+        self.descriptor_types = types  # binding -> the VkDescriptorType of the set layout and its writes
         layout_bindings = [
-            vk.VkDescriptorSetLayoutBinding(binding=n, descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                            descriptorCount=1, stageFlags=stages)
+            vk.VkDescriptorSetLayoutBinding(binding=n, descriptorType=types[n], descriptorCount=1, stageFlags=stages)
             for n in sorted(bindings.values())
         ]
         self.set_layout = h.add(vk.vkDestroyDescriptorSetLayout, vk.vkCreateDescriptorSetLayout(
@@ -295,12 +307,13 @@ class GraphicsScene:
         self.layout = h.add(vk.vkDestroyPipelineLayout, vk.vkCreatePipelineLayout(
             dev, vk.VkPipelineLayoutCreateInfo(pSetLayouts=[self.set_layout], pPushConstantRanges=[push_range]), None))
         self.descriptor_pool = h.add(vk.vkDestroyDescriptorPool, vk.vkCreateDescriptorPool(
-            dev, vk.VkDescriptorPoolCreateInfo(maxSets=1, pPoolSizes=[vk.VkDescriptorPoolSize(
-                type=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, descriptorCount=len(bindings))]), None))
+            dev, vk.VkDescriptorPoolCreateInfo(maxSets=1, pPoolSizes=[
+                vk.VkDescriptorPoolSize(type=t, descriptorCount=list(types.values()).count(t))
+                for t in sorted(set(types.values()))]), None))
         self.set = vk.vkAllocateDescriptorSets(
             dev, vk.VkDescriptorSetAllocateInfo(descriptorPool=self.descriptor_pool, pSetLayouts=[self.set_layout]))[0]
         infos = {name: self.buffers[name].descriptor() for name in bindings}
-        writes = [vk.VkWriteDescriptorSet(dstSet=self.set, dstBinding=n, descriptorType=vk.VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        writes = [vk.VkWriteDescriptorSet(dstSet=self.set, dstBinding=n, descriptorType=types[n],
                                           descriptorCount=1, pBufferInfo=[infos[name]])
                   for name, n in bindings.items()]
         vk.vkUpdateDescriptorSets(dev, len(writes), writes, 0, None)
