@@ -32,7 +32,8 @@ layout(constant_id = 1) const int N_POINT = 0;
 #endif
 
 // UNIFORM_ROWS 1 (the host's choice where both fit the device's uniform-buffer
-// range): the materials' and lights' rows are uniform buffers. Every lane
+// range, polyshade.render.uniform_rows, for both backends): the materials' and
+// lights' rows are uniform buffers. Every lane
 // reads them, mostly at the same address; on lavapipe a storage-buffer read
 // is a loop of scalar loads, a uniform-buffer read one load (or one gather),
 // measured 13x cheaper in a lane's loop (glsl/bench/uload.comp). The arrays
