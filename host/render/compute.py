@@ -192,9 +192,10 @@ class ComputeScene:
         self.exclusive = not self.tiled and bool(int(self.shader_defines.get("POLYSHADE_EXCLUSIVE_BLOCKS", 1)))
         # whether the recording holds the count pass: after a frame of one band and one chunk whose
         # pieces average under COUNT_MIN_BLOCKS blocks (where the setup pass gives the count pass an
-        # empty dispatch) it is recorded without it and its barrier (_count_worth)
-        self.count_recorded = self.exclusive
+        # empty dispatch) it is recorded without it and its barrier (_count_worth); from the start
+        # where no piece can reach that many blocks (_count_never_worth)
         self.count_min_blocks = int(self.shader_defines.get("COUNT_MIN_BLOCKS", COUNT_MIN_BLOCKS))
+        self.count_recorded = self.exclusive and not self._count_never_worth()
         if "block_counts" in need:
             shared["block_counts"] = self._buffer(need["block_counts"], name="block_counts")
         if self.quantize_table:
@@ -283,6 +284,9 @@ class ComputeScene:
         if not self.exclusive:
             for name in ("count_large", "raster_atomic"):
                 del shaders[name], self._pass_binds[name]
+        else:  # raster_large's variants the first recording does not hold: made when one does (_raster_variants)
+            for name in (("raster_atomic",) if self.count_recorded else ("count_large", "raster_large")):
+                del shaders[name]
         if not self.plan.clip_pass:  # no triangle can need clipping: neither the pass nor its compilation
             del shaders["clip"]
         # a variant reads only what its defines let it read
@@ -512,18 +516,41 @@ class ComputeScene:
                 for name in plane_buffers(self.prep.mode, True)[1]:
                     self._replace(ch, name, max(ch.fan_capacity, 1) * 3 * real4)
 
-    def _bind_all(self):
+    def _bind_all(self, names=None):
         B = L.BINDINGS
         for i, ch in enumerate(self.chunk_list):
             res = dict(self.shared, **ch.buffers, color_out=self.image if self.color_image else self.readback)
-            for name, cp in self.passes.items():
+            for name, cp in self.passes.items() if names is None else ((n, self.passes[n]) for n in names):
                 cp.bind({B[k]: res[k] for k in self._pass_binds[name]}, i)
         self.buffers = dict(self.shared, **self.chunk_list[0].buffers)
 
     def _push(self, ch, y0, rows) -> bytes:
         return np.array([(y0, rows, ch.piece_capacity, ch.fan_capacity, ch.clip_capacity)], L.PUSH).tobytes()
 
+    def _count_never_worth(self) -> bool:
+        """Whether _count_worth can only ever say False: one band and one chunk, and the band
+        fewer 8x8 blocks than COUNT_MIN_BLOCKS (a piece's box is clipped to the band,
+        glsl/passes/facet.comp). Then the first recording too goes without the count pass, as
+        its first frame would have decided: the same bits."""
+        if self.count_min_blocks <= 0 or len(self.bands) > 1 or len(self.plan.chunks) > 1:
+            return False
+        return -(-self.prep.width // 8) * -(-self.bands[0][1] // 8) < self.count_min_blocks
+
+    def _raster_variants(self):
+        """Make and bind the variants of raster_large a recording holds that are not made yet (the
+        scene build makes the first recording's): count_large and raster_large with the count
+        pass, raster_atomic without it."""
+        if not self.exclusive:
+            return
+        names = [n for n in (("count_large", "raster_large") if self.count_recorded else ("raster_atomic",))
+                 if n not in self.passes]
+        for name in names:
+            self._make_pass(name, "passes/raster_large.comp")
+        if names:
+            self._bind_all(names)
+
     def _record(self):
+        self._raster_variants()
         for rec in getattr(self, "recordings", []):
             self._owned.remove(rec)
             rec.destroy()
