@@ -238,6 +238,21 @@ def test_edges_through_the_last_centres_of_a_block(renderer, counting, atomic, t
         assert keys[7, 7] != EMPTY and keys[6, 7] == EMPTY and keys[7, 6] == EMPTY
 
 
+def test_image_of_fewer_blocks_than_counted_records_no_count_pass(renderer, counting, atomic):
+    """At 56 x 64 (7 x 8 = 56 blocks of 8 x 8) no piece can average COUNT_MIN_BLOCKS (64) blocks: the scene is
+    recorded without the count pass from the start (neither count_large nor the exclusive raster_large made),
+    with the same bits; at 64 x 64 (64 blocks) the two full-screen pieces are counted, and with
+    COUNT_MIN_BLOCKS=0 the 56 x 64 ones too."""
+    small = fullscreen(56, 64)
+    keys = assert_same(renderer, atomic, small, min_covered=56 * 64, exclusive=False, modes=("flat",))
+    backend = renderer.upload(small, mode="flat")
+    assert "count_large" not in backend.passes and "raster_large" not in backend.passes
+    assert "raster_atomic" in backend.passes and (keys != EMPTY).all()
+    assert_same(renderer, atomic, fullscreen(64, 64), min_covered=64 * 64, modes=("flat",))
+    assert "raster_atomic" not in renderer.upload(fullscreen(64, 64), mode="flat").passes
+    assert_same(counting, atomic, small, min_covered=56 * 64, modes=("flat",))
+
+
 def test_no_large_piece_no_count_pass(renderer, atomic):
     """Only small triangles (an icosphere at 96 x 96): no piece, so after the first frame no count pass."""
     scene = Scene(image=Image(width=96, height=96), camera=Camera(eye=(0.0, 0.0, 2.6), fov_y=45.0), lights=LIGHTS,

@@ -121,6 +121,12 @@ def test_both_backends_are_backends(renderer):
         assert gs.pass_names and all(isinstance(n, str) for n in gs.pass_names)
     # the compute passes a sphere in the view needs: no clip pass (render.plan.clip_pass_needed);
     # "draw" is the facet pass's variant over the triangles it found to draw; "count_large" and
-    # "raster_atomic" are raster_large's variants (a recording holds count_large and raster_large, or raster_atomic)
-    assert renderer.upload(scene).pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large",
-                                                 "raster_atomic", "shade"]
+    # "raster_atomic" are raster_large's variants (a recording holds count_large and raster_large, or raster_atomic),
+    # each made when a recording first holds it: at 8 x 8 no piece can span COUNT_MIN_BLOCKS (64) blocks of 8 x 8,
+    # so the scene never records the count pass; at 64 x 64 (64 blocks) its first recording does (and there the
+    # 20 triangles have pixels enough for the payload pass, render.plan.payload_for)
+    assert renderer.upload(scene).pass_names == ["vertex", "facet", "draw", "setup", "raster_atomic", "shade"]
+    wide = Scene(image=Image(width=64, height=64), lights=[Light(type="directional")],
+                 objects=[Object(primitive="icosphere", params={"subdivisions": 0})])
+    assert renderer.upload(wide).pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large",
+                                                "payload", "shade"]
