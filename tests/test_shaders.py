@@ -28,9 +28,12 @@ def write(path, text):
 ENTRY = """#version 460
 #extension GL_GOOGLE_include_directive : require
 #include "mine.glsl"
+#ifndef SCALE
+#define SCALE 1.0
+#endif
 layout(local_size_x = 1) in;
 layout(std430, binding = 0) buffer B { float v[]; };
-void main() { v[0] = VALUE; }
+void main() { v[0] = SCALE * VALUE; }
 """
 
 
@@ -54,8 +57,34 @@ def test_cache_serves_unchanged_and_never_stale(tmp_path, cache, monkeypatch):
     write(tmp_path / "mine.glsl", "#define VALUE 2.0\n")
     second = shaders.compile_glsl(entry)
     assert second != first and len(calls) == 1
-    # defines are part of the key
-    assert shaders.compile_glsl(entry, {"UNUSED": 1}) != b"" and len(calls) == 2
+    # the defines some file of the shader names are part of the key (SCALE, in the entry file)
+    third = shaders.compile_glsl(entry, {"SCALE": "3.0"})
+    assert third != second and len(calls) == 2
+    # one no file names is left out of key and command: the binary of the same compile, from the cache
+    assert shaders.compile_glsl(entry, {"SCALE": "3.0", "UNUSED": 1}) == third and len(calls) == 2
+    assert shaders.compile_glsl(entry, {"UNUSED": 1}) == second and len(calls) == 2
+    # nor is a name only an #if skips over missed: mine.glsl reads TWICE in a block the default leaves out
+    write(tmp_path / "mine.glsl", "#ifdef TWICE\n#define VALUE 4.0\n#else\n#define VALUE 2.0\n#endif\n")
+    assert shaders.compile_glsl(entry, {"SCALE": "3.0", "TWICE": 1}) not in (second, third) and len(calls) == 3
+
+
+def test_defines_no_file_names_change_no_binary(tmp_path, cache):
+    """Against glslangValidator run by hand with every define of a compute scene's passes: the binary
+    compile_glsl gives (without the defines no file of the pass names) is the same, byte for byte."""
+    exe, _ = shaders._compiler()
+    model = shaders._model_include_dir(shaders.DEFAULT_MODEL)
+    defines = {"CLIP_PASS": 0, "COLOR_IMAGE": 1, "COUNT_PASS": 1, "DIFFUSE": 1, "DRAW_PASS": 1, "EXCLUSIVE_BLOCKS": 1,
+               "LIGHT_AT_FACET": 0, "LIGHT_AT_PIXEL": 1, "LIGHT_AT_VERTEX": 0, "LIT": 1, "NEED_WEIGHTS": 1,
+               "ORTHOGRAPHIC": 0, "PLANES": 0, "PRECISION": 32, "SCREEN_INTERPOLATION": 0, "SPECIALIZED": 1,
+               "SPECULAR": 1, "TILED": 0, "TWO_SIDED": 1, "UNIFORM_MATERIAL": 1, "UNIFORM_ROWS": 1,
+               "UNIFORM_ROWS_MAX": 4096, "COUNT_MIN_BLOCKS": 64, "NOT_A_DEFINE_ANY_SHADER_READS": 7}
+    for source in ("passes/raster_large.comp", "passes/setup.comp", "passes/facet.comp", "passes/vertex.comp"):
+        out = tmp_path / "by_hand.spv"
+        subprocess.run([exe, "-V", "--target-env", "vulkan1.2", "-S", "comp", f"-I{shaders.INCLUDE_DIR}",
+                        f"-I{shaders.GLSL_DIR / 'shade'}", f"-I{model}", f"-I{shaders.DEFAULT_MODEL.parent}",
+                        *(f"-D{k}={v}" for k, v in sorted(defines.items())), "-o", str(out),
+                        str(shaders.GLSL_DIR / source)], check=True, capture_output=True)
+        assert shaders.compile_glsl(source, defines) == out.read_bytes(), source
 
 
 def test_missing_compiler_names_the_package(monkeypatch, cache, tmp_path):

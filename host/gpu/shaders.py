@@ -1,7 +1,11 @@
 """GLSL -> SPIR-V with glslangValidator, cached on disk.
 
 A compiled shader is stored under a key that hashes the compiler's version,
-the full argument list (defines included) and the entry file. Next to the
+the argument list and the entry file. Of the defines only those some file of
+the shader names are passed and hashed: a define whose name appears in none
+of the entry file and the files it may include cannot change the binary
+(the preprocessor acts on names only), so variants that differ in it share
+one compile (a renderer passes each pass the scene's whole set). Next to the
 SPIR-V lies the list of every file the compiler read (its ``--depfile``)
 with their hashes, and the size and SHA-256 of the binary itself; a cached
 binary is used only while all of them are unchanged and the binary matches
@@ -60,6 +64,43 @@ def _format_errors(output: str, source: Path) -> str:
     return tail[-1] if tail else f"{source}: glslangValidator failed with no message"
 
 
+_INCLUDE = re.compile(rb'^[ \t]*#[ \t]*include[ \t]*[<"]([^">\r\n]+)[">]', re.M)
+_NAME = re.compile(rb"[A-Za-z_][A-Za-z0-9_]*")
+_SCANNED: dict = {}  # sha256 of a file's bytes -> (the names in it, its include targets, whether it pastes tokens)
+
+
+def _scan(path: Path) -> tuple:
+    data = path.read_bytes()
+    digest = hashlib.sha256(data).digest()
+    hit = _SCANNED.get(digest)
+    if hit is None:
+        hit = _SCANNED[digest] = (frozenset(m.decode() for m in _NAME.findall(data)),
+                                  tuple(m.decode(errors="replace") for m in _INCLUDE.findall(data)), b"##" in data)
+    return hit
+
+
+def _names_in(path: Path, include_dirs: list) -> set | None:
+    """Every name in ``path`` and in every file it may include, whatever the ``#if``s around the
+    includes (each target looked up beside every file met and in every include folder: a superset
+    of what the compiler reads); None where a file pastes tokens (``##`` can make a name no file spells)."""
+    names, seen, todo = set(), set(), [path.resolve()]
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        words, includes, pastes = _scan(f)
+        if pastes:
+            return None
+        names |= words
+        for target in includes:
+            for folder in {*include_dirs, *(s.parent for s in seen)}:
+                candidate = (folder / target).resolve()
+                if candidate not in seen and candidate.is_file():
+                    todo.append(candidate)
+    return names
+
+
 DEFAULT_MODEL = GLSL_DIR / "lighting" / "phong.glsl"
 MODEL_INCLUDE = "lighting_model.glsl"  # the name glsl/include/lighting.glsl includes
 
@@ -104,9 +145,13 @@ def compile_glsl(source: str | Path, defines: dict | None = None, stage: str = "
         raise DeviceError(f"shader source {path} is missing from the installation")
     model_path = Path(model).resolve() if model is not None else DEFAULT_MODEL
     model_dir = _model_include_dir(model_path)
-    args = ["-V", "--target-env", "vulkan1.2", "-S", stage, f"-I{INCLUDE_DIR}", f"-I{GLSL_DIR / 'shade'}",
-            f"-I{model_dir}", f"-I{model_path.parent}"]
+    include_dirs = [INCLUDE_DIR, GLSL_DIR / "shade", model_dir, model_path.parent]
+    args = ["-V", "--target-env", "vulkan1.2", "-S", stage, *(f"-I{d}" for d in include_dirs)]
+    # only the defines some file of the shader names: the others cannot change the binary
+    named = _names_in(path, include_dirs) if defines else None
     for name in sorted(defines or {}):
+        if named is not None and name not in named:
+            continue
         value = defines[name]
         args.append(f"-D{name}" if value is None else f"-D{name}={value}")
     key = hashlib.sha256(json.dumps([version, args, str(path), _sha(path)]).encode()).hexdigest()[:32]
