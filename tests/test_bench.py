@@ -148,14 +148,19 @@ def test_bad_arguments_are_one_line_errors(tmp_path):
 
 
 def test_bench_times_a_users_scene_file(tmp_path):
-    """A scene file of one's own, in both backends, at its own size (40 x 30), writing nothing unasked."""
+    """A scene file of one's own, in both backends, at its own size (40 x 30), writing nothing unasked.
+
+    Without the roofline (the full run's 8 repeats over 64 MiB buffers took 12 of its 13 s): the quick
+    runs above measure it and check its tables."""
     import subprocess
     import sys
 
     (tmp_path / "mine.toml").write_text('[image]\nwidth = 40\nheight = 30\n[[object]]\nprimitive = "torus"\n')
     proc = subprocess.run([sys.executable, "-m", "polyshade", "bench", "mine.toml", "--frames", "1", "--warmup", "0",
-                           "--modes", "gouraud", "--quiet"], capture_output=True, text=True, cwd=tmp_path, timeout=600)
+                           "--modes", "gouraud", "--quiet", "--no-roofline"], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=600)
     assert proc.returncode == 0, proc.stderr
+    assert "(not measured: --no-roofline)" in proc.stdout
     rows = [line for line in proc.stdout.splitlines() if line.startswith("| mine.toml | 1024 | 40x30 | gouraud")]
     assert len(rows) == 5  # the ratio row, one row per backend and peer, and the 8-bit output row
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.toml"]
