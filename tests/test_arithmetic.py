@@ -161,7 +161,9 @@ def test_fast_extreme_cases(renderer, mode):
         assert res.nonfinite == 0 and res.coverage_mismatches == 0, name
         # every case's documented fp32 bound holds for the fast path too (docs/stability.md)
         assert res.max_error <= c.bound("fp32"), (name, res.max_error, c.bound("fp32"))
-        frame = renderer.render(dataclasses.replace(c.make(16), mode=mode), arithmetic="fast")
+        # the frame measure rendered, from the renderer's kept scene (the same prepared scene and overrides)
+        prep, _ = _REFS[(name, mode, 16, None)]
+        frame = renderer.render(prep, mode=mode, precision="fp32", arithmetic="fast")
         assert np.isfinite(frame.color).all() and frame.color.min() >= 0.0 and frame.color.max() <= 1.0, name
 
 
