@@ -67,10 +67,12 @@ def _format_errors(output: str, source: Path) -> str:
 _INCLUDE = re.compile(rb'^[ \t]*#[ \t]*include[ \t]*[<"]([^">\r\n]+)[">]', re.M)
 _NAME = re.compile(rb"[A-Za-z_][A-Za-z0-9_]*")
 _SCANNED: dict = {}  # sha256 of a file's bytes -> (the names in it, its include targets, whether it pastes tokens)
+_NAMES_IN: dict = {}  # (entry, include folders) -> (names, {file: (mtime_ns, size)}, candidates that were missing)
 
 
-def _scan(path: Path) -> tuple:
-    data = path.read_bytes()
+def _scan(path: str) -> tuple:
+    with open(path, "rb") as f:
+        data = f.read()
     digest = hashlib.sha256(data).digest()
     hit = _SCANNED.get(digest)
     if hit is None:
@@ -79,25 +81,44 @@ def _scan(path: Path) -> tuple:
     return hit
 
 
+def _stat(path: str):
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return (st.st_mtime_ns, st.st_size) if os.path.isfile(path) else None
+
+
 def _names_in(path: Path, include_dirs: list) -> set | None:
     """Every name in ``path`` and in every file it may include, whatever the ``#if``s around the
     includes (each target looked up beside every file met and in every include folder: a superset
-    of what the compiler reads); None where a file pastes tokens (``##`` can make a name no file spells)."""
-    names, seen, todo = set(), set(), [path.resolve()]
+    of what the compiler reads); None where a file pastes tokens (``##`` can make a name no file spells).
+    Kept per entry file while no file met changes and no target looked for appears."""
+    key = (str(path), tuple(map(str, include_dirs)))
+    kept = _NAMES_IN.get(key)
+    if kept is not None and all(_stat(f) == sig for f, sig in kept[1].items()) and not any(map(_stat, kept[2])):
+        return kept[0]
+    names, seen, missing, todo = set(), {}, set(), [os.path.normpath(str(path))]
     while todo:
         f = todo.pop()
         if f in seen:
             continue
-        seen.add(f)
+        seen[f] = _stat(f)
         words, includes, pastes = _scan(f)
-        if pastes:
-            return None
         names |= words
+        if pastes:
+            names = None
+            break
         for target in includes:
-            for folder in {*include_dirs, *(s.parent for s in seen)}:
-                candidate = (folder / target).resolve()
-                if candidate not in seen and candidate.is_file():
+            for folder in {*key[1], *(os.path.dirname(s) for s in seen)}:
+                candidate = os.path.normpath(os.path.join(folder, target))
+                if candidate in seen:
+                    continue
+                if _stat(candidate) is None:
+                    missing.add(candidate)
+                else:
                     todo.append(candidate)
+    _NAMES_IN[key] = (names, seen, tuple(missing - set(seen)))
     return names
 
 
