@@ -55,7 +55,7 @@ DECLARE_PUSH_CONSTANTS;
 // The block's pixels: the three biased edge functions at its first pixel
 // centre, stepped by sx (one pixel right) and sy (one row down); the depth
 // plane z00 + i dzdx + j dzdy. PLAIN: a plain store where the key is nearer
-// than what the pixel holds, else an atomicMin. Called with a constant, so
+// than what the pixel holds, else an atomicMin (no read first). Called with a constant, so
 // each call is compiled for one kind of write.
 void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, int64_t sx2, int64_t sy0,
                   int64_t sy1, int64_t sy2, double z00, double dzdx, double dzdy, uint key, int x0, int yb0,
@@ -73,7 +73,12 @@ void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, 
                 if (PLAIN) {
                     if (vis[idx] > k) vis[idx] = k;
                 } else {
-                    if (vis[idx] > k) atomicMin(vis[idx], k);
+                    // no read first: the read is a loop of scalar loads on lavapipe, and a
+                    // pixel that holds a nearer key is rare (one layer of large triangles);
+                    // without it a frame took 1.02-1.30x less CPU time on the large-triangle
+                    // scenes of bench/atomic_read.json (2k triangles of ~500 px, the
+                    // 5k-triangle sphere at 1024² and 4096², the rock), the same bits
+                    atomicMin(vis[idx], k);
                 }
             }
             w0 += sx0; w1 += sx1; w2 += sx2;
