@@ -365,6 +365,8 @@ class ComputeScene:
         buffers for them."""
         if name != "vertex" or not self.vertex_texel_reads:
             return set()
+        if not int(self.shader_defines.get("POLYSHADE_VERTEX_TEXEL_READS", 1)):  # off: to time it (bench/switch.py)
+            return set()
         sampled = {"positions"}
         if self.prep.precision == "fp32" and {"shade_positions", "normals"} <= set(self._pass_binds["vertex"]):
             sampled |= {"shade_positions", "normals"}
