@@ -89,11 +89,7 @@ def test_too_many_lights_fall_back_to_storage_buffers(renderer, mode):
     # may hold on lavapipe (4,096 rows); the rows go to storage buffers and the image is still the
     # reference's. Each light is dim (0.6 / 1400 of white), spread on a ring around the sphere.
     n = 1400
-    k = np.arange(n)
-    ring = np.stack([3.0 * np.cos(2 * np.pi * k / n), 1.5 * np.sin(7 * np.pi * k / n),
-                     3.0 * np.sin(2 * np.pi * k / n)], axis=1)
-    points = tuple((tuple(p), (0.6 / n,) * 3, (1.0, 0.0, 0.0)) for p in ring)
-    prep = dataclasses.replace(X.sphere_scene(24, points=points), mode=mode)
+    prep = dataclasses.replace(X.ring_of_lights_scene(n), mode=mode)
     limit = min(renderer.ctx.info.max_uniform_buffer_range, UBO_BYTES)
     assert 3 * n * 16 > limit
     gs = renderer.upload(prep)

@@ -165,6 +165,17 @@ def sphere_scene(n, scale=1.0, offset=(0.0, 0.0, 0.0), **kw):
     return build(v, f, **args)
 
 
+def ring_of_lights_scene(n_lights, size=24):
+    """``sphere_scene(size)`` lit by ``n_lights`` dim point lights (0.6 / n of white each, no
+    attenuation) on a ring around it: a scene with as many light rows as one likes (3 a light),
+    for the fallback from uniform to storage buffers where the rows pass the device's range."""
+    k = np.arange(n_lights)
+    ring = np.stack([3.0 * np.cos(2 * np.pi * k / n_lights), 1.5 * np.sin(7 * np.pi * k / n_lights),
+                     3.0 * np.sin(2 * np.pi * k / n_lights)], axis=1)
+    points = tuple((tuple(p), (0.6 / n_lights,) * 3, (1.0, 0.0, 0.0)) for p in ring)
+    return sphere_scene(size, points=points)
+
+
 # ---------------------------------------------------------------------------
 # the cases
 # ---------------------------------------------------------------------------
