@@ -33,13 +33,13 @@ layout(constant_id = 1) const int N_POINT = 0;
 
 // UNIFORM_ROWS 1 (the host's choice where both fit the device's uniform-buffer
 // range, polyshade.render.uniform_rows, for both backends): the materials' and
-// lights' rows are uniform buffers. Every lane
-// reads them, mostly at the same address; on lavapipe a storage-buffer read
-// is a loop of scalar loads, a uniform-buffer read one load (or one gather),
-// measured 13x cheaper in a lane's loop (glsl/bench/uload.comp). The arrays
-// are declared at the largest size the range allows and bound at the rows'
-// own size (std140 gives an array of vec4 or dvec4 the std430 stride: the
-// same bytes either way).
+// lights' rows are uniform buffers. Every lane reads them, mostly at the same
+// address; on lavapipe a storage-buffer read is a loop of scalar loads, a
+// uniform-buffer read one load (or one gather), measured 13x cheaper in a
+// lane's loop (glsl/bench/uload.comp, timed by bench/uniform_reads.py). The
+// arrays are declared at the largest size the range allows and bound at the
+// rows' own size (std140 gives an array of vec4 or dvec4 the std430 stride:
+// the same bytes either way).
 #ifndef UNIFORM_ROWS
 #define UNIFORM_ROWS 0
 #endif

@@ -4,8 +4,9 @@ Every lane of the compute backend's vertex, facet and shade passes, and
 every invocation of the graphics backend's vertex and fragment shaders,
 reads these rows, nearly always at the same address. On lavapipe a
 storage-buffer read is a loop of scalar loads and a uniform-buffer read one
-load, 13x cheaper in a lane's loop (glsl/bench/uload.comp). So where both
-arrays fit the device's uniform-buffer range they are uniform buffers
+load, 13x cheaper in a lane's loop (glsl/bench/uload.comp, timed by
+bench/uniform_reads.py). So where both arrays fit the device's
+uniform-buffer range they are uniform buffers
 (glsl/shade/lights.glsl UNIFORM_ROWS, its arrays declared UNIFORM_ROWS_MAX
 rows long); where either is larger (a scene of thousands of lights or
 objects) both stay storage buffers. ``shader_defines={"POLYSHADE_UNIFORM_ROWS": 0}``
