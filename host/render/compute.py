@@ -182,6 +182,8 @@ class ComputeScene:
             row_arrays["lights"] = L.light_rows(p, real)
         row_defines = uniform_rows_defines(ctx.info, p.precision, row_arrays.values(), self.shader_defines)
         self.uniform_rows = bool(row_defines)
+        # the bindings every pass (and the scanline path's) declares as uniform buffers
+        self.uniform_buffers = {"frame", *(("materials", "lights") if self.uniform_rows else ())}
         for k, a in row_arrays.items():
             shared[k] = self._upload(a, k, (STORAGE, UNIFORM) if self.uniform_rows else (STORAGE,))
         shared["visibility"] = self._buffer(need["visibility"], (TEXEL,), name="visibility")
@@ -220,7 +222,9 @@ class ComputeScene:
         # --- passes
         self.texel_reads = self._texel_reads_fit()
         self.facet_texel_reads = self._facet_texel_reads_fit()
-        self.vertex_texel_reads = self._texels_fit(VERTEX_TEXEL_READ)
+        # shader_defines={"POLYSHADE_VERTEX_TEXEL_READS": 0} turns the vertex pass's alone off (to time them)
+        self.vertex_texel_reads = (bool(int(self.shader_defines.get("POLYSHADE_VERTEX_TEXEL_READS", 1)))
+                                   and self._texels_fit(VERTEX_TEXEL_READ))
         # exact SIMD-group early-outs in the Phong pass (glsl/shade/lights.glsl): lavapipe's
         # compiled code runs both sides of every branch under a lane mask, so there the votes
         # only cost (10% of the Phong pass under four point lights, measured); other devices
@@ -352,7 +356,8 @@ class ComputeScene:
         return True
 
     def _sampled(self, name: str) -> set:
-        """The bindings pass ``name`` reads as uniform texel buffers (the shade pass's: TEXEL_READ)."""
+        """The bindings pass ``name`` reads as uniform texel buffers: the facet and vertex passes' (the
+        shade and payload passes' follow TEXEL_READ in _make_pass)."""
         return self._facet_sampled(name) | self._vertex_sampled(name)
 
     def _vertex_sampled(self, name: str) -> set:
@@ -364,8 +369,6 @@ class ComputeScene:
         (tests/test_shade_reads.py holds every way to the same bits), so fp16 keeps the storage
         buffers for them."""
         if name != "vertex" or not self.vertex_texel_reads:
-            return set()
-        if not int(self.shader_defines.get("POLYSHADE_VERTEX_TEXEL_READS", 1)):  # off: to time it (bench/switch.py)
             return set()
         sampled = {"positions"}
         if self.prep.precision == "fp32" and {"shade_positions", "normals"} <= set(self._pass_binds["vertex"]):
@@ -417,8 +420,7 @@ class ComputeScene:
                 "raster_large": L.PUSH.itemsize, "count_large": L.PUSH.itemsize, "raster_atomic": L.PUSH.itemsize,
                 "payload": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize, **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
-        uniform = {"frame", *(("materials", "lights") if self.uniform_rows else ())}
-        kinds = {B[k]: ("uniform" if k in uniform else "storage") for k in self._pass_binds[name]}
+        kinds = {B[k]: ("uniform" if k in self.uniform_buffers else "storage") for k in self._pass_binds[name]}
         if name == "shade" and self.texel_reads:
             for k in TEXEL_READ:
                 if B[k] in kinds:

@@ -103,8 +103,7 @@ class ScanlinePath:
         n_dir, n_point = len(p.dir_to_light), len(p.point_position)
         self.passes = {}
         for name, binds in self._binds.items():
-            uniform = {"frame", *(("materials", "lights") if gs.uniform_rows else ())}
-            kinds = {BINDINGS[k]: ("uniform" if k in uniform else "image" if k == "color_out" else "storage")
+            kinds = {BINDINGS[k]: ("uniform" if k in gs.uniform_buffers else "image" if k == "color_out" else "storage")
                      for k in binds}
             cp = ComputePass(self.ctx, f"scanline/{name}.comp", bindings=kinds, defines=defines, model=p.lighting.glsl,
                              push_size=0 if name == "dispatch" else PUSH.itemsize,
