@@ -40,25 +40,36 @@ def run_in_checkout(script: str, argv: list, root: Path | None, tmp: str) -> dic
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+def cpu_seconds() -> float:
+    """This process's CPU time (user + system, every lavapipe thread): unlike the GPU timestamps it does
+    not count the time other processes held the cores."""
+    import resource
+
+    u = resource.getrusage(resource.RUSAGE_SELF)
+    return u.ru_utime + u.ru_stime
+
+
+def frame_digest(frame) -> str:
+    """SHA-256 of a Frame's colour (float32) and visibility (int64): equal digests, the same bits."""
+    import hashlib
+
+    import numpy as np
+
+    return hashlib.sha256(np.ascontiguousarray(frame.color, np.float32).tobytes()
+                          + np.ascontiguousarray(frame.visibility, np.int64).tobytes()).hexdigest()
+
+
 def time_pass(rows, modes, frames: int, data, pass_name: str) -> dict:
     """Inside a checkout's worker process: for each (label, scene of `polyshade bench`, size) and
     mode, the medians over ``frames`` frames (after two warm-up frames) of ``pass_name``'s
     timestamp span, the compute and graphics GPU ms and the frame's process CPU ms, with the hash
     of the last frame's colour and visibility; keyed "label/mode", plus "_machine"."""
     import dataclasses
-    import hashlib
-    import resource
     import statistics
-
-    import numpy as np
 
     from polyshade import Renderer
     from polyshade.cli.bench import bench_scene
     from polyshade.scene.prepare import prepare
-
-    def cpu():
-        u = resource.getrusage(resource.RUSAGE_SELF)
-        return u.ru_utime + u.ru_stime
 
     out = {}
     with Renderer() as rc, Renderer() as rg:
@@ -72,14 +83,13 @@ def time_pass(rows, modes, frames: int, data, pass_name: str) -> dict:
                     rg.render(graphics)
                 span, gpu, ggpu, frame_cpu = [], [], [], []
                 for _ in range(frames):
-                    c0 = cpu()
+                    c0 = cpu_seconds()
                     f = rc.render(prep)
-                    frame_cpu.append(1e3 * (cpu() - c0))
+                    frame_cpu.append(1e3 * (cpu_seconds() - c0))
                     span.append(f.timings.get(pass_name, 0.0))
                     gpu.append(f.gpu_ms)
                     ggpu.append(rg.render(graphics).gpu_ms)
-                digest = hashlib.sha256(np.ascontiguousarray(f.color, np.float32).tobytes()
-                                        + np.ascontiguousarray(f.visibility, np.int64).tobytes()).hexdigest()
+                digest = frame_digest(f)
                 med = statistics.median
                 out[f"{label}/{mode}"] = {"triangles": len(base.faces), f"{pass_name}_ms": med(span),
                                           "gpu_ms": med(gpu), "graphics_ms": med(ggpu),

@@ -28,9 +28,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import json
-import resource
 import statistics
 import sys
 from pathlib import Path
@@ -40,18 +38,6 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 ROWS = ["ico8@1024", "ico6@1024", "rock@1024", "soup2k@1024", "fullscreen@1024", "fullscreen4@1024"]
 PASSES = {"compute": ("vertex", "facet", "raster", "payload", "shade"), "graphics": ("clear", "draw", "copy")}
-
-
-def _cpu() -> float:
-    u = resource.getrusage(resource.RUSAGE_SELF)
-    return u.ru_utime + u.ru_stime
-
-
-def _digest(frame) -> str:
-    import numpy as np
-
-    return hashlib.sha256(np.ascontiguousarray(frame.color, np.float32).tobytes()
-                          + np.ascontiguousarray(frame.visibility, np.int64).tobytes()).hexdigest()
 
 
 def measure(args) -> dict:
@@ -81,13 +67,13 @@ def measure(args) -> dict:
                     cpus = {k: [] for k in settings}
                     for _ in range(args.frames):
                         for k, r in renderers.items():
-                            c0 = _cpu()
+                            c0 = report.cpu_seconds()
                             frames[k].append(r.render(prep, backend=args.backend))
-                            cpus[k].append(1e3 * (_cpu() - c0))
+                            cpus[k].append(1e3 * (report.cpu_seconds() - c0))
                     for k, fs in frames.items():
                         med = statistics.median
                         got[k].append({"triangles": len(base.faces), "gpu_ms": med(f.gpu_ms for f in fs),
-                                       "frame_cpu_ms": med(cpus[k]), "hash": _digest(fs[-1]),
+                                       "frame_cpu_ms": med(cpus[k]), "hash": report.frame_digest(fs[-1]),
                                        **{f"{p}_ms": med(f.timings.get(p, 0.0) for f in fs) for p in passes}})
                 out[f"{spec}/{mode}"] = got
                 print(f"{spec} {mode} done", file=sys.stderr, flush=True)
