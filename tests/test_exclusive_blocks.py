@@ -262,3 +262,66 @@ def test_no_large_piece_no_count_pass(renderer, atomic):
     assert pieces == 0 and (keys != EMPTY).sum() > 2000
     assert not backend.count_recorded and counts.max() == 0
     assert np.array_equal(keys, old_keys) and np.array_equal(color.view(np.uint32), old_color.view(np.uint32))
+
+
+@pytest.fixture(scope="module")
+def storage_reads():
+    """raster_large reading the keys, the pieces and the block counts from storage buffers (the path before
+    the texel views): POLYSHADE_VIS_TEXEL_READ=0 and POLYSHADE_PIECE_TEXEL_READS=0."""
+    r = Renderer(validation=True, shader_defines={"POLYSHADE_VIS_TEXEL_READ": 0, "POLYSHADE_PIECE_TEXEL_READS": 0})
+    yield r
+    r.close()
+
+
+def test_texel_views_are_bound_where_raster_large_reads(renderer, storage_reads):
+    """By default raster_large reads the keys (binding 44), the pieces (14) and the block counts (35) as
+    uniform texel buffers and writes the keys through the storage buffer (13); the count pass reads the
+    pieces as texels and counts into the storage buffer; the switches put every read back on storage."""
+    scene = fullscreen(128, 128)
+    on = renderer.upload(scene, mode="flat")
+    kinds = on.passes["raster_large"].bindings
+    assert kinds[44] == "sampled" and kinds[14] == "sampled" and kinds[35] == "sampled"
+    assert kinds[13] == "storage"
+    count = on.passes["count_large"].bindings
+    assert count[14] == "sampled" and count[35] == "storage"
+    off = storage_reads.upload(scene, mode="flat")
+    kinds = off.passes["raster_large"].bindings
+    assert 44 not in kinds and kinds[14] == "storage" and kinds[35] == "storage"
+
+
+@pytest.mark.parametrize("case", ["fullscreen", "ties", "mixed", "near_guard", "teapot"])
+def test_texel_reads_match_storage_reads(renderer, storage_reads, tmp_path, case):
+    """The texel views give the bits the storage-buffer reads give, in colour and in every key, on the full-screen
+    pair, stacked large triangles with exact depth ties, large and small triangles mixed (the small ones' keys
+    read back by the exclusive blocks), clipped pieces, and the teapot close up."""
+    rng = np.random.default_rng(19)
+    if case == "fullscreen":
+        scene, least = fullscreen(203, 157), 203 * 157
+    elif case == "ties":
+        tris = [np.column_stack([rng.uniform(20, 120, 2) + rng.normal(0.0, 50.0, (3, 2)),
+                                 np.full(3, rng.choice([0.0, 1.0]))]) for _ in range(8)]
+        tris += [tris[2].copy(), tris[5][::-1].copy()]
+        v = np.concatenate(tris)
+        scene, least = mesh_scene(tmp_path, v, np.arange(len(v)).reshape(-1, 3), 150, 140), 4000
+    elif case == "mixed":
+        big = np.array([[-10.0, -10.0, 0.0], [400.0, -10.0, 0.0], [-10.0, 400.0, 0.0]])
+        c = rng.uniform([5, 5], [155, 115], (300, 2))
+        small = c[:, None, :] + rng.uniform(-5, 5, (300, 3, 2))
+        z = rng.choice([-1.0, 0.0, 1.0], (300, 1, 1)) * np.ones((300, 3, 1))
+        v = np.concatenate([np.concatenate([small, z], axis=2).reshape(-1, 3), big])
+        scene, least = mesh_scene(tmp_path, v, np.arange(len(v)).reshape(-1, 3), 160, 120), 160 * 120
+    elif case == "near_guard":
+        v = np.array([[-3.0, -1.0, 2.9], [3.0, -1.0, 2.9], [0.0, 1.5, -20.0],
+                      [-1e7, -1e7, -1.0], [1e7, -1e7, -1.0], [0.0, 1e7, -1.0]])
+        cam = Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fov_y=60.0, near=0.1, far=100.0)
+        scene, least = mesh_scene(tmp_path, v, np.arange(6).reshape(2, 3), 96, 80, camera=cam), 96 * 80
+    else:
+        scene = Scene(image=Image(width=320, height=240), camera=Camera(eye=(0.0, 0.4, 1.3), fov_y=45.0),
+                      lights=LIGHTS, objects=[Object(mesh=str(MESHES / "teapot.obj"), material=MAT, cull="none")])
+        least = 12_000
+    for mode in ("flat", "gouraud", "phong"):
+        color, keys, _, pieces, _ = render_keys(renderer, scene, mode=mode)
+        old_color, old_keys, _, _, _ = render_keys(storage_reads, scene, mode=mode)
+        assert pieces > 0 and int((keys != EMPTY).sum()) >= least
+        assert np.array_equal(keys, old_keys), f"{mode}: {int((keys != old_keys).sum())} keys differ"
+        assert np.array_equal(color.view(np.uint32), old_color.view(np.uint32)), f"{mode}: colours differ"

@@ -28,16 +28,19 @@ def spirv_text(shader: str) -> str:
 def member_offsets(text: str, struct: str) -> dict:
     ids = re.findall(rf"Name (\d+)\s+\"{struct}\"", text)
     assert ids, f"{struct} not in the SPIR-V"
-    sid = ids[0]
-    names = dict(re.findall(rf"MemberName {sid}\({struct}\) (\d+)\s+\"(\w+)\"", text))
-    offsets = dict(re.findall(rf"MemberDecorate {sid}\({struct}\) (\d+) Offset (\d+)", text))
-    return {names[i]: int(offsets[i]) for i in names}
+    # a struct used both in a buffer and as a function's value is two SPIR-V types of that name:
+    # the one with Offset decorations is the buffer's
+    for sid in ids:
+        names = dict(re.findall(rf"MemberName {sid}\({struct}\) (\d+)\s+\"(\w+)\"", text))
+        offsets = dict(re.findall(rf"MemberDecorate {sid}\({struct}\) (\d+) Offset (\d+)", text))
+        if offsets:
+            return {names[i]: int(offsets[i]) for i in names}
+    raise AssertionError(f"{struct} has no Offset decorations in the SPIR-V")
 
 
 def array_stride_of(text: str, struct: str) -> int:
-    sid = re.findall(rf"Name (\d+)\s+\"{struct}\"", text)[0]
     # the runtime array type whose element is the struct, and its stride
-    m = re.search(rf"(\d+):\s+TypeRuntimeArray {sid}\({struct}\)", text)
+    m = re.search(rf"(\d+):\s+TypeRuntimeArray \d+\({struct}\)", text)
     assert m, f"no runtime array of {struct}"
     return int(re.search(rf"Decorate {m.group(1)} ArrayStride (\d+)", text).group(1))
 

@@ -42,11 +42,63 @@ layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #if !COUNT_PASS
 layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
 #endif
+// PIECE_TEXEL_READS 1 (the host's choice, where the lists fit a texel buffer): the
+// piece list, and raster_large's block counts, are read through uniform texel
+// buffers, one vector gather a read where a storage-buffer read is a loop of
+// scalar loads over the lanes (every lane of this pass reads its piece's 80
+// bytes and, in the binary search, one word of several others). A Piece is
+// six RGBA32UI texels (std430 stride 96: z as two, a, b, info, padding); a
+// float64 is read as its two 32-bit words: the same bits.
+#ifndef PIECE_TEXEL_READS
+#define PIECE_TEXEL_READS 0
+#endif
+#if PIECE_TEXEL_READS
+layout(binding = 14) uniform usamplerBuffer piece_texels;
+uint piece_first_pair(uint i) { return texelFetch(piece_texels, int(6u * i + 4u)).z; }
+Piece piece_at(uint i) {
+    int t = int(6u * i);
+    uvec4 z01 = texelFetch(piece_texels, t), z23 = texelFetch(piece_texels, t + 1);
+    Piece p;
+    p.z = dvec4(packDouble2x32(z01.xy), packDouble2x32(z01.zw), packDouble2x32(z23.xy), packDouble2x32(z23.zw));
+    p.a = ivec4(texelFetch(piece_texels, t + 2));
+    p.b = ivec4(texelFetch(piece_texels, t + 3));
+    p.info = texelFetch(piece_texels, t + 4);
+    return p;
+}
+#else
 layout(std430, binding = 14) readonly buffer Pieces { Piece pieces[]; };
+uint piece_first_pair(uint i) { return pieces[i].info.z; }
+Piece piece_at(uint i) { return pieces[i]; }
+#endif
 layout(std430, binding = 15) readonly buffer CountersBlock { Counters counters; };
 #if EXCLUSIVE_BLOCKS
 // large pieces that may cover each 8x8 block of the band, row by row of blocks
+#if PIECE_TEXEL_READS && !COUNT_PASS
+layout(binding = 35) uniform usamplerBuffer block_count_texels;
+uint block_count(uint slot) { return texelFetch(block_count_texels, int(slot)).x; }
+#else
 layout(std430, binding = 35) buffer BlockCounts { uint block_counts[]; };
+uint block_count(uint slot) { return block_counts[slot]; }
+#endif
+#endif
+// VIS_TEXEL_READ 1 (the host's choice, with EXCLUSIVE_BLOCKS): the exclusive
+// blocks' read of what a pixel holds goes through a uniform texel view of the
+// visibility buffer (its 64-bit keys as (low, high) words), one vector gather
+// where a storage-buffer read is a loop of scalar loads over the lanes. The
+// pixels it reads were written before the barrier (the small triangles) and
+// no other lane of this pass writes them (the block is exclusive), so the
+// view sees what the storage buffer holds: the same bits.
+#ifndef VIS_TEXEL_READ
+#define VIS_TEXEL_READ 0
+#endif
+#if VIS_TEXEL_READ && EXCLUSIVE_BLOCKS && !COUNT_PASS
+layout(binding = 44) uniform usamplerBuffer vis_texels;
+uint64_t held_key(uint idx) {
+    uvec2 w = texelFetch(vis_texels, int(idx)).xy;
+    return (uint64_t(w.y) << 32) | uint64_t(w.x);
+}
+#elif !COUNT_PASS
+uint64_t held_key(uint idx) { return vis[idx]; }
 #endif
 
 DECLARE_PUSH_CONSTANTS;
@@ -71,7 +123,7 @@ void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, 
                 uint64_t k = visibility_key(depth_for_key(d), key);
                 uint idx = base + uint(i);
                 if (PLAIN) {
-                    if (vis[idx] > k) vis[idx] = k;
+                    if (held_key(idx) > k) vis[idx] = k;
                 } else {
                     // no read first: the read is a loop of scalar loads on lavapipe, and a
                     // pixel that holds a nearer key is rare (one layer of large triangles);
@@ -104,9 +156,9 @@ void main() {
     for (int i = 0; i < 40; ++i) {
         if (hi - lo <= 1u) break;
         uint mid = (lo + hi) >> 1;
-        if (pieces[mid].info.z <= pair) lo = mid; else hi = mid;
+        if (piece_first_pair(mid) <= pair) lo = mid; else hi = mid;
     }
-    Piece piece = pieces[lo];
+    Piece piece = piece_at(lo);
     uint block = pair - piece.info.z;
     uint row = block / piece.info.y;
     uint col = block - row * piece.info.y;
@@ -138,7 +190,7 @@ void main() {
     // one kind of write a SIMD group: lavapipe runs both sides of a branch under a lane mask, so a
     // group of mixed lanes would pay for both loops (subgroupAll: the plain one only where every
     // lane's block is exclusive)
-    bool exclusive = subgroupAll(block_counts[slot] == 1u);
+    bool exclusive = subgroupAll(block_count(slot) == 1u);
 #endif
 #endif
 #if !COUNT_PASS

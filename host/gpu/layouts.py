@@ -122,6 +122,9 @@ BINDINGS = {
     "fan_planes1": 34,
     # large pieces that may cover each 8x8 block (glsl/passes/raster_large.comp, EXCLUSIVE_BLOCKS)
     "block_counts": 35,
+    # the visibility buffer again, as a uniform texel view: raster_large's exclusive blocks read it
+    # there (VIS_TEXEL_READ) and write it through "visibility"
+    "visibility_texels": 44,
 }
 
 

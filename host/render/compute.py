@@ -67,6 +67,9 @@ TEXEL_READ = {
 FACET_TEXEL_READ = {"faces": 16, "clip": 16, "shade_positions": 16}
 # the vertex pass's texel reads (glsl/passes/vertex.comp VERTEX_TEXEL_READS): bytes a texel
 VERTEX_TEXEL_READ = {"positions": 16, "shade_positions": 16, "normals": 16}
+# the most large-triangle pieces one face can make: up to three fan triangles from the near/far
+# clip, each cut into up to five by the guard band (glsl/passes/facet.comp emit_fan_triangle)
+MAX_PIECES_A_FACE = 15
 
 
 class _Chunk:
@@ -198,8 +201,22 @@ class ComputeScene:
         # where no piece can reach that many blocks (_count_never_worth)
         self.count_min_blocks = int(self.shader_defines.get("COUNT_MIN_BLOCKS", COUNT_MIN_BLOCKS))
         self.count_recorded = self.exclusive and not self._count_never_worth()
+        # raster_large's exclusive blocks read the keys through a uniform texel view (VIS_TEXEL_READ):
+        # one vector gather where a storage-buffer read is a loop over the lanes; the same bits.
+        # shader_defines={"POLYSHADE_VIS_TEXEL_READ": 0} reads the storage buffer (to time it)
+        self.vis_texel_read = (self.exclusive and bool(int(self.shader_defines.get("POLYSHADE_VIS_TEXEL_READ", 1)))
+                               and need["visibility"] // 8 <= ctx.info.max_texel_buffer_elements)
+        # raster_large's piece list and block counts through uniform texel buffers (PIECE_TEXEL_READS),
+        # where the longest list a chunk can grow to fits one: at most MAX_PIECES_A_FACE pieces a face
+        # (glsl/passes/facet.comp's near/far fan and guard-band clip), grown by a quarter and 16 on
+        # overflow (render), six texels a piece (std430 stride 96);
+        # shader_defines={"POLYSHADE_PIECE_TEXEL_READS": 0} reads the storage buffers (to time it)
+        most = int(1.25 * MAX_PIECES_A_FACE * max(max(info["faces"] for info in self.plan.chunks), 1)) + 16
+        self.piece_texel_reads = (bool(int(self.shader_defines.get("POLYSHADE_PIECE_TEXEL_READS", 1)))
+                                  and most * L.PIECE.itemsize // 16 <= ctx.info.max_texel_buffer_elements)
         if "block_counts" in need:
-            shared["block_counts"] = self._buffer(need["block_counts"], name="block_counts")
+            shared["block_counts"] = self._buffer(need["block_counts"], (TEXEL,), name="block_counts")
+            shared["block_counts"].texel_format = ctx.vk.VK_FORMAT_R32_UINT
         if self.quantize_table:
             shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize")
         self.readback = self._buffer(need["readback"], name="readback")
@@ -258,7 +275,8 @@ class ComputeScene:
             "draw": facet_binds,
             "setup": ["counters"],
             "raster_large": ["frame", "visibility", "pieces", "counters",
-                             *(["block_counts"] if self.exclusive else [])],
+                             *(["block_counts"] if self.exclusive else []),
+                             *(["visibility_texels"] if self.vis_texel_read else [])],
             "count_large": ["frame", "pieces", "counters", "block_counts"],
             # raster_large as it was (every covered pixel an atomicMin), for recordings without the count pass
             "raster_atomic": ["frame", "visibility", "pieces", "counters"],
@@ -294,7 +312,7 @@ class ComputeScene:
         if not self.plan.clip_pass:  # no triangle can need clipping: neither the pass nor its compilation
             del shaders["clip"]
         # a variant reads only what its defines let it read
-        available = set(self.buffers) | {"color_out"}
+        available = set(self.buffers) | {"color_out", "visibility_texels"}
         self._pass_binds = {k: [n for n in v if n in available] for k, v in self._pass_binds.items()}
         self._spec = spec
         self.passes = {}
@@ -404,7 +422,9 @@ class ComputeScene:
             variant.update(TEXEL_READS=int(self.texel_reads))
         elif name in ("raster_large", "count_large", "raster_atomic"):
             variant.update(EXCLUSIVE_BLOCKS=int(self.exclusive and name != "raster_atomic"),
-                           COUNT_PASS=int(name == "count_large"))
+                           COUNT_PASS=int(name == "count_large"),
+                           VIS_TEXEL_READ=int(self.vis_texel_read and name == "raster_large"),
+                           PIECE_TEXEL_READS=int(self.piece_texel_reads))
         elif name == "setup":
             variant.update(COUNT_MIN_BLOCKS=self.count_min_blocks)
         variant.update(self.shader_defines)
@@ -428,6 +448,12 @@ class ComputeScene:
         for k in self._sampled(name):
             if B[k] in kinds:
                 kinds[B[k]] = "sampled"
+        if B["visibility_texels"] in kinds:
+            kinds[B["visibility_texels"]] = "sampled"
+        if name in ("raster_large", "count_large", "raster_atomic") and self.piece_texel_reads:
+            kinds[B["pieces"]] = "sampled"
+            if name == "raster_large" and B["block_counts"] in kinds:
+                kinds[B["block_counts"]] = "sampled"
         if name == "payload" and self.texel_reads:  # it reads the corners as texels, writes its rows
             for k in [*MODES[p.mode].payload["reads"], *(["tri_shade"] if self.plan.planes else [])]:
                 if k in TEXEL_READ:
@@ -503,16 +529,18 @@ class ComputeScene:
             tiles.make_buffers(self, ch)
         return ch
 
-    def _replace(self, ch, key, size):
+    def _replace(self, ch, key, size, usage=(STORAGE,)):
         old = ch.buffers.pop(key, None)
         if old is not None:
             self._owned.remove(old)
             old.destroy()
-        ch.buffers[key] = self._buffer(size, name=ch.name(key))
+        ch.buffers[key] = self._buffer(size, usage, name=ch.name(key))
 
     def _sized_lists(self, ch):
         """(Re)allocate a chunk's piece list and fan table at their current capacities."""
-        self._replace(ch, "pieces", ch.piece_capacity * L.PIECE.itemsize)
+        # raster_large may read the pieces as RGBA32UI texels (PIECE_TEXEL_READS), six a piece
+        self._replace(ch, "pieces", ch.piece_capacity * L.PIECE.itemsize, (TEXEL,))
+        ch.buffers["pieces"].texel_format = self.ctx.vk.VK_FORMAT_R32G32B32A32_UINT
         if self.screen:
             real4 = 4 * (8 if self.prep.precision == "fp64" else 4)
             self._replace(ch, "fan_shade", max(ch.fan_capacity, 1) * 3 * real4)
@@ -523,7 +551,8 @@ class ComputeScene:
     def _bind_all(self, names=None):
         B = L.BINDINGS
         for i, ch in enumerate(self.chunk_list):
-            res = dict(self.shared, **ch.buffers, color_out=self.image if self.color_image else self.readback)
+            res = dict(self.shared, **ch.buffers, color_out=self.image if self.color_image else self.readback,
+                       visibility_texels=self.shared["visibility"])
             for name, cp in self.passes.items() if names is None else ((n, self.passes[n]) for n in names):
                 cp.bind({B[k]: res[k] for k in self._pass_binds[name]}, i)
         self.buffers = dict(self.shared, **self.chunk_list[0].buffers)
