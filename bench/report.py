@@ -50,11 +50,14 @@ def cpu_seconds() -> float:
 
 
 def frame_digest(frame) -> str:
-    """SHA-256 of a Frame's colour (float32) and visibility (int64): equal digests, the same bits."""
+    """SHA-256 of a Frame's colour (float32) and visibility (int64), or of an 8-bit frame's image (which
+    reads back neither): equal digests, the same bits."""
     import hashlib
 
     import numpy as np
 
+    if frame.color is None:
+        return hashlib.sha256(np.ascontiguousarray(frame.image, np.uint8).tobytes()).hexdigest()
     return hashlib.sha256(np.ascontiguousarray(frame.color, np.float32).tobytes()
                           + np.ascontiguousarray(frame.visibility, np.int64).tobytes()).hexdigest()
 

@@ -1,7 +1,8 @@
 """A host switch of a backend off against on, per pass, alternating in one run.
 
     python bench/switch.py POLYSHADE_UNIFORM_ROWS [--backend compute|graphics] [--rows ico8@1024 ...]
-                           [--modes ...] [--rounds 3] [--frames 3] [--json FILE] [--section NAME]
+                           [--modes ...] [--rounds 3] [--frames 3] [--output rgba8] [--srgb]
+                           [--json FILE] [--section NAME]
 
 SWITCH is a key of ``Renderer(shader_defines=...)`` that the backend
 (``--backend``, default compute) reads as a host switch (1 on, 0 off; e.g.
@@ -19,7 +20,8 @@ count time other processes held the cores), each the median over rounds of
 the round's median of ``--frames`` frames after 2 warm-up frames; the
 off / on ratios of frame GPU ms and CPU ms (median and range over the
 rounds: above 1 the switch makes it faster); whether the two settings give
-the same bits (colour and visibility). Prints a Markdown table;
+the same bits (colour and visibility; with ``--output rgba8``, the 8-bit
+image: ``--srgb`` encodes it in sRGB). Prints a Markdown table;
 ``--json FILE`` writes every figure with the machine; ``--section NAME``
 also writes the table into docs/benchmarks.md under that section name.
 """
@@ -59,8 +61,11 @@ def measure(args) -> dict:
             base = prepare(bench_scene(name, data, quick=False))
             for mode in args.modes:
                 prep = dataclasses.replace(base, mode=mode, width=int(size), height=int(size))
+                if args.srgb:
+                    prep = dataclasses.replace(prep, srgb=True)
+                kw = {"backend": args.backend, **({"output": args.output} if args.output else {})}
                 for r in renderers.values():
-                    r.render(prep, backend=args.backend), r.render(prep, backend=args.backend)
+                    r.render(prep, **kw), r.render(prep, **kw)
                 got = {k: [] for k in settings}
                 for _ in range(args.rounds):
                     frames = {k: [] for k in settings}
@@ -68,7 +73,7 @@ def measure(args) -> dict:
                     for _ in range(args.frames):
                         for k, r in renderers.items():
                             c0 = report.cpu_seconds()
-                            frames[k].append(r.render(prep, backend=args.backend))
+                            frames[k].append(r.render(prep, **kw))
                             cpus[k].append(1e3 * (report.cpu_seconds() - c0))
                     for k, fs in frames.items():
                         med = statistics.median
@@ -94,6 +99,8 @@ def main(argv=None) -> int:
     ap.add_argument("--modes", nargs="+", default=["flat", "gouraud", "phong"])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--frames", type=int, default=3)
+    ap.add_argument("--output", choices=["rgba8"], default=None, help="8-bit output (default: float colour)")
+    ap.add_argument("--srgb", action="store_true", help="encode the output in sRGB")
     ap.add_argument("--data", default=str(ROOT / "bench" / "data"))
     ap.add_argument("--json", default=None, help="write every figure, with the machine, to this file")
     ap.add_argument("--section", default=None, help="write the table into docs/benchmarks.md under this name")

@@ -60,6 +60,20 @@ def test_rgba8_equals_the_host_quantized_float_output(renderer, tmp_path, build,
         fast.visibility
 
 
+@pytest.mark.parametrize("precision", ["fp16", "fp64"])
+def test_rgba8_srgb_in_every_precision(renderer, tmp_path, precision):
+    """The sRGB table read as a texel buffer (fp16, as fp32 above) and from the storage buffer (fp64, which
+    reads nothing as texels): the host's codes of the float output either way."""
+    scene = cylinder_srgb_background(tmp_path).replace(mode="phong", precision=precision)
+    assert scene.image.srgb
+    backend = renderer.upload(scene, output="rgba8")
+    assert backend.passes["shade"].bindings[18] == ("storage" if precision == "fp64" else "sampled")
+    full = renderer.render(scene)
+    fast = renderer.render(scene, output="rgba8")
+    assert np.array_equal(fast.image, full.image)
+    assert len(np.unique(fast.image.reshape(-1, 3), axis=0)) > 20
+
+
 def test_rgba8_in_bands_and_chunks(renderer, tmp_path):
     scene = overlapping_objects(tmp_path).replace(mode="phong")
     full = renderer.render(scene)

@@ -40,11 +40,22 @@ layout(binding = 16, rgba32f) uniform writeonly image2D color_out;
 // host quantizes a float32 colour (polyshade.frame.quantize).
 layout(std430, binding = 16) writeonly buffer ColorOut { uint color_out[]; };
 #if QUANTIZE_TABLE
-// q8[k] is the smallest float32 value the host turns into k or more (k =
+// q8(k) is the smallest float32 value the host turns into k or more (k =
 // 1..255). The code comes from a float32 estimate, within one of the exact
 // code (the float32 sRGB curve is off by a few ulps), settled by the two
-// thresholds around it: two table reads a channel.
-layout(std430, binding = 18) readonly buffer Quantize { float q8[]; };
+// thresholds around it: two table reads a channel, both made (lavapipe runs
+// both sides of a branch under a lane mask; indices clamped to the table),
+// then a select (1.02-1.07x the branches, bench/quantize_texel_reads.json). QUANTIZE_TEXEL_READS 1
+// (the host's choice, with TEXEL_READS): the table is a uniform texel buffer,
+// a gather a read where a storage-buffer read is a loop of scalar loads over
+// the lanes; the same floats.
+#if QUANTIZE_TEXEL_READS
+layout(binding = 18) uniform samplerBuffer quantize_texels;
+float q8(uint k) { return texelFetch(quantize_texels, int(k)).x; }
+#else
+layout(std430, binding = 18) readonly buffer Quantize { float quantize_rows[]; };
+float q8(uint k) { return quantize_rows[k]; }
+#endif
 
 uint quantize8(float c) {
 #if SRGB_OUTPUT
@@ -53,9 +64,8 @@ uint quantize8(float c) {
     float e = c;
 #endif
     uint k = uint(clamp(floor(255.0 * e + 0.5), 0.0, 255.0));
-    if (k > 0u && c < q8[k]) k -= 1u;
-    else if (k < 255u && c >= q8[k + 1u]) k += 1u;
-    return k;
+    float lo = q8(max(k, 1u)), hi = q8(min(k + 1u, 255u));
+    return (k > 0u && c < lo) ? k - 1u : ((k < 255u && c >= hi) ? k + 1u : k);
 }
 #else
 // linear output: floor(255 c + 0.5) in float64, the host's very operations

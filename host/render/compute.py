@@ -218,7 +218,8 @@ class ComputeScene:
             shared["block_counts"] = self._buffer(need["block_counts"], (TEXEL,), name="block_counts")
             shared["block_counts"].texel_format = ctx.vk.VK_FORMAT_R32_UINT
         if self.quantize_table:
-            shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize")
+            shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize", (TEXEL,))
+            shared["quantize"].texel_format = ctx.vk.VK_FORMAT_R32_SFLOAT
         self.readback = self._buffer(need["readback"], name="readback")
         self.image = None
         if self.color_image:
@@ -238,6 +239,11 @@ class ComputeScene:
 
         # --- passes
         self.texel_reads = self._texel_reads_fit()
+        # 8-bit output's table of thresholds (glsl/shade/common.glsl quantize8, six reads a pixel) as a
+        # uniform texel buffer, with the other texel reads; shader_defines={"POLYSHADE_QUANTIZE_TEXEL_READS": 0}
+        # reads it from the storage buffer (to time it)
+        self.quantize_texel_reads = (self.quantize_table
+                                     and bool(int(self.shader_defines.get("POLYSHADE_QUANTIZE_TEXEL_READS", 1))))
         self.facet_texel_reads = self._facet_texel_reads_fit()
         # shader_defines={"POLYSHADE_VERTEX_TEXEL_READS": 0} turns the vertex pass's alone off (to time them)
         self.vertex_texel_reads = (bool(int(self.shader_defines.get("POLYSHADE_VERTEX_TEXEL_READS", 1)))
@@ -415,6 +421,7 @@ class ComputeScene:
         if name == "shade":
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
+                           QUANTIZE_TEXEL_READS=int(self.texel_reads and self.quantize_texel_reads),
                            SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run,
                            TEXEL_READS=int(self.texel_reads), SUBGROUP_EARLY_OUT=int(self.early_out),
                            PAYLOAD=int(self.payload))
@@ -445,6 +452,8 @@ class ComputeScene:
             for k in TEXEL_READ:
                 if B[k] in kinds:
                     kinds[B[k]] = "sampled"
+            if self.quantize_texel_reads and B["quantize"] in kinds:
+                kinds[B["quantize"]] = "sampled"
         for k in self._sampled(name):
             if B[k] in kinds:
                 kinds[B[k]] = "sampled"
