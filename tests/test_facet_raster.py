@@ -169,3 +169,40 @@ def test_100k_triangle_mesh(renderer):
     assert len(prep.faces) >= 100000
     ref = assert_keys_match_reference(renderer, prep, min_covered=8000)
     compare(renderer.render(prep), ref, max_coverage_mismatch=0, name="facet_100k")
+
+
+@pytest.fixture(scope="module")
+def int64_only():
+    """Every small triangle rasterized in int64 (raster_small without its NARROW form)."""
+    from polyshade.render.renderer import Renderer
+
+    r = Renderer(validation=True, shader_defines={"NARROW_RASTER": 0})
+    yield r
+    r.close()
+
+
+def test_narrow_form_gives_the_int64_keys(renderer, int64_only):
+    """raster_small's int32 form (triangles under 64 px: facet.comp NARROW_EXTENT) gives every key the int64
+    form gives, and the reference's: small triangles of every box width, and, at the image's corner, triangles
+    whose extent is just under and just over 64 px (52 px off the image) cut to boxes of 12 px, whose edge
+    functions reach 2^28 in 1/256 px, next to long ones from 3000 px away (int64 only)."""
+    n = 64
+    rng = np.random.default_rng(29)
+    tris = []
+    for w in range(1, 17):
+        x0, y0 = 3.0 * w + 0.3, 20.0 + (w % 3) * 12.0 + 0.2
+        tris.append([(x0, y0), (x0 + w - 0.05, y0), (x0, y0 + 9.95)])
+    for ext in (63.9, 64.1):  # either side of NARROW_EXTENT; 12 px of each lie on the image
+        tris.append([(12.0 - ext, 11.7), (11.9, 11.5), (11.6, 12.0 - ext)])
+        tris.append([(n - 12.0 + ext, n - 11.7), (n - 11.9, n - 11.5), (n - 11.6, n - 12.0 + ext)])
+    for k in range(4):  # wedges whose apex lies in the top-right corner and whose far side is 3000 px off
+        tip = np.array([n - 7.0, 7.0]) + rng.uniform(-1.5, 1.5, 2)
+        tris.append([tuple(tip), (n + 3000.0, -2500.0 + 100 * k), (n + 2500.0 + 100 * k, -3000.0)])
+    tri = np.asarray(tris)
+    z = rng.uniform(-5, 5, tri.shape[:2])
+    prep = pixel_prep(tri, n, z)
+    ref = assert_keys_match_reference(renderer, prep, min_covered=400)
+    assert (ref.triangle >= len(tri) - 4).sum() >= 10, "the far wedges cover too little of the corner"
+    assert ((ref.triangle >= 16) & (ref.triangle < 20)).sum() >= 100, "the 64 px triangles cover too little"
+    if renderer.rasterizer == "atomic":  # the tiled rasterizer has no raster_small
+        assert np.array_equal(gpu_keys(renderer, prep), gpu_keys(int64_only, prep))

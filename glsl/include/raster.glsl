@@ -4,6 +4,7 @@
 //   int64_t edge_bias(ivec2 a, ivec2 b)         0 on a top-left edge, -1 otherwise
 //   ivec2 pixel_centre(int x, int y)
 //   float interpolate_depth(int64_t w0, int64_t w1, int64_t w2, int64_t area, dvec3 z)
+//   float interpolate_depth_i32(int w0, int w1, int w2, int area, dvec3 z)   the same, in int32
 //   float depth_for_key(double d)               the float32 depth, clamped to [0, 1]
 //   uint64_t visibility_key(float depth, uint key)
 //   const uint64_t VIS_EMPTY
@@ -46,6 +47,11 @@ float depth_for_key(double d) {
 }
 
 float interpolate_depth(int64_t w0, int64_t w1, int64_t w2, int64_t area, dvec3 z) {
+    return depth_for_key((double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area));
+}
+
+// interpolate_depth for values that fit int32: the same integers, so the same bits
+float interpolate_depth_i32(int w0, int w1, int w2, int area, dvec3 z) {
     return depth_for_key((double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area));
 }
 

@@ -10,6 +10,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
+#extension GL_KHR_shader_subgroup_vote : require
 #include "real.glsl"
 #include "layouts.glsl"
 #include "geometry.glsl"
@@ -99,6 +100,10 @@ void append_to_clip_list(uint t) {
 #ifndef SMALL_BOX
 #define SMALL_BOX 16
 #endif
+// NARROW_RASTER 0 rasterizes every small triangle in int64 (raster_small's NARROW, to compare and time it)
+#ifndef NARROW_RASTER
+#define NARROW_RASTER 1
+#endif
 const int SMALL = SMALL_BOX;
 
 #if NEED_WEIGHTS
@@ -153,7 +158,19 @@ dmat3 screen_weights(dvec3 s0, dvec3 s1, dvec3 s2, dvec3 b0, dvec3 b1, dvec3 b2,
 // a chunk holds 32 >> L rows and a bit gives back its pixel by a shift and a
 // mask. Trip counts: at most SMALL_BOX chunks, 32 pixels and 32 set bits a
 // chunk (16 x (32 + 32) + 16 for SMALL_BOX 16), far below lavapipe's 65,535.
-void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box) {
+//
+// NARROW (a constant at each call, so each call is compiled for one kind):
+// the triangle's snapped extent is under NARROW_EXTENT (64 px) on both axes,
+// so every edge function value at a pixel centre of its box, and its twice
+// area, lie below 2^29 (two differences under 2^14 multiplied, twice): at a
+// covered pixel the values are then evaluated in int32 and converted to
+// float64 from int32, the same integers and so the same bits, where int64
+// multiplies and int64 -> float64 conversions are emulated on AVX2. A
+// triangle clipped to a small box by the image border may be far larger
+// and takes the int64 form.
+const int NARROW_EXTENT = 64 * 256;
+
+void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box, bool NARROW) {
     int64_t bias0 = edge_bias(b, c), bias1 = edge_bias(c, a), bias2 = edge_bias(a, b);
     ivec2 p0 = pixel_centre(box.x, box.y);
     // unbiased edge functions at the first pixel centre; the coverage test adds the bias
@@ -187,10 +204,19 @@ void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
             do {
                 int bit = findLSB(mask);
                 mask &= mask - 1u;
-                int64_t di = int64_t(bit & ((1 << L) - 1)), dj = int64_t(row0 + (bit >> L));
-                int64_t u0 = e0 + di * sx0 + dj * sy0, u1 = e1 + di * sx1 + dj * sy1, u2 = e2 + di * sx2 + dj * sy2;
-                uint64_t k = visibility_key(interpolate_depth(u0, u1, u2, area, z), key);
-                uint idx = uint(box.y + int(dj) - pc.band_y0) * width + uint(box.x + int(di));
+                int di = bit & ((1 << L) - 1), dj = row0 + (bit >> L);
+                float depth;
+                if (NARROW) {
+                    depth = interpolate_depth_i32(int(e0) + di * int(sx0) + dj * int(sy0),
+                                                  int(e1) + di * int(sx1) + dj * int(sy1),
+                                                  int(e2) + di * int(sx2) + dj * int(sy2), int(area), z);
+                } else {
+                    int64_t di64 = int64_t(di), dj64 = int64_t(dj);
+                    depth = interpolate_depth(e0 + di64 * sx0 + dj64 * sy0, e1 + di64 * sx1 + dj64 * sy1,
+                                              e2 + di64 * sx2 + dj64 * sy2, area, z);
+                }
+                uint64_t k = visibility_key(depth, key);
+                uint idx = uint(box.y + dj - pc.band_y0) * width + uint(box.x + di);
                 // no read first: with one layer of small triangles nearly every
                 // covered pixel takes the atomic anyway, and the read cost more
                 // than the atomics it saved (measured, docs/benchmarks.md)
@@ -239,7 +265,13 @@ void emit_snapped(Snapped t, uint key) {
         tiles_append_small(a, b, c, z, key);
         return;
 #endif
-        raster_small(a, b, c, area, z, key, box);
+        // one kind a SIMD group (lavapipe runs both sides of a branch under a lane mask; the
+        // side no lane takes costs one masked trip of its loops)
+        ivec2 extent = t.hi - t.lo;
+        if (subgroupAll(NARROW_RASTER != 0 && max(extent.x, extent.y) < NARROW_EXTENT))
+            raster_small(a, b, c, area, z, key, box, true);
+        else
+            raster_small(a, b, c, area, z, key, box, false);
         return;
     }
     // PIECE_TILE = 8: one raster_large lane per 8 x 8 block of the box
