@@ -20,6 +20,12 @@ from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import MODES
 
 
+def grown(needed: int) -> int:
+    """The room a chunk's list that the GPU fills (pieces, fan table, clip list, tile lists, span jobs)
+    gets after a frame that needed ``needed`` entries: a quarter more and 16."""
+    return int(needed * 1.25) + 16
+
+
 def bytes_per_face(p: Prepared) -> int:
     """The largest per-face buffer's bytes per face (faces, tri_shade, facet_colors, tri_flags, small_tris)."""
     real = 8 if p.precision == "fp64" else 4

@@ -25,7 +25,7 @@ from polyshade.gpu.pipeline import ComputePass
 from polyshade.gpu.shaders import compile_many
 from polyshade.render import tiles
 from polyshade.render.backend import UPLOADED
-from polyshade.render.chunks import split
+from polyshade.render.chunks import grown, split
 from polyshade.render.frame import quantize_thresholds
 from polyshade.render.plan import FAN_CAPACITY, make_plan, piece_capacity, plane_buffers
 from polyshade.render.uniform_rows import uniform_rows_defines
@@ -208,10 +208,10 @@ class ComputeScene:
                                and need["visibility"] // 8 <= ctx.info.max_texel_buffer_elements)
         # raster_large's piece list and block counts through uniform texel buffers (PIECE_TEXEL_READS),
         # where the longest list a chunk can grow to fits one: at most MAX_PIECES_A_FACE pieces a face
-        # (glsl/passes/facet.comp's near/far fan and guard-band clip), grown by a quarter and 16 on
-        # overflow (render), six texels a piece (std430 stride 96);
+        # (glsl/passes/facet.comp's near/far fan and guard-band clip), as _grow_lists grows it, six
+        # texels a piece (std430 stride 96);
         # shader_defines={"POLYSHADE_PIECE_TEXEL_READS": 0} reads the storage buffers (to time it)
-        most = int(1.25 * MAX_PIECES_A_FACE * max(max(info["faces"] for info in self.plan.chunks), 1)) + 16
+        most = grown(MAX_PIECES_A_FACE * max(max(info["faces"] for info in self.plan.chunks), 1))
         self.piece_texel_reads = (bool(int(self.shader_defines.get("POLYSHADE_PIECE_TEXEL_READS", 1)))
                                   and most * L.PIECE.itemsize // 16 <= ctx.info.max_texel_buffer_elements)
         if "block_counts" in need:
@@ -702,30 +702,30 @@ class ComputeScene:
         after all (the plan's test is conservative; this keeps it safe): the
         pass is made and the frame rendered again.
         """
-        grown = False
+        again = False
         if "clip" not in self.passes and any(ch.clip_count[0] for ch in self.chunk_list):
             self.plan.clip_pass = True
             self._make_pass("clip", "passes/facet.comp")
-            grown = True
+            again = True
         for ch in self.chunk_list:
             if self.tiled and tiles.grow(self, ch):
-                grown = True
+                again = True
             if not ch.overflow[0]:  # a view of the counters' overflow word, made once
                 continue
             counters = ch.buffers["counters"].array(L.COUNTERS, 1)[0]
             overflow = int(counters["overflow"])
-            grown = True
+            again = True
             pieces = int(counters["pieces_pairs"]) >> L.PAIR_BITS
-            ch.piece_capacity = max(ch.piece_capacity, int(pieces * 1.25) + 16)
-            ch.fan_capacity = max(ch.fan_capacity, int(counters["fan_count"] * 1.25) + 16)
+            ch.piece_capacity = max(ch.piece_capacity, grown(pieces))
+            ch.fan_capacity = max(ch.fan_capacity, grown(int(counters["fan_count"])))
             if overflow & 4:
-                ch.clip_capacity = max(ch.clip_capacity, int(counters["clip_count"] * 1.25) + 16)
+                ch.clip_capacity = max(ch.clip_capacity, grown(int(counters["clip_count"])))
                 self._replace(ch, "clip_list", 4 * ch.clip_capacity)
             self._sized_lists(ch)
-        if grown:
+        if again:
             self._bind_all()
             self._record()
-        return grown
+        return again
 
     def run_band(self, band: int, rgba_out=None, keys_out=None):
         """Render one band; returns (y0, color (rows, W, 3) float32 copy, keys (rows, W) uint64 copy, ms).

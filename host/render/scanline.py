@@ -30,6 +30,7 @@ from polyshade.gpu.commands import groups_1d
 from polyshade.gpu.layouts import JOB_PAIR_BITS, SCAN_COUNTERS, SCAN_DISPATCH_OFFSET, SPAN_JOB
 from polyshade.gpu.layouts import SCAN_BINDINGS as BINDINGS
 from polyshade.gpu.layouts import SCAN_PUSH as PUSH
+from polyshade.render.chunks import grown
 from polyshade.shading.modes import MODES, PRECISION_BITS, arithmetic_defines
 
 # Loop iterations one span lane may spend: rows x (span columns x
@@ -131,7 +132,7 @@ class ScanlinePath:
         if not int(c["overflow"]):
             return
         needed = int(c["jobs_pairs"]) >> JOB_PAIR_BITS
-        capacity = min(max(self.job_capacity * 2, int(needed * 1.25) + 16), self._max_jobs())
+        capacity = min(max(self.job_capacity * 2, grown(needed)), self._max_jobs())
         if capacity <= self.job_capacity:
             return  # at the storage-buffer limit: the renderer gives up after its retries
         self.counters.array(SCAN_COUNTERS, 1)["overflow"] = 0

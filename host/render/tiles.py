@@ -31,6 +31,7 @@ import numpy as np
 
 from polyshade.gpu import layouts as L
 from polyshade.gpu.memory import INDIRECT, STORAGE
+from polyshade.render.chunks import grown
 
 SEGMENT = 32768  # glsl/tiles/tiles.glsl: list entries one raster workgroup walks at most
 
@@ -98,10 +99,10 @@ def grow(cs, ch) -> bool:
         return False
     limit = cs.ctx.info.max_storage_buffer_range
     if overflow & 1:
-        ch.small_capacity = min(max(ch.small_capacity, int(c["small_count"] * 1.25) + 16),
+        ch.small_capacity = min(max(ch.small_capacity, grown(int(c["small_count"]))),
                                 limit // L.SMALL_TRI.itemsize)
     if overflow & 2:
-        ch.entry_capacity = min(max(ch.entry_capacity, int(c["entries"] * 1.25) + 16), limit // 4)
+        ch.entry_capacity = min(max(ch.entry_capacity, grown(int(c["entries"]))), limit // 4)
     _sized(cs, ch)
     return True
 
