@@ -242,7 +242,7 @@ class ComputeScene:
         # 8-bit output's table of thresholds (glsl/shade/common.glsl quantize8, six reads a pixel) as a
         # uniform texel buffer, with the other texel reads; shader_defines={"POLYSHADE_QUANTIZE_TEXEL_READS": 0}
         # reads it from the storage buffer (to time it)
-        self.quantize_texel_reads = (self.quantize_table
+        self.quantize_texel_reads = (self.quantize_table and self.texel_reads
                                      and bool(int(self.shader_defines.get("POLYSHADE_QUANTIZE_TEXEL_READS", 1))))
         self.facet_texel_reads = self._facet_texel_reads_fit()
         # shader_defines={"POLYSHADE_VERTEX_TEXEL_READS": 0} turns the vertex pass's alone off (to time them)
@@ -421,7 +421,7 @@ class ComputeScene:
         if name == "shade":
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
-                           QUANTIZE_TEXEL_READS=int(self.texel_reads and self.quantize_texel_reads),
+                           QUANTIZE_TEXEL_READS=int(self.quantize_texel_reads),
                            SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run,
                            TEXEL_READS=int(self.texel_reads), SUBGROUP_EARLY_OUT=int(self.early_out),
                            PAYLOAD=int(self.payload))
@@ -452,8 +452,8 @@ class ComputeScene:
             for k in TEXEL_READ:
                 if B[k] in kinds:
                     kinds[B[k]] = "sampled"
-            if self.quantize_texel_reads and B["quantize"] in kinds:
-                kinds[B["quantize"]] = "sampled"
+        if name == "shade" and self.quantize_texel_reads:
+            kinds[B["quantize"]] = "sampled"
         for k in self._sampled(name):
             if B[k] in kinds:
                 kinds[B[k]] = "sampled"
