@@ -93,10 +93,7 @@ uint block_count(uint slot) { return block_counts[slot]; }
 #endif
 #if VIS_TEXEL_READ && EXCLUSIVE_BLOCKS && !COUNT_PASS
 layout(binding = 44) uniform usamplerBuffer vis_texels;
-uint64_t held_key(uint idx) {
-    uvec2 w = texelFetch(vis_texels, int(idx)).xy;
-    return (uint64_t(w.y) << 32) | uint64_t(w.x);
-}
+uint64_t held_key(uint idx) { return packUint2x32(texelFetch(vis_texels, int(idx)).xy); }
 #elif !COUNT_PASS
 uint64_t held_key(uint idx) { return vis[idx]; }
 #endif

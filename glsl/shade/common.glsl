@@ -28,7 +28,7 @@ layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
 #if TEXEL_READS
 // the visibility keys as (low, high) words: one gather a lane, not a loop of 64-bit loads
 layout(binding = 13) uniform usamplerBuffer vis;
-uint64_t vis_key(uint i) { uvec2 w = texelFetch(vis, int(i)).xy; return (uint64_t(w.y) << 32) | uint64_t(w.x); }
+uint64_t vis_key(uint i) { return packUint2x32(texelFetch(vis, int(i)).xy); }
 #else
 layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
 uint64_t vis_key(uint i) { return vis[i]; }
@@ -45,8 +45,9 @@ layout(std430, binding = 16) writeonly buffer ColorOut { uint color_out[]; };
 // code (the float32 sRGB curve is off by a few ulps), settled by the two
 // thresholds around it: two table reads a channel, both made (lavapipe runs
 // both sides of a branch under a lane mask; indices clamped to the table),
-// then a select (1.02-1.07x the branches, bench/quantize_texel_reads.json). QUANTIZE_TEXEL_READS 1
-// (the host's choice, with TEXEL_READS): the table is a uniform texel buffer,
+// then a select (1.02-1.07x faster than the branches it replaced, timed off
+// against on in one run). QUANTIZE_TEXEL_READS 1 (the host's choice, with
+// TEXEL_READS): the table is a uniform texel buffer,
 // a gather a read where a storage-buffer read is a loop of scalar loads over
 // the lanes; the same floats.
 #if QUANTIZE_TEXEL_READS
