@@ -3,8 +3,7 @@
 //   int64_t edge(ivec2 a, ivec2 b, ivec2 p)
 //   int64_t edge_bias(ivec2 a, ivec2 b)         0 on a top-left edge, -1 otherwise
 //   ivec2 pixel_centre(int x, int y)
-//   float interpolate_depth(int64_t w0, int64_t w1, int64_t w2, int64_t area, dvec3 z)
-//   float interpolate_depth_i32(int w0, int w1, int w2, int area, dvec3 z)   the same, in int32
+//   float interpolate_depth(dvec3 w, double area, dvec3 z)   w: the exact integer edge values
 //   float depth_for_key(double d)               the float32 depth, clamped to [0, 1]
 //   uint64_t visibility_key(float depth, uint key)
 //   const uint64_t VIS_EMPTY
@@ -46,13 +45,10 @@ float depth_for_key(double d) {
 #endif
 }
 
-float interpolate_depth(int64_t w0, int64_t w1, int64_t w2, int64_t area, dvec3 z) {
-    return depth_for_key((double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area));
-}
-
-// interpolate_depth for values that fit int32: the same integers, so the same bits
-float interpolate_depth_i32(int w0, int w1, int w2, int area, dvec3 z) {
-    return depth_for_key((double(w0) * z.x + double(w1) * z.y + double(w2) * z.z) / double(area));
+// (w0 z0 + w1 z1 + w2 z2) / A from the edge values and twice the area, each an exact integer
+// converted to float64 (from int64 or, where it fits, int32: the same value either way)
+float interpolate_depth(dvec3 w, double area, dvec3 z) {
+    return depth_for_key((w.x * z.x + w.y * z.y + w.z * z.z) / area);
 }
 
 // Depth in the high word (non-negative floats order like their bits), the

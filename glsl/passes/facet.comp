@@ -151,7 +151,7 @@ dmat3 screen_weights(dvec3 s0, dvec3 s1, dvec3 s2, dvec3 b0, dvec3 b1, dvec3 b2,
 // centre in int64 (guard band: |coordinates| < 2^30, every product < 2^62),
 // stepped by the exact int64 steps one pixel right (sx) and one row down
 // (sy); at a covered pixel they are evaluated again from the first one, in
-// int64, so the depth (w0 z0 + w1 z1 + w2 z2) / A takes the very values of
+// int64 (or int32, NARROW below), so the depth (w0 z0 + w1 z1 + w2 z2) / A takes the very values of
 // edge(b, c, p), edge(c, a, p), edge(a, b, p): the same bits as one pixel at
 // a time. Mask bit (row r of the chunk, column i) = r * 2^L + i, with 2^L the
 // box width rounded up to a power of two (at most 32 for SMALL_BOX <= 32), so
@@ -171,6 +171,7 @@ dmat3 screen_weights(dvec3 s0, dvec3 s1, dvec3 s2, dvec3 b0, dvec3 b1, dvec3 b2,
 const int NARROW_EXTENT = 64 * 256;
 
 void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box, bool NARROW) {
+    double area_d = double(area);
     int64_t bias0 = edge_bias(b, c), bias1 = edge_bias(c, a), bias2 = edge_bias(a, b);
     ivec2 p0 = pixel_centre(box.x, box.y);
     // unbiased edge functions at the first pixel centre; the coverage test adds the bias
@@ -205,17 +206,15 @@ void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
                 int bit = findLSB(mask);
                 mask &= mask - 1u;
                 int di = bit & ((1 << L) - 1), dj = row0 + (bit >> L);
-                float depth;
+                dvec3 w;
                 if (NARROW) {
-                    depth = interpolate_depth_i32(int(e0) + di * int(sx0) + dj * int(sy0),
-                                                  int(e1) + di * int(sx1) + dj * int(sy1),
-                                                  int(e2) + di * int(sx2) + dj * int(sy2), int(area), z);
+                    w = dvec3(ivec3(int(e0), int(e1), int(e2)) + di * ivec3(sx0, sx1, sx2)
+                              + dj * ivec3(sy0, sy1, sy2));
                 } else {
-                    int64_t di64 = int64_t(di), dj64 = int64_t(dj);
-                    depth = interpolate_depth(e0 + di64 * sx0 + dj64 * sy0, e1 + di64 * sx1 + dj64 * sy1,
-                                              e2 + di64 * sx2 + dj64 * sy2, area, z);
+                    w = dvec3(i64vec3(e0, e1, e2) + int64_t(di) * i64vec3(sx0, sx1, sx2)
+                              + int64_t(dj) * i64vec3(sy0, sy1, sy2));
                 }
-                uint64_t k = visibility_key(depth, key);
+                uint64_t k = visibility_key(interpolate_depth(w, area_d, z), key);
                 uint idx = uint(box.y + dj - pc.band_y0) * width + uint(box.x + di);
                 // no read first: with one layer of small triangles nearly every
                 // covered pixel takes the atomic anyway, and the read cost more
