@@ -126,8 +126,8 @@ def test_fullscreen_pair_in_bands_of_odd_height(counting, atomic, rows):
                 max_band_rows=rows)
 
 
-def test_overlapping_large_triangles_with_depth_ties(renderer, atomic, tmp_path):
-    """Big triangles stacked at equal depth, some exact copies: the lower index must win in every shared block."""
+def ties_scene(tmp_path):
+    """Big triangles stacked at equal depth, some exact copies, and one alone in its corner of the image."""
     rng = np.random.default_rng(7)
     W, H = 181, 133
     tris = []
@@ -140,12 +140,11 @@ def test_overlapping_large_triangles_with_depth_ties(renderer, atomic, tmp_path)
     # and one that fills its own corner of the image alone, with slopes in depth
     tris.append(np.array([[0.0, H, 2.0], [70.0, H, 3.0], [0.0, H - 70.0, 1.0]]))
     v = np.concatenate(tris)
-    f = np.arange(len(v)).reshape(-1, 3)
-    assert_same(renderer, atomic, mesh_scene(tmp_path, v, f, W, H), min_covered=W * H // 3)
+    return mesh_scene(tmp_path, v, np.arange(len(v)).reshape(-1, 3), W, H), W * H // 3
 
 
-def test_large_and_small_triangles_mixed(renderer, atomic, tmp_path):
-    """Small triangles (drawn by the facet pass before raster_large) in front of and behind a large one."""
+def mixed_scene(tmp_path):
+    """Small triangles in front of, tied with and behind a large one that covers the image."""
     rng = np.random.default_rng(3)
     W, H = 160, 120
     big = np.array([[-10.0, -10.0, 0.0], [400.0, -10.0, 0.0], [-10.0, 400.0, 0.0]])
@@ -153,8 +152,34 @@ def test_large_and_small_triangles_mixed(renderer, atomic, tmp_path):
     small = (c[:, None, :] + rng.uniform(-5, 5, (400, 3, 2)))
     z = rng.choice([-1.0, 0.0, 1.0], (400, 1, 1)) * np.ones((400, 3, 1))  # behind, tied with, in front of
     v = np.concatenate([np.concatenate([small, z], axis=2).reshape(-1, 3), big])
-    f = np.arange(len(v)).reshape(-1, 3)
-    assert_same(renderer, atomic, mesh_scene(tmp_path, v, f, W, H), min_covered=W * H)
+    return mesh_scene(tmp_path, v, np.arange(len(v)).reshape(-1, 3), W, H), W * H
+
+
+def near_guard_scene(tmp_path):
+    """A plane through the near plane (the clip pass's pieces) and a triangle far past the guard band."""
+    W, H = 96, 80
+    v = np.array([[-3.0, -1.0, 2.9], [3.0, -1.0, 2.9], [0.0, 1.5, -20.0],
+                  [-1e7, -1e7, -1.0], [1e7, -1e7, -1.0], [0.0, 1e7, -1.0]])
+    cam = Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fov_y=60.0, near=0.1, far=100.0)
+    return mesh_scene(tmp_path, v, np.arange(6).reshape(2, 3), W, H, camera=cam), W * H
+
+
+def close_mesh_scene(mesh, width, height):
+    """A real mesh close up: triangles of hundreds of pixels, overlapping where the surface folds."""
+    return Scene(image=Image(width=width, height=height), camera=Camera(eye=(0.0, 0.4, 1.3), fov_y=45.0),
+                 lights=LIGHTS, objects=[Object(mesh=str(MESHES / mesh), material=MAT, cull="none")])
+
+
+def test_overlapping_large_triangles_with_depth_ties(renderer, atomic, tmp_path):
+    """Big triangles stacked at equal depth, some exact copies: the lower index must win in every shared block."""
+    scene, least = ties_scene(tmp_path)
+    assert_same(renderer, atomic, scene, min_covered=least)
+
+
+def test_large_and_small_triangles_mixed(renderer, atomic, tmp_path):
+    """Small triangles (drawn by the facet pass before raster_large) in front of and behind a large one."""
+    scene, least = mixed_scene(tmp_path)
+    assert_same(renderer, atomic, scene, min_covered=least)
 
 
 def test_chunks_of_faces_count_into_one_array(renderer, atomic, tmp_path):
@@ -174,21 +199,15 @@ def test_chunks_of_faces_count_into_one_array(renderer, atomic, tmp_path):
 
 def test_near_plane_and_guard_band(renderer, atomic, tmp_path):
     """A plane through the near plane (the clip pass's pieces) and a triangle far past the guard band."""
-    W, H = 96, 80
-    v = np.array([[-3.0, -1.0, 2.9], [3.0, -1.0, 2.9], [0.0, 1.5, -20.0],
-                  [-1e7, -1e7, -1.0], [1e7, -1e7, -1.0], [0.0, 1e7, -1.0]])
-    cam = Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fov_y=60.0, near=0.1, far=100.0)
-    assert_same(renderer, atomic, mesh_scene(tmp_path, v, np.arange(6).reshape(2, 3), W, H, camera=cam),
-                min_covered=W * H)
+    scene, least = near_guard_scene(tmp_path)
+    assert_same(renderer, atomic, scene, min_covered=least)
 
 
 @pytest.mark.parametrize("mesh", ["teapot.obj", "spot.obj"])
 def test_real_mesh_with_large_triangles(counting, atomic, mesh):
     """A real mesh close up at 640 x 480: triangles of hundreds of pixels, overlapping where the surface folds
     (every block counted: these pieces average under 64 blocks)."""
-    scene = Scene(image=Image(width=640, height=480), camera=Camera(eye=(0.0, 0.4, 1.3), fov_y=45.0),
-                  lights=LIGHTS, objects=[Object(mesh=str(MESHES / mesh), material=MAT, cull="none")])
-    assert_same(counting, atomic, scene, min_covered=50_000, modes=("phong",))
+    assert_same(counting, atomic, close_mesh_scene(mesh, 640, 480), min_covered=50_000, modes=("phong",))
 
 
 def test_small_pieces_are_not_counted(renderer, atomic, tmp_path):
@@ -291,34 +310,16 @@ def test_texel_views_are_bound_where_raster_large_reads(renderer, storage_reads)
 
 @pytest.mark.parametrize("case", ["fullscreen", "ties", "mixed", "near_guard", "teapot"])
 def test_texel_reads_match_storage_reads(renderer, storage_reads, tmp_path, case):
-    """The texel views give the bits the storage-buffer reads give, in colour and in every key, on the full-screen
-    pair, stacked large triangles with exact depth ties, large and small triangles mixed (the small ones' keys
-    read back by the exclusive blocks), clipped pieces, and the teapot close up."""
-    rng = np.random.default_rng(19)
+    """The texel views give the bits the storage-buffer reads give, in colour and in every key, on the scenes
+    above: the full-screen pair (203 x 157), stacked large triangles with exact depth ties, large and small
+    triangles mixed (the small ones' keys read back by the exclusive blocks), clipped pieces, and the teapot
+    close up."""
     if case == "fullscreen":
         scene, least = fullscreen(203, 157), 203 * 157
-    elif case == "ties":
-        tris = [np.column_stack([rng.uniform(20, 120, 2) + rng.normal(0.0, 50.0, (3, 2)),
-                                 np.full(3, rng.choice([0.0, 1.0]))]) for _ in range(8)]
-        tris += [tris[2].copy(), tris[5][::-1].copy()]
-        v = np.concatenate(tris)
-        scene, least = mesh_scene(tmp_path, v, np.arange(len(v)).reshape(-1, 3), 150, 140), 4000
-    elif case == "mixed":
-        big = np.array([[-10.0, -10.0, 0.0], [400.0, -10.0, 0.0], [-10.0, 400.0, 0.0]])
-        c = rng.uniform([5, 5], [155, 115], (300, 2))
-        small = c[:, None, :] + rng.uniform(-5, 5, (300, 3, 2))
-        z = rng.choice([-1.0, 0.0, 1.0], (300, 1, 1)) * np.ones((300, 3, 1))
-        v = np.concatenate([np.concatenate([small, z], axis=2).reshape(-1, 3), big])
-        scene, least = mesh_scene(tmp_path, v, np.arange(len(v)).reshape(-1, 3), 160, 120), 160 * 120
-    elif case == "near_guard":
-        v = np.array([[-3.0, -1.0, 2.9], [3.0, -1.0, 2.9], [0.0, 1.5, -20.0],
-                      [-1e7, -1e7, -1.0], [1e7, -1e7, -1.0], [0.0, 1e7, -1.0]])
-        cam = Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fov_y=60.0, near=0.1, far=100.0)
-        scene, least = mesh_scene(tmp_path, v, np.arange(6).reshape(2, 3), 96, 80, camera=cam), 96 * 80
+    elif case == "teapot":
+        scene, least = close_mesh_scene("teapot.obj", 320, 240), 12_000
     else:
-        scene = Scene(image=Image(width=320, height=240), camera=Camera(eye=(0.0, 0.4, 1.3), fov_y=45.0),
-                      lights=LIGHTS, objects=[Object(mesh=str(MESHES / "teapot.obj"), material=MAT, cull="none")])
-        least = 12_000
+        scene, least = {"ties": ties_scene, "mixed": mixed_scene, "near_guard": near_guard_scene}[case](tmp_path)
     for mode in ("flat", "gouraud", "phong"):
         color, keys, _, pieces, _ = render_keys(renderer, scene, mode=mode)
         old_color, old_keys, _, _, _ = render_keys(storage_reads, scene, mode=mode)
