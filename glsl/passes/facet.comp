@@ -162,13 +162,35 @@ dmat3 screen_weights(dvec3 s0, dvec3 s1, dvec3 s2, dvec3 b0, dvec3 b1, dvec3 b2,
 // NARROW (a constant at each call, so each call is compiled for one kind):
 // the triangle's snapped extent is under NARROW_EXTENT (64 px) on both axes,
 // so every edge function value at a pixel centre of its box, and its twice
-// area, lie below 2^29 (two differences under 2^14 multiplied, twice): at a
-// covered pixel the values are then evaluated in int32 and converted to
-// float64 from int32, the same integers and so the same bits, where int64
-// multiplies and int64 -> float64 conversions are emulated on AVX2. A
-// triangle clipped to a small box by the image border may be far larger
-// and takes the int64 form.
+// area, lie below 2^29 (two differences under 2^14 multiplied, twice; one
+// pixel past the box, where the stepping ends a row, below 2^30): the
+// coverage mask is then stepped in int32 and a covered pixel's values
+// evaluated in int32 and converted to float64 from int32, the same integers
+// and so the same bits, where int64 compares take two AVX2 registers for
+// eight lanes, and int64 multiplies and int64 -> float64 conversions are
+// emulated. A triangle clipped to a small box by the image border may be
+// far larger and takes the int64 form.
 const int NARROW_EXTENT = 64 * 256;
+
+// The coverage bits of one chunk of `rows` rows of a box `bw` pixels wide:
+// bit (row << L) + i for each pixel centre where the three biased edge
+// functions are all >= 0, stepped by sx a pixel and sy a row from r (the
+// chunk's first row), which is left at the row after the chunk. V: int64
+// vectors, or int32 ones where every value fits (NARROW in raster_small).
+#define DEFINE_COVERAGE_MASK(name, V) \
+uint name(inout V r, V sx, V sy, int bw, int rows, int L) { \
+    uint mask = 0u; \
+    V w = r; \
+    int i = 0, row = 0; \
+    do { \
+        if (all(greaterThanEqual(w, V(0)))) mask |= 1u << uint((row << L) + i); \
+        w += sx; \
+        if (++i == bw) { i = 0; ++row; r += sy; w = r; } \
+    } while (row < rows); \
+    return mask; \
+}
+DEFINE_COVERAGE_MASK(coverage_mask64, i64vec3)
+DEFINE_COVERAGE_MASK(coverage_mask32, ivec3)
 
 void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box, bool NARROW) {
     double area_d = double(area);
@@ -185,22 +207,15 @@ void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
     int chunk_rows = 32 >> L;
     uint width = uint(frame.size.x);
     // biased edge functions at the first pixel of the current row
-    int64_t r0 = e0 + bias0, r1 = e1 + bias1, r2 = e2 + bias2;
+    i64vec3 r64 = i64vec3(e0 + bias0, e1 + bias1, e2 + bias2);
+    i64vec3 sx = i64vec3(sx0, sx1, sx2), sy = i64vec3(sy0, sy1, sy2);
+    ivec3 r32 = ivec3(r64);
     int row0 = 0;  // first row of the chunk, relative to box.y
     do {
         int rows = min(chunk_rows, bh - row0);
-        uint mask = 0u;
-        int64_t w0 = r0, w1 = r1, w2 = r2;
-        int i = 0, r = 0;
-        do {
-            if (w0 >= 0l && w1 >= 0l && w2 >= 0l) mask |= 1u << uint((r << L) + i);
-            w0 += sx0; w1 += sx1; w2 += sx2;
-            if (++i == bw) {
-                i = 0; ++r;
-                r0 += sy0; r1 += sy1; r2 += sy2;
-                w0 = r0; w1 = r1; w2 = r2;
-            }
-        } while (r < rows);
+        uint mask;
+        if (NARROW) mask = coverage_mask32(r32, ivec3(sx), ivec3(sy), bw, rows, L);
+        else mask = coverage_mask64(r64, sx, sy, bw, rows, L);
         if (mask != 0u) {
             do {
                 int bit = findLSB(mask);
