@@ -16,7 +16,7 @@ import pytest
 from imagecheck import compare
 from palette import BLUE, INTERPOLATIONS, MODES, RED, SUN
 from polyshade.science import reference
-from polyshade.render.chunks import chunk_prepared, face_ranges
+from polyshade.render.chunks import chunk_prepared, face_ranges, first_use_order
 from polyshade.errors import InputError
 from polyshade.render.plan import make_plan
 from polyshade.scene.prepare import prepare
@@ -123,7 +123,22 @@ def test_chunk_keeps_its_vertices_and_renumbers_them():
     assert np.array_equal(sub.face_object, prep.face_object[70:86])
     assert np.array_equal(sub.vertex_object[sub.faces], prep.vertex_object[prep.faces[70:86]])
     assert len(sub.positions) == len(np.unique(prep.faces[70:86]))
-    assert chunk_prepared(prep, 0, len(prep.faces)) is prep
+    # numbered in the order the faces first use them: vertex k first appears before vertex k + 1
+    _, first_seen = np.unique(sub.faces.ravel(), return_index=True)
+    assert np.all(np.diff(first_seen) > 0)
+    # the whole scene too, with every value where it was; a scene already in that order is itself
+    whole = chunk_prepared(prep, 0, len(prep.faces))
+    assert np.array_equal(whole.positions[whole.faces], prep.positions[prep.faces])
+    assert np.array_equal(whole.normals[whole.faces], prep.normals[prep.faces])
+    _, first_seen = np.unique(whole.faces.ravel(), return_index=True)
+    assert np.all(np.diff(first_seen) > 0)
+    assert chunk_prepared(whole, 0, len(whole.faces)) is whole
+
+
+def test_first_use_order_by_hand():
+    # faces (2 0 1) (1 3 0), vertex 4 unused: first named 2, 0, 1, then 3; 4 is left out
+    faces = np.array([[2, 0, 1], [1, 3, 0]])
+    assert first_use_order(faces, 5).tolist() == [2, 0, 1, 3]
 
 
 def test_scanline_path_refuses_chunks(renderer):

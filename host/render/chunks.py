@@ -8,6 +8,14 @@ and its own per-face and per-vertex buffers, every chunk rasterized into
 one shared visibility buffer. Visibility keys hold scene-wide face numbers
 (a chunk's first face is added to its own), so depth ties still go to the
 lower face and every chunk's shade pass colours exactly its own pixels.
+
+Every chunk, a whole scene in one chunk too, numbers its vertices in the
+order its faces first use them. The facet and shade passes read a face's
+three vertices by index; a mesh whose vertex order wanders (a subdivided
+icosphere's new vertices come a level at a time) makes those reads miss
+the caches, and in first-use order consecutive faces read nearby rows.
+Each vertex's values are computed on their own, so the order changes no
+result, only where the rows sit.
 """
 
 from __future__ import annotations
@@ -71,18 +79,30 @@ def face_ranges(p: Prepared, limit: int, max_faces: int | None = None) -> list[t
     return ranges
 
 
+def first_use_order(faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """The vertices ``faces`` use, in the order the faces (row by row, corner by corner) first name them."""
+    flat = faces.ravel()
+    first = np.full(n_vertices, flat.size, np.int64)
+    np.minimum.at(first, flat, np.arange(flat.size, dtype=np.int64))
+    order = np.argsort(first, kind="stable")
+    return order[: int(np.count_nonzero(first < flat.size))]
+
+
 def chunk_prepared(p: Prepared, first: int, end: int) -> Prepared:
-    """The faces ``first:end`` of ``p`` with only the vertices they use, renumbered in order."""
-    if first == 0 and end == len(p.faces):
-        return p
+    """The faces ``first:end`` of ``p`` with only the vertices they use, renumbered in first-use order
+    (``p`` itself where that is already its own order)."""
     faces = p.faces[first:end]
-    used = _used_vertices(faces, len(p.positions))
-    renumber = np.cumsum(used) - 1
+    order = first_use_order(faces, len(p.positions))
+    if first == 0 and end == len(p.faces) and len(order) == len(p.positions) \
+            and bool(np.all(order == np.arange(len(order)))):
+        return p
+    renumber = np.empty(len(p.positions), np.int64)
+    renumber[order] = np.arange(len(order), dtype=np.int64)
     return dataclasses.replace(
         p,
-        positions=p.positions[used],
-        normals=p.normals[used],
-        vertex_object=p.vertex_object[used],
+        positions=p.positions[order],
+        normals=p.normals[order],
+        vertex_object=p.vertex_object[order],
         faces=renumber[faces],
         face_ids=p.face_ids[first:end],
         face_object=p.face_object[first:end],

@@ -58,6 +58,7 @@ from polyshade.gpu.layouts import GRAPHICS_PUSH, light_rows, material_rows
 from polyshade.shading.modes import MODES, PRECISION_BITS, arithmetic_defines
 from polyshade.gpu.memory import STORAGE, UNIFORM, Buffer, Image
 from polyshade.render.backend import UPLOADED
+from polyshade.render.chunks import chunk_prepared
 from polyshade.render.uniform_rows import uniform_rows_defines
 from polyshade.scene.prepared import Prepared
 from polyshade.gpu.shaders import compile_glsl
@@ -154,6 +155,9 @@ class GraphicsScene:
         if p.precision == "fp16" and not ctx.info.float16:
             raise DeviceError(f"precision fp16: {ctx.info.name} has no shaderFloat16")
         W, H = p.width, p.height
+        # the vertices in the order the faces first use them, as the compute backend numbers them
+        # (polyshade.render.chunks): the same vertex data for both, and reads near one another
+        p = chunk_prepared(p, 0, len(p.faces))
         nv, nf = len(p.positions), len(p.faces)
         if nf >= 1 << 30:
             raise InputError(f"scene: {nf} triangles; at most {1 << 30} fit the visibility key")

@@ -36,6 +36,7 @@ import numpy as np
 
 from polyshade.errors import DeviceError, InputError
 from polyshade.gpu.shaders import GLSL_DIR
+from polyshade.render.chunks import chunk_prepared
 from polyshade.shading.modes import MODE_NAMES, MODES
 
 SHADERS = GLSL_DIR / "opengl"
@@ -129,8 +130,10 @@ class GLScene:
                 self.program[name].write(value)
             else:
                 self.program[name].value = value
-        pos = np.ascontiguousarray(p.positions - p.eye, dtype="f4")
-        faces = np.ascontiguousarray(p.faces, dtype="u4")
+        # the vertices in the order the faces first use them, as polyshade's backends number them
+        v = chunk_prepared(p, 0, len(p.faces))
+        pos = np.ascontiguousarray(v.positions - v.eye, dtype="f4")
+        faces = np.ascontiguousarray(v.faces, dtype="u4")
         self.buffers = []
 
         def buf(a):
@@ -144,7 +147,7 @@ class GLScene:
             self.vao = ctx.vertex_array(self.program, [])
         else:
             self._storage = []
-            nrm = np.ascontiguousarray(p.normals, dtype="f4")
+            nrm = np.ascontiguousarray(v.normals, dtype="f4")
             # an attribute the program does not read (the normal of an unlit scene) is compiled out
             attributes = [(buf(a), "3f", name) for a, name in ((pos, "in_position"), (nrm, "in_normal"))
                           if name in self.program]
