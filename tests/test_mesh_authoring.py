@@ -15,7 +15,7 @@ import pytest
 
 from polyshade.errors import InputError
 from polyshade.scene.format import Scene
-from polyshade.scene.normals import is_closed, signed_volume
+from polyshade.scene.normals import is_closed, signed_volume, weld
 from polyshade.scene.prepare import prepare
 
 
@@ -95,6 +95,30 @@ def test_an_open_mesh_is_not_called_inside_out():
     """A plane has an inside-out winding by no measure: it is not closed."""
     p = prepare(one({"primitive": "plane", "flip": True}))
     assert not is_closed(p.faces) and not [n for n in p.notes if "inside out" in n]
+
+
+def test_closed_by_hand():
+    """A tetrahedron wound consistently is closed; with one face flipped, one missing or one twice it is not.
+
+    Faces (0 2 1) (0 1 3) (1 2 3) (0 3 2), read cyclically: every edge appears once each way, e.g.
+    0->2 in the first face and 2->0 in the last, 1->0 in the first and 0->1 in the second.
+    """
+    tet = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    assert is_closed(tet)
+    assert is_closed(tet[:, ::-1])  # all flipped: still closed (inside out)
+    assert not is_closed(np.array([tet[0][::-1], *tet[1:]]))  # one flipped: 0 2 appears twice
+    assert not is_closed(tet[1:])  # one missing: an open rim
+    assert not is_closed(np.concatenate([tet, tet[:1]]))  # one twice
+    assert not is_closed(np.zeros((0, 3), int))
+
+
+def test_weld_groups_equal_positions():
+    """Rows 0 and 2 are the same point (-0.0 is 0.0), rows 1 and 3 the same; row 4 stands alone."""
+    v = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [-0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    w = weld(v)
+    assert w[0] == w[2] and w[1] == w[3]
+    assert len({int(w[0]), int(w[1]), int(w[4])}) == 3 and sorted(set(w.tolist())) == [0, 1, 2]
+    assert weld(np.zeros((0, 3))).shape == (0,)
 
 
 def test_inside_out_box_shows_its_far_faces(renderer):

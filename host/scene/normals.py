@@ -92,8 +92,7 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, method: str, crease_
     """
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    _, welded = np.unique(vertices + 0.0, axis=0, return_inverse=True)
-    welded = welded.reshape(-1)
+    welded = weld(vertices)
     face_index, unit, weights = _facet_weights(vertices, faces, method)
     flat = welded[faces[face_index]].reshape(-1)  # welded vertex of each corner of the kept faces
     order = np.argsort(flat, kind="stable")
@@ -149,14 +148,38 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 
 
 def is_closed(faces: np.ndarray) -> bool:
-    """Every edge used exactly twice, once in each direction (a closed, consistently wound surface)."""
+    """Every edge used exactly twice, once in each direction (a closed, consistently wound surface).
+
+    Each directed edge (a, b) is the integer a n + b (n the vertex count: below 2^62): no directed
+    edge twice, and the sorted edges equal the sorted reversed ones. Sorting integers, not rows
+    (np.unique(axis=0) compares rows bytewise), takes 0.7 s for 1.3M faces where rows took 7.
+    """
     f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if not len(f):
         return False
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    fwd = np.unique(e, axis=0, return_counts=True)
-    back = np.unique(e[:, ::-1], axis=0)
-    return bool(np.all(fwd[1] == 1) and len(fwd[0]) == len(back) and np.array_equal(fwd[0], back))
+    a, b = f.reshape(-1), f[:, [1, 2, 0]].reshape(-1)
+    n = int(f.max()) + 1
+    fwd, back = np.sort(a * n + b), np.sort(b * n + a)
+    return bool(np.all(fwd[1:] != fwd[:-1]) and np.array_equal(fwd, back))
+
+
+def weld(vertices: np.ndarray) -> np.ndarray:
+    """(V,) int64: one label per distinct position (-0.0 and +0.0 the same), 0 .. distinct - 1.
+
+    The rows sorted by x, then y, then z (np.lexsort on the columns) and numbered at each change:
+    the grouping of np.unique(vertices, axis=0, return_inverse=True), which sorts the rows as
+    bytes and took 1.2 s for 655k vertices where this takes 0.2.
+    """
+    v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3) + 0.0
+    if not len(v):
+        return np.zeros(0, np.int64)
+    order = np.lexsort((v[:, 2], v[:, 1], v[:, 0]))
+    s = v[order]
+    new = np.ones(len(s), bool)
+    new[1:] = np.any(s[1:] != s[:-1], axis=1)
+    labels = np.empty(len(s), np.int64)
+    labels[order] = np.cumsum(new) - 1
+    return labels
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray, method: str = "average") -> np.ndarray:
@@ -177,10 +200,7 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, method: str = "avera
     if n_vertices == 0:
         return np.zeros((0, 3))
 
-    # + 0.0 turns -0.0 into +0.0: np.unique compares rows bytewise, but the
-    # two zeros are the same position.
-    _, welded = np.unique(vertices + 0.0, axis=0, return_inverse=True)
-    welded = welded.reshape(-1)
+    welded = weld(vertices)
     n_welded = int(welded.max()) + 1
 
     face_index, unit, weights = _facet_weights(vertices, faces, method)

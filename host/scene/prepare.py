@@ -16,7 +16,7 @@ from polyshade.scene.camera import orthographic, perspective, view_matrix
 from polyshade.errors import InputError
 import polyshade.scene.limits as limits
 from polyshade.scene.meshes import file_base_color, file_camera, load_mesh, primitive_mesh
-from polyshade.scene.normals import crease_normals, facet_cross, is_closed, signed_volume, unit_rows, vertex_normals
+from polyshade.scene.normals import crease_normals, facet_cross, is_closed, signed_volume, unit_rows, vertex_normals, weld
 from polyshade.scene.prepared import Prepared
 from polyshade.scene.format import Camera, Light, Object, Scene
 from polyshade.shading import models
@@ -71,8 +71,7 @@ def _inside_out(key, v, f, flipped) -> float | None:
         result = None
         if 4 <= len(f) <= INSIDE_OUT_MAX_FACES:
             # closed once vertices at the same position are one (files split them at seams)
-            _, welded = np.unique(v + 0.0, axis=0, return_inverse=True)
-            wf = welded.reshape(-1)[f]
+            wf = weld(v)[f]
             if is_closed(wf):
                 vol = signed_volume(v, f)
                 result = vol if vol < 0 else None
