@@ -38,9 +38,9 @@ def test_every_run_length_gives_the_same_bits(renderer, tmp_path, build, mode, i
 
 
 def test_run_length_follows_the_pixels_per_triangle(tmp_path):
-    # 1 below 32 pixels a triangle, 4 below 1024, 8 above (hand-picked from the measurements)
+    # 2 below 32 pixels a triangle, 4 below 1024, 8 above (hand-picked from the measurements)
     assert [shade_run_for(1024 * 1024, n) for n in (1_310_720, 81_920, 32_769, 32_768, 5_120, 1_024, 2)] == \
-        [1, 1, 1, 4, 4, 8, 8]
+        [2, 2, 2, 4, 4, 8, 8]
     scene = plane_from_behind(tmp_path)  # two faces over 96 x 72 pixels
     assert make_plan(prepare(scene)).shade_run == 8
 

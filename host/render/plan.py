@@ -176,10 +176,12 @@ def shade_run_for(pixels: int, faces: int) -> int:
     cost divergence where they are a few pixels across. Measured at 1024²
     (docs/benchmarks.md): two full-screen triangles, Gouraud shade 15.8 ms
     with one pixel a lane, 10.5 with four, 9.0 with eight; Phong 41.8, 32.6,
-    28.5; 82k triangles (13 px each) no better than one pixel a lane.
+    28.5. Where triangles are a few pixels (1 to 13 px each), two pixels a
+    lane beat one (half the lanes to start, and the loads texel gathers
+    since), and four gained nothing more ("Shade runs of two pixels").
     """
     per_triangle = pixels / max(faces, 1)
-    return 1 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
+    return 2 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
 
 
 MAX_PAYLOAD_OBJECTS = 1 << 24  # the payload holds the object index as a float32 number
