@@ -77,11 +77,13 @@ def test_fp64_reads_float64_positions_and_normals(renderer):
     prep = dataclasses.replace(X.sphere_scene(16, 1.0, (1e7 + 0.123456789, 0, 0)), mode="phong")
     renderer.render(prep, mode="phong", precision="fp64")
     gs = renderer.upload(prep, mode="phong", precision="fp64")
-    nv = len(prep.positions)
+    nv, nf = len(prep.positions), len(prep.faces)
+    # the device numbers the vertices in its own order: compared corner by corner, through its faces
+    faces = gs.buffers["faces"].array(np.uint32, 4 * nf).reshape(nf, 4)[:, :3].astype(np.int64)
     pos = gs.buffers["shade_positions"].array(np.float64, 4 * nv).reshape(nv, 4)[:, :3]
-    assert np.array_equal(pos, prep.positions - prep.eye)  # not rounded to float32
+    assert np.array_equal(pos[faces], (prep.positions - prep.eye)[prep.faces])  # not rounded to float32
     nrm = gs.buffers["normals"].array(np.float64, 4 * nv).reshape(nv, 4)[:, :3]
-    assert np.array_equal(nrm, prep.normals)
+    assert np.array_equal(nrm[faces], prep.normals[prep.faces])
 
 
 @pytest.mark.parametrize("precision,feature", [("fp64", "float64"), ("fp16", "float16")])
