@@ -32,7 +32,6 @@ import argparse
 import json
 import statistics
 import sys
-import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -67,23 +66,12 @@ def main(argv=None) -> int:
 
     import report  # bench/report.py: running a checkout's worker, the Markdown table
 
-    checkouts = {}
-    if args.also:
-        checkouts[args.also_label or report.checkout_label(Path(args.also))] = Path(args.also).resolve()
-    checkouts[f"{report.checkout_label(ROOT)} (this)"] = None
-    per = {k: {} for k in checkouts}
-    machine = ""
-    with tempfile.TemporaryDirectory() as tmp:
-        for rnd in range(args.rounds):
-            # the order flips every round, so neither checkout always runs first
-            order = list(checkouts.items()) if rnd % 2 == 0 else list(checkouts.items())[::-1]
-            for name, root in order:
-                res = report.run_in_checkout(__file__, ["--frames", args.frames, "--data", args.data,
-                                                        "--rows", *args.rows, "--modes", *args.modes], root, tmp)
-                machine = res.pop("_machine")
-                for key, row in res.items():
-                    per[name].setdefault(key, []).append(row)
-                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    checkouts = report.checkouts(args.also, args.also_label)
+    # the order flips every round, so neither checkout always runs first
+    runs, machine = report.rounds_in_checkouts(__file__, ["--frames", args.frames, "--data", args.data,
+                                                          "--rows", *args.rows, "--modes", *args.modes],
+                                               checkouts, args.rounds, flip=True)
+    per = {n: {key: [res[key] for res in rs] for key in rs[0]} for n, rs in runs.items()}
     names = list(checkouts)
     med = statistics.median
     header = ["scene", "image", "mode"]

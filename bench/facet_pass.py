@@ -27,7 +27,6 @@ import argparse
 import json
 import statistics
 import sys
-import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -61,22 +60,11 @@ def main(argv=None) -> int:
 
     import report  # bench/report.py: the Markdown table
 
-    checkouts = {}
-    if args.also:
-        checkouts[args.also_label or report.checkout_label(Path(args.also))] = Path(args.also).resolve()
-    checkouts[f"{report.checkout_label(ROOT)} (this)"] = None
-    per = {k: {} for k in checkouts}
-    machine = ""
-    with tempfile.TemporaryDirectory() as tmp:
-        for rnd in range(args.rounds):
-            for name, root in checkouts.items():
-                res = report.run_in_checkout(__file__, ["--size", args.size, "--frames", args.frames, "--data",
-                                                         args.data, "--scenes", *args.scenes, "--modes", *args.modes],
-                                             root, tmp)
-                machine = res.pop("_machine")
-                for key, row in res.items():
-                    per[name].setdefault(key, []).append(row)
-                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    checkouts = report.checkouts(args.also, args.also_label)
+    runs, machine = report.rounds_in_checkouts(__file__, ["--size", args.size, "--frames", args.frames, "--data",
+                                                          args.data, "--scenes", *args.scenes, "--modes", *args.modes],
+                                               checkouts, args.rounds)
+    per = {n: {key: [res[key] for res in rs] for key in rs[0]} for n, rs in runs.items()}
     names = list(checkouts)
     med = statistics.median
     header = ["scene", "mode"]

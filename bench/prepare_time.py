@@ -24,7 +24,6 @@ import hashlib
 import json
 import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -66,34 +65,19 @@ def worker(args) -> None:
 
 
 def main(argv=None) -> int:
+    import report  # bench/report.py: checkouts, the worker process, the Markdown table
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--also", help="another checkout (e.g. the code before a change) to time beside this one")
-    ap.add_argument("--also-label", default=None, help="its name in the table (default: its commit or folder)")
+    report.add_checkout_options(ap, str(ROOT / "bench" / "data"))
     ap.add_argument("--scenes", nargs="+", default=["ico6", "ico8", "rock", "spot", "teapot"])
     ap.add_argument("--rounds", type=int, default=3)
-    ap.add_argument("--data", default=str(ROOT / "bench" / "data"))
-    ap.add_argument("--json", default=None, help="write every figure, with the machine, to this file")
-    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
         worker(args)
         return 0
-
-    import report  # bench/report.py: checkouts, the worker process, the Markdown table
-
-    checkouts = {}
-    if args.also:
-        checkouts[args.also_label or report.checkout_label(Path(args.also))] = Path(args.also).resolve()
-    checkouts[f"{report.checkout_label(ROOT)} (this)"] = None
-    per = {k: [] for k in checkouts}
-    machine = ""
-    with tempfile.TemporaryDirectory() as tmp:
-        for rnd in range(args.rounds):
-            for name, root in checkouts.items():
-                res = report.run_in_checkout(__file__, ["--data", args.data, "--scenes", *args.scenes], root, tmp)
-                machine = res.pop("_machine")
-                per[name].append(res)
-                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    checkouts = report.checkouts(args.also, args.also_label)
+    per, machine = report.rounds_in_checkouts(__file__, ["--data", args.data, "--scenes", *args.scenes], checkouts,
+                                              args.rounds)
     names = list(checkouts)
     med = statistics.median
     header = ["scene", "triangles"] + [f"{n}: prepare s" for n in names]
@@ -112,12 +96,7 @@ def main(argv=None) -> int:
             same = {r["hash"] for r in runs[names[0]]} == {r["hash"] for r in runs[names[1]]}
             row.append("yes" if same else "NO")
         rows.append(row)
-    print(f"Machine: {machine}\n")
-    print(report.markdown_table(header, rows))
-    if args.json:
-        from polyshade.files import publish
-
-        publish(args.json, json.dumps(figures, indent=1) + "\n", force=True, flag="--json")
+    report.print_and_save(machine, header, rows, figures, args.json)
     return 0
 
 

@@ -5,6 +5,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 from polyshade.science.report import machine, markdown_table, write_section  # noqa: F401
@@ -38,6 +39,56 @@ def run_in_checkout(script: str, argv: list, root: Path | None, tmp: str) -> dic
     if res.returncode != 0:
         raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
     return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def add_checkout_options(ap, data_default: str) -> None:
+    """The options of a script that times this checkout beside another: --also, --also-label, --data,
+    --json and the hidden --worker (the script run inside one checkout's process)."""
+    import argparse
+
+    ap.add_argument("--also", help="another checkout (e.g. the code before a change) to time beside this one")
+    ap.add_argument("--also-label", default=None, help="its name in the table (default: its commit or folder)")
+    ap.add_argument("--data", default=data_default)
+    ap.add_argument("--json", default=None, help="write every figure, with the machine, to this file")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+
+
+def checkouts(also: str | None, also_label: str | None) -> dict:
+    """{label: checkout root, None for this one}: ``also`` (another checkout, labelled ``also_label``
+    or its commit) first where given, then this checkout."""
+    out = {}
+    if also:
+        out[also_label or checkout_label(Path(also))] = Path(also).resolve()
+    out[f"{checkout_label(ROOT)} (this)"] = None
+    return out
+
+
+def rounds_in_checkouts(script: str, argv: list, roots: dict, rounds: int, flip: bool = False) -> tuple:
+    """Every round, ``script --worker argv`` once in each checkout of ``roots`` (run_in_checkout), the
+    order reversed every other round where ``flip``: ({label: [each round's JSON]}, the machine line)."""
+    per = {k: [] for k in roots}
+    machine_line = ""
+    with tempfile.TemporaryDirectory() as tmp:
+        for rnd in range(rounds):
+            order = list(roots.items())
+            if flip and rnd % 2:
+                order = order[::-1]
+            for name, root in order:
+                res = run_in_checkout(script, argv, root, tmp)
+                machine_line = res.pop("_machine")
+                per[name].append(res)
+                print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
+    return per, machine_line
+
+
+def print_and_save(machine_line: str, header: list, rows: list, figures: dict, json_path: str | None) -> None:
+    """The machine and the Markdown table on stdout; ``figures`` as JSON to ``json_path`` where given."""
+    print(f"Machine: {machine_line}\n")
+    print(markdown_table(header, rows))
+    if json_path:
+        from polyshade.files import publish
+
+        publish(json_path, json.dumps(figures, indent=1) + "\n", force=True, flag="--json")
 
 
 def cpu_seconds() -> float:
