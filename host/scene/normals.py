@@ -27,12 +27,31 @@ def unit_rows(v: np.ndarray) -> np.ndarray:
     return np.where(nonzero, m / np.where(nonzero, length, 1.0), 0.0)
 
 
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N, 3) rows a x b: each component a product minus a product, as np.cross computes it (the same
+    bits), without its copies of the operands (1.5 s of 3.1 for 10M rows)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    out = np.empty(a.shape, np.float64)
+    np.subtract(a1 * b2, a2 * b1, out=out[:, 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[:, 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[:, 2])
+    return out
+
+
+def _edges(vertices: np.ndarray, faces: np.ndarray) -> tuple:
+    """Each face's edges from its first corner, (v1 - v0, v2 - v0), (F, 3) float64 each."""
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    p0 = v[f[:, 0]]
+    return v[f[:, 1]] - p0, v[f[:, 2]] - p0
+
+
 def facet_cross(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(F, 3) float64 cross products (v1 - v0) x (v2 - v0): twice the area times the unit normal."""
-    p = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
     # only "exactly zero or not" is read from this, so overflow to inf is harmless
     with np.errstate(over="ignore", invalid="ignore"):
-        return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        return cross_rows(*_edges(vertices, faces))
 
 
 def _corner_angles(p: np.ndarray) -> np.ndarray:
@@ -50,28 +69,31 @@ def _corner_angles(p: np.ndarray) -> np.ndarray:
 
 
 def _facet_weights(vertices, faces, method):
-    """(face rows kept, unit normals (G, 3), per-corner weights (G, 3, 3)) of the non-zero-area faces."""
-    cross = facet_cross(vertices, faces)
-    good = np.any(cross != 0.0, axis=1)
+    """(face rows kept, unit normals (G, 3), per-corner weights (G, 3, 3)) of the non-zero-area faces;
+    the weights are None for "average", where each corner weighs its face's unit normal."""
+    e1, e2 = _edges(vertices, faces)
+    with np.errstate(over="ignore", invalid="ignore"):  # only "exactly zero or not" is read from it
+        good = np.any(cross_rows(e1, e2) != 0.0, axis=1)
     face_index = np.nonzero(good)[0]
     # Directions come from edges divided by their largest component, so a
     # mesh of size 1e200 (whose raw cross products overflow) or 1e-160 (whose
     # squared lengths underflow) gets the same normals as a unit-sized one.
-    p = vertices[faces[good]]
-    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    if not good.all():
+        e1, e2 = e1[good], e2[good]
     s1 = np.max(np.abs(e1), axis=1, keepdims=True)
     s2 = np.max(np.abs(e2), axis=1, keepdims=True)
-    scaled_cross = np.cross(e1 / s1, e2 / s2)
+    scaled_cross = cross_rows(e1 / s1, e2 / s2)
     unit = unit_rows(scaled_cross)
     if method == "average":
-        weights = np.repeat(unit[:, None, :], 3, axis=1)
+        weights = None
     elif method == "area":
         # raw cross = s1 s2 scaled_cross = normal * twice the area; dividing
         # by the largest edge scale keeps s1 s2 in range
-        big = np.max(np.maximum(s1, s2)) if len(p) else 1.0
+        big = np.max(np.maximum(s1, s2)) if len(e1) else 1.0
         area_cross = scaled_cross * ((s1 / big) * (s2 / big))
         weights = np.repeat(area_cross[:, None, :], 3, axis=1)
     else:
+        p = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)[face_index]]
         angles = _corner_angles(p)
         weights = unit[:, None, :] * angles[:, :, None]
     return face_index, unit, weights
@@ -108,7 +130,7 @@ def crease_normals(vertices: np.ndarray, faces: np.ndarray, method: str, crease_
     offset = np.arange(len(rep)) - np.repeat(np.cumsum(count) - count, count)
     ci, cj = order[rep], order[start[rep] + offset]  # every pair of corners at one vertex
     close = np.einsum("kc,kc->k", unit[ci // 3], unit[cj // 3]) >= np.cos(np.radians(crease_deg)) - 1e-12
-    w = weights.reshape(-1, 3)
+    w = np.repeat(unit, 3, axis=0) if weights is None else weights.reshape(-1, 3)
     summed = np.stack([np.bincount(ci[close], weights=w[cj[close], c], minlength=len(flat)) for c in range(3)],
                       axis=1)
     corner_n = unit_rows(summed)
@@ -207,8 +229,11 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, method: str = "avera
     corners = welded[faces[face_index]]  # (G, 3) welded vertex of each corner
 
     flat = corners.reshape(-1)
-    w = weights.reshape(-1, 3)
-    summed = np.stack([np.bincount(flat, weights=w[:, c], minlength=n_welded) for c in range(3)], axis=1)
+    # each corner's weight, component by component ("average": its face's unit normal, repeated
+    # here a component at a time rather than held for every corner at once)
+    w = None if weights is None else weights.reshape(-1, 3)
+    summed = np.stack([np.bincount(flat, weights=np.repeat(unit[:, c], 3) if w is None else w[:, c],
+                                   minlength=n_welded) for c in range(3)], axis=1)
     normals = unit_rows(summed)
 
     # fallback for a zero sum: the lowest-index non-degenerate facet
