@@ -194,27 +194,27 @@ DEFINE_COVERAGE_MASK(coverage_mask32, ivec3)
 
 void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box, bool NARROW) {
     double area_d = double(area);
-    int64_t bias0 = edge_bias(b, c), bias1 = edge_bias(c, a), bias2 = edge_bias(a, b);
     ivec2 p0 = pixel_centre(box.x, box.y);
     // unbiased edge functions at the first pixel centre; the coverage test adds the bias
-    int64_t e0 = edge(b, c, p0), e1 = edge(c, a, p0), e2 = edge(a, b, p0);
+    i64vec3 e = i64vec3(edge(b, c, p0), edge(c, a, p0), edge(a, b, p0));
+    // their steps one pixel right (sx) and one row down (sy), from
     // E(u, v, p) = (v.x - u.x) (p.y - u.y) - (v.y - u.y) (p.x - u.x)
-    int64_t sx0 = -256l * (int64_t(c.y) - int64_t(b.y)), sy0 = 256l * (int64_t(c.x) - int64_t(b.x));
-    int64_t sx1 = -256l * (int64_t(a.y) - int64_t(c.y)), sy1 = 256l * (int64_t(a.x) - int64_t(c.x));
-    int64_t sx2 = -256l * (int64_t(b.y) - int64_t(a.y)), sy2 = 256l * (int64_t(b.x) - int64_t(a.x));
+    i64vec3 sx = -256l * i64vec3(int64_t(c.y) - int64_t(b.y), int64_t(a.y) - int64_t(c.y), int64_t(b.y) - int64_t(a.y));
+    i64vec3 sy = 256l * i64vec3(int64_t(c.x) - int64_t(b.x), int64_t(a.x) - int64_t(c.x), int64_t(b.x) - int64_t(a.x));
+    // the same integers in int32, exact where NARROW
+    ivec3 e32 = ivec3(e), sx32 = ivec3(sx), sy32 = ivec3(sy);
     int bw = box.z - box.x + 1, bh = box.w - box.y + 1;
     int L = bw <= 1 ? 0 : (bw <= 2 ? 1 : (bw <= 4 ? 2 : (bw <= 8 ? 3 : (bw <= 16 ? 4 : 5))));
     int chunk_rows = 32 >> L;
     uint width = uint(frame.size.x);
     // biased edge functions at the first pixel of the current row
-    i64vec3 r64 = i64vec3(e0 + bias0, e1 + bias1, e2 + bias2);
-    i64vec3 sx = i64vec3(sx0, sx1, sx2), sy = i64vec3(sy0, sy1, sy2);
+    i64vec3 r64 = e + i64vec3(edge_bias(b, c), edge_bias(c, a), edge_bias(a, b));
     ivec3 r32 = ivec3(r64);
     int row0 = 0;  // first row of the chunk, relative to box.y
     do {
         int rows = min(chunk_rows, bh - row0);
         uint mask;
-        if (NARROW) mask = coverage_mask32(r32, ivec3(sx), ivec3(sy), bw, rows, L);
+        if (NARROW) mask = coverage_mask32(r32, sx32, sy32, bw, rows, L);
         else mask = coverage_mask64(r64, sx, sy, bw, rows, L);
         if (mask != 0u) {
             do {
@@ -222,13 +222,8 @@ void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
                 mask &= mask - 1u;
                 int di = bit & ((1 << L) - 1), dj = row0 + (bit >> L);
                 dvec3 w;
-                if (NARROW) {
-                    w = dvec3(ivec3(int(e0), int(e1), int(e2)) + di * ivec3(sx0, sx1, sx2)
-                              + dj * ivec3(sy0, sy1, sy2));
-                } else {
-                    w = dvec3(i64vec3(e0, e1, e2) + int64_t(di) * i64vec3(sx0, sx1, sx2)
-                              + int64_t(dj) * i64vec3(sy0, sy1, sy2));
-                }
+                if (NARROW) w = dvec3(e32 + di * sx32 + dj * sy32);
+                else w = dvec3(e + int64_t(di) * sx + int64_t(dj) * sy);
                 uint64_t k = visibility_key(interpolate_depth(w, area_d, z), key);
                 uint idx = uint(box.y + dj - pc.band_y0) * width + uint(box.x + di);
                 // no read first: with one layer of small triangles nearly every
