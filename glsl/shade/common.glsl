@@ -1,13 +1,14 @@
 // Declares what every shade pass reads (frame, visibility, per-triangle
 // weights and flags, the output image) and provides the per-pixel start:
-//   bool visible_triangle(ivec2 pixel_band, out uint tri, out uint fan)
-//        false: the background (written here by the first chunk) or another chunk's triangle
+//   bool visible_triangle(ivec2 pixel_band, out uint tri, out uint fan, out bool background)
+//        false: the background (background: true where this chunk writes it, the first chunk
+//        does) or another chunk's triangle
 //   bool drawn_triangle(ivec2 pixel_band, out uint tri, out uint fan)
 //        the same without writing; tri = fan = 0 where false
 //   WeightRows weight_rows(uint tri, uint fan)                a triangle's weights, read once
 //   ireal3 weights_at(WeightRows w, ivec2 pixel)              b0 + b1 + b2 = 1 (ireal: real.glsl)
-//   void write_pixel(ivec2 pixel_band, real3 color)
-//   void write_background(ivec2 pixel_band)
+//   vec4 pixel_value(real3 color), vec4 background_value()   what a pixel is set to
+//   void store_color(ivec2 pixel_band, vec4 value)             one store a pixel
 // Requires real.glsl, layouts.glsl, raster.glsl.
 #ifndef SHADE_COMMON_GLSL
 #define SHADE_COMMON_GLSL
@@ -82,18 +83,17 @@ layout(std430, binding = 16) writeonly buffer ColorOut { vec4 color_out[]; };
 
 DECLARE_PUSH_CONSTANTS;
 
-void write_background(ivec2 pb);
-
-bool visible_triangle(ivec2 pb, out uint tri, out uint fan) {
+// Writes nothing: the caller stores the pixel's value once, the triangle's colour or the
+// background (run.glsl). lavapipe runs both sides of a branch under a lane mask, so a
+// background store of its own, under `if`, cost a second masked store at every pixel.
+bool visible_triangle(ivec2 pb, out uint tri, out uint fan, out bool background) {
     uint64_t k = vis_key(uint(pb.y) * uint(frame.size.x) + uint(pb.x));
-    if (k == VIS_EMPTY) {
-        if (chunk_writes_background(frame)) write_background(pb);
-        return false;
-    }
+    bool empty = k == VIS_EMPTY;
+    background = empty && chunk_writes_background(frame);
     uint key = uint(k & 0xFFFFFFFFul);
     tri = (key >> 2) - chunk_first_face(frame);  // wraps past the face count for an earlier chunk's face
     fan = key & 3u;
-    return tri < uint(frame.size.z);
+    return !empty && tri < uint(frame.size.z);
 }
 
 // The triangle pixel pb shows, as visible_triangle, but writing nothing and
@@ -149,12 +149,8 @@ void store_color(ivec2 pb, vec4 c) {
 #endif
 }
 
-void write_pixel(ivec2 pb, real3 color) {
-    store_color(pb, vec4(vec3(clamp(color, R(0), R(1))), 1.0));
-}
+vec4 pixel_value(real3 color) { return vec4(vec3(clamp(color, R(0), R(1))), 1.0); }
 
-void write_background(ivec2 pb) {
-    store_color(pb, vec4(vec3(frame.background.xyz), 1.0));
-}
+vec4 background_value() { return vec4(vec3(frame.background.xyz), 1.0); }
 
 #endif

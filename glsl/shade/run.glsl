@@ -36,8 +36,11 @@ void main() {
     ivec2 pb = ivec2(x0, y);
     if (pb.x >= frame.size.x) return;
     uint tri, fan;
-    if (!visible_triangle(pb, tri, fan)) return;
-    write_pixel(pb, shade_pixel(load_triangle(tri, fan), ivec2(pb.x, pb.y + pc.band_y0)));
+    bool background;
+    vec4 c = background_value();
+    bool shown = visible_triangle(pb, tri, fan, background);
+    if (shown) c = pixel_value(shade_pixel(load_triangle(tri, fan), ivec2(pb.x, pb.y + pc.band_y0)));
+    if (shown || background) store_color(pb, c);
 #elif SHADE_RUN < 8
     // short runs (triangles of 32 to 1024 px): a group's lanes often change
     // triangle within a run, and nested loops would then run more inner
@@ -50,14 +53,18 @@ void main() {
         if (pb.x >= frame.size.x) break;
         ++i;
         uint tri, fan;
-        if (visible_triangle(pb, tri, fan)) {
+        bool background;
+        vec4 c = background_value();
+        bool shown = visible_triangle(pb, tri, fan, background);
+        if (shown) {
             uint key = (tri << 2) | fan;
             if (key != loaded) {
                 d = load_triangle(tri, fan);
                 loaded = key;
             }
-            write_pixel(pb, shade_pixel(d, ivec2(pb.x, pb.y + pc.band_y0)));
+            c = pixel_value(shade_pixel(d, ivec2(pb.x, pb.y + pc.band_y0)));
         }
+        if (shown || background) store_color(pb, c);
     } while (i < SHADE_RUN);
 #else
     int i = 0;
@@ -73,10 +80,13 @@ void main() {
             pb = ivec2(x0 + i, y);
             if (pb.x >= frame.size.x) { i = SHADE_RUN; break; }
             uint t, f;
-            bool shown = visible_triangle(pb, t, f);
+            bool background;
+            bool shown = visible_triangle(pb, t, f, background);
             if (shown && ((t << 2) | f) != key) break;  // another triangle: the outer loop loads it
             ++i;
-            if (shown) write_pixel(pb, shade_pixel(d, ivec2(pb.x, pb.y + pc.band_y0)));
+            vec4 c = background_value();
+            if (shown) c = pixel_value(shade_pixel(d, ivec2(pb.x, pb.y + pc.band_y0)));
+            if (shown || background) store_color(pb, c);
         } while (i < SHADE_RUN);
     } while (i < SHADE_RUN);
 #endif
