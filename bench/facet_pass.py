@@ -42,23 +42,19 @@ def worker(args) -> None:
 
 
 def main(argv=None) -> int:
+    import report  # bench/report.py: the Markdown table
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--also", help="another checkout (e.g. the code before a change) to time beside this one")
-    ap.add_argument("--also-label", default=None, help="its name in the table (default: its commit or folder)")
+    report.add_checkout_options(ap, str(ROOT / "bench" / "data"))
     ap.add_argument("--scenes", nargs="+", default=["ico6", "ico8"])
     ap.add_argument("--modes", nargs="+", default=["flat", "gouraud", "phong"])
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--size", type=int, default=1024)
-    ap.add_argument("--data", default=str(ROOT / "bench" / "data"))
-    ap.add_argument("--json", default=None, help="write every figure, with the machine, to this file")
-    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
         worker(args)
         return 0
-
-    import report  # bench/report.py: the Markdown table
 
     checkouts = report.checkouts(args.also, args.also_label)
     runs, machine = report.rounds_in_checkouts(__file__, ["--size", args.size, "--frames", args.frames, "--data",
