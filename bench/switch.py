@@ -7,7 +7,9 @@
 SWITCH is a key of ``Renderer(shader_defines=...)`` that the backend
 (``--backend``, default compute) reads as a host switch (1 on, 0 off; e.g.
 POLYSHADE_UNIFORM_ROWS, which both backends read, POLYSHADE_EXCLUSIVE_BLOCKS,
-POLYSHADE_NO_TEXEL_READS with the sense reversed: ``--on 0 --off 1``). The
+POLYSHADE_NO_TEXEL_READS with the sense reversed: ``--on 0 --off 1``), or,
+in lower case, a field of the prepared scene with its two values (e.g.
+``rasterizer --off atomic --on tiled``: one Renderer draws both). The
 passes timed: the compute backend's vertex, facet, raster, payload and
 shade; the graphics backend's clear, draw and copy. One Renderer renders
 with the switch off, another with it on, frame after frame in turn, on the scenes of
@@ -49,9 +51,15 @@ def measure(args) -> dict:
     from polyshade.cli.bench import bench_scene
     from polyshade.scene.prepare import prepare
 
-    settings = {"off": {args.switch: int(args.off)}, "on": {args.switch: int(args.on)}}
+    field = args.switch.islower()  # a field of the prepared scene, not a shader define
+    if field:
+        settings = {"off": {args.switch: args.off}, "on": {args.switch: args.on}}
+        one = Renderer()
+        renderers = {k: one for k in settings}
+    else:
+        settings = {"off": {args.switch: int(args.off)}, "on": {args.switch: int(args.on)}}
+        renderers = {k: Renderer(shader_defines=v) for k, v in settings.items()}
     passes = PASSES[args.backend]
-    renderers = {k: Renderer(shader_defines=v) for k, v in settings.items()}
     out = {}
     try:
         data = Path(args.data)
@@ -64,8 +72,9 @@ def measure(args) -> dict:
                 if args.srgb:
                     prep = dataclasses.replace(prep, srgb=True)
                 kw = {"backend": args.backend, **({"output": args.output} if args.output else {})}
-                for r in renderers.values():
-                    r.render(prep, **kw), r.render(prep, **kw)
+                preps = {k: dataclasses.replace(prep, **v) if field else prep for k, v in settings.items()}
+                for k, r in renderers.items():
+                    r.render(preps[k], **kw), r.render(preps[k], **kw)
                 got = {k: [] for k in settings}
                 for _ in range(args.rounds):
                     frames = {k: [] for k in settings}
@@ -73,7 +82,7 @@ def measure(args) -> dict:
                     for _ in range(args.frames):
                         for k, r in renderers.items():
                             c0 = report.cpu_seconds()
-                            frames[k].append(r.render(prep, **kw))
+                            frames[k].append(r.render(preps[k], **kw))
                             cpus[k].append(1e3 * (report.cpu_seconds() - c0))
                     for k, fs in frames.items():
                         med = statistics.median
@@ -84,7 +93,7 @@ def measure(args) -> dict:
                 print(f"{spec} {mode} done", file=sys.stderr, flush=True)
         out["_machine"] = report.machine(renderers["on"].ctx.info)
     finally:
-        for r in renderers.values():
+        for r in set(renderers.values()):
             r.close()
     return out
 
