@@ -4,7 +4,7 @@
 //        false: the background (background: true where this chunk writes it, the first chunk
 //        does) or another chunk's triangle
 //   bool drawn_triangle(ivec2 pixel_band, out uint tri, out uint fan)
-//        the same without writing; tri = fan = 0 where false
+//        the same, with tri = fan = 0 where false (a safe index to load)
 //   WeightRows weight_rows(uint tri, uint fan)                a triangle's weights, read once
 //   ireal3 weights_at(WeightRows w, ivec2 pixel)              b0 + b1 + b2 = 1 (ireal: real.glsl)
 //   vec4 pixel_value(real3 color), vec4 background_value()   what a pixel is set to
@@ -96,8 +96,8 @@ bool visible_triangle(ivec2 pb, out uint tri, out uint fan, out bool background)
     return !empty && tri < uint(frame.size.z);
 }
 
-// The triangle pixel pb shows, as visible_triangle, but writing nothing and
-// giving triangle 0 (a safe index to load) where it shows none of this chunk's.
+// The triangle pixel pb shows, as visible_triangle, but giving triangle 0 (a
+// safe index to load) where it shows none of this chunk's.
 bool drawn_triangle(ivec2 pb, out uint tri, out uint fan) {
     uint64_t k = vis_key(uint(pb.y) * uint(frame.size.x) + uint(pb.x));
     uint key = uint(k & 0xFFFFFFFFul);
