@@ -8,6 +8,7 @@
 // raster_large.comp. With LIGHT_AT_FACET, the lighting model runs there,
 // once per facet.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
 #extension GL_KHR_shader_subgroup_vote : require
@@ -36,9 +37,9 @@ layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #endif
 #if FACET_TEXEL_READS
 // vertex indices and (object | two_sided << 31)
-layout(binding = 1) uniform usamplerBuffer faces_texels;
+layout(binding = 1) uniform utextureBuffer faces_texels;
 // each clip position as two RGBA32UI texels: (x, y) and (z, w) as (low, high) words
-layout(binding = 3) uniform usamplerBuffer clip_texels;
+layout(binding = 3) uniform utextureBuffer clip_texels;
 uvec4 face_at(uint t) { return texelFetch(faces_texels, int(t)); }
 dvec4 clip_at(uint v) {
     uvec4 xy = texelFetch(clip_texels, int(2u * v)), zw = texelFetch(clip_texels, int(2u * v + 1u));
@@ -66,7 +67,7 @@ layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
 #if LIGHT_AT_FACET
 #if LIT
 #if FACET_TEXEL_POSITIONS
-layout(binding = 4) uniform samplerBuffer shade_position_texels;
+layout(binding = 4) uniform textureBuffer shade_position_texels;
 #define SHADE_POSITION(i) texelFetch(shade_position_texels, int(i))
 #else
 layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };

@@ -16,6 +16,7 @@
 // Every value is stored in the type it is computed in (sreal4 holds ireal
 // and real exactly): the shade pass reads back the very bits.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "real.glsl"
 #include "layouts.glsl"

@@ -23,6 +23,7 @@
 // theirs before the barrier, so `if (vis[idx] > k) vis[idx] = k` keeps the
 // same minimum as the atomic: the nearest depth, then the lower key.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_EXT_shader_atomic_int64 : require
 #extension GL_KHR_shader_subgroup_vote : require
@@ -53,7 +54,7 @@ layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
 #define PIECE_TEXEL_READS 0
 #endif
 #if PIECE_TEXEL_READS
-layout(binding = 14) uniform usamplerBuffer piece_texels;
+layout(binding = 14) uniform utextureBuffer piece_texels;
 uint piece_first_pair(uint i) { return texelFetch(piece_texels, int(6u * i + 4u)).z; }
 Piece piece_at(uint i) {
     int t = int(6u * i);
@@ -74,7 +75,7 @@ layout(std430, binding = 15) readonly buffer CountersBlock { Counters counters; 
 #if EXCLUSIVE_BLOCKS
 // large pieces that may cover each 8x8 block of the band, row by row of blocks
 #if PIECE_TEXEL_READS && !COUNT_PASS
-layout(binding = 35) uniform usamplerBuffer block_count_texels;
+layout(binding = 35) uniform utextureBuffer block_count_texels;
 uint block_count(uint slot) { return texelFetch(block_count_texels, int(slot)).x; }
 #else
 layout(std430, binding = 35) buffer BlockCounts { uint block_counts[]; };
@@ -92,7 +93,7 @@ uint block_count(uint slot) { return block_counts[slot]; }
 #define VIS_TEXEL_READ 0
 #endif
 #if VIS_TEXEL_READ && EXCLUSIVE_BLOCKS && !COUNT_PASS
-layout(binding = 44) uniform usamplerBuffer vis_texels;
+layout(binding = 44) uniform utextureBuffer vis_texels;
 uint64_t held_key(uint idx) { return packUint2x32(texelFetch(vis_texels, int(idx)).xy); }
 #elif !COUNT_PASS
 uint64_t held_key(uint idx) { return vis[idx]; }

@@ -3,6 +3,7 @@
 // facet pass; with LIGHT_AT_VERTEX, the lighting model at the vertex, clamped, for
 // the front side and (TWO_SIDED) the back side.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "real.glsl"
 #include "layouts.glsl"
@@ -29,7 +30,7 @@ layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #endif
 #if VERTEX_TEXEL_READS
 // eye-relative world position (xyz) and object index (w), as two RGBA32UI texels of (low, high) words
-layout(binding = 2) uniform usamplerBuffer position_texels;
+layout(binding = 2) uniform utextureBuffer position_texels;
 dvec4 position_at(uint v) {
     uvec4 xy = texelFetch(position_texels, int(2u * v)), zw = texelFetch(position_texels, int(2u * v + 1u));
     return dvec4(packDouble2x32(xy.xy), packDouble2x32(xy.zw), packDouble2x32(zw.xy), packDouble2x32(zw.zw));
@@ -44,8 +45,8 @@ layout(std430, binding = 3) writeonly buffer Clip { dvec4 clip[]; };
 #if LIT
 #if VERTEX_TEXEL_SHADING
 // float32 shading positions and normals (fp32 only): an RGBA32F texel each
-layout(binding = 4) uniform samplerBuffer shade_position_texels;
-layout(binding = 5) uniform samplerBuffer normal_texels;
+layout(binding = 4) uniform textureBuffer shade_position_texels;
+layout(binding = 5) uniform textureBuffer normal_texels;
 #define SHADE_POSITION(v) texelFetch(shade_position_texels, int(v))
 #define NORMAL(v) texelFetch(normal_texels, int(v))
 #else

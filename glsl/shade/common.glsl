@@ -28,7 +28,7 @@ layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
 #endif
 #if TEXEL_READS
 // the visibility keys as (low, high) words: one gather a lane, not a loop of 64-bit loads
-layout(binding = 13) uniform usamplerBuffer vis;
+layout(binding = 13) uniform utextureBuffer vis;
 uint64_t vis_key(uint i) { return packUint2x32(texelFetch(vis, int(i)).xy); }
 #else
 layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
@@ -52,7 +52,7 @@ layout(std430, binding = 16) writeonly buffer ColorOut { uint color_out[]; };
 // a gather a read where a storage-buffer read is a loop of scalar loads over
 // the lanes; the same floats.
 #if QUANTIZE_TEXEL_READS
-layout(binding = 18) uniform samplerBuffer quantize_texels;
+layout(binding = 18) uniform textureBuffer quantize_texels;
 float q8(uint k) { return texelFetch(quantize_texels, int(k)).x; }
 #else
 layout(std430, binding = 18) readonly buffer Quantize { float quantize_rows[]; };

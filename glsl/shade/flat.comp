@@ -2,6 +2,7 @@
 // Flat shading: the colour the facet pass lit, once per facet, at every
 // covered pixel.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "real.glsl"
 #include "layouts.glsl"

@@ -1,6 +1,7 @@
 #version 460
 // Gouraud shading: the vertex pass's clamped vertex colours, interpolated.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "real.glsl"
 #include "layouts.glsl"

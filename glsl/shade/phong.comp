@@ -2,6 +2,7 @@
 // Phong shading: normals and positions interpolated, the normal
 // renormalized, the lighting model evaluated at every pixel.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_KHR_shader_subgroup_vote : require
 // SUBGROUP_EARLY_OUT 1: exact SIMD-group early-outs, unlit lights and closed

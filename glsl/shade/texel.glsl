@@ -13,9 +13,9 @@
 #define TEXEL_READS 0
 #endif
 #if TEXEL_READS
-#define TEXEL_F4(b, Block, name) layout(binding = b) uniform samplerBuffer name
-#define TEXEL_U4(b, Block, name) layout(binding = b) uniform usamplerBuffer name
-#define TEXEL_U1(b, Block, name) layout(binding = b) uniform usamplerBuffer name
+#define TEXEL_F4(b, Block, name) layout(binding = b) uniform textureBuffer name
+#define TEXEL_U4(b, Block, name) layout(binding = b) uniform utextureBuffer name
+#define TEXEL_U1(b, Block, name) layout(binding = b) uniform utextureBuffer name
 #define FETCH(name, i) texelFetch(name, int(i))
 #else
 #define TEXEL_F4(b, Block, name) layout(std430, binding = b) readonly buffer Block { sreal4 name[]; }

@@ -12,7 +12,7 @@ import numpy as np
 STORAGE = "storage"
 UNIFORM = "uniform"
 INDIRECT = "indirect"
-TEXEL = "texel"  # texel buffer, storage or uniform (GLSL imageBuffer / samplerBuffer)
+TEXEL = "texel"  # texel buffer, storage or uniform (GLSL imageBuffer / textureBuffer)
 
 
 class Buffer:
