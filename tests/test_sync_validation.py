@@ -32,6 +32,14 @@ dispatch since the last barrier, and every count_large after a raster_large
 (a chunk counted after another chunk's raster). With
 ``CommandLog(skip_after="count_large")`` the barrier after the count pass is
 left out of the recording: the layer stays silent and the check finds it.
+
+The layer of Debian 13 (vulkan-validationlayers 1.4.309) behaves the same
+once its setting ``syncval_shader_accesses_heuristic`` is on, which Context
+turns on where the layer has it (without it that layer reported none of the
+three probes); it gives a message's id apart from its text (Context puts it
+back in front: "[ SYNC-HAZARD-... ] ...") and words the prior usage as an
+access at a stage, which ``prior_usage`` below reads back into the older
+name.
 """
 
 from __future__ import annotations
@@ -172,6 +180,16 @@ ATOMIC_PROBE = textwrap.dedent("""
               "layout(std430, binding = 1) buffer Out { uint y[]; };\\n"
               "void main() { uint i = gl_GlobalInvocationID.x; %s }\\n")
     BODY = {"atomic": "atomicAdd(x[i], 1u);", "store": "x[i] = 7u;", "load": "y[i] = x[i];"}
+    def prior_usage(m):
+        # the layer of SDK 1.3 names it ("prior_usage: SYNC_..."); that of SDK 1.4 gives the
+        # access and the stage ("... at VK_PIPELINE_STAGE_2_Y_BIT does not conflict with a prior
+        # write (VK_ACCESS_2_X_BIT) at the same stage"), the same name's two parts: SYNC_Y_X
+        u = re.search(r"prior_usage: (\\w+)", m)
+        if u:
+            return u.group(1)
+        a = re.search(r"at VK_PIPELINE_STAGE_2_(\\w+)_BIT does not conflict with a prior (?:write|read) "
+                      r"\\(VK_ACCESS_2_(\\w+)_BIT\\) at (?:the same stage|VK_PIPELINE_STAGE_2_(\\w+)_BIT)", m)
+        return f"SYNC_{a.group(3) or a.group(1)}_{a.group(2)}"
     r = Renderer()
     folder = pathlib.Path(tempfile.mkdtemp())
     x, y = Buffer(r.ctx, 4096, name="x"), Buffer(r.ctx, 4096, name="y")
@@ -191,7 +209,7 @@ ATOMIC_PROBE = textwrap.dedent("""
         rec.dispatch(passes[then], (16, 1, 1))
         rec.end()
         rec.submit()
-        found = [re.search(r"\\[ (SYNC-[A-Z-]+) \\].*prior_usage: (\\w+)", m).groups() for m in r.ctx.messages]
+        found = [(re.search(r"\\[ (SYNC-[A-Z-]+) \\]", m).group(1), prior_usage(m)) for m in r.ctx.messages]
         print("PROBE", first, then, *[f"{h}/{u}" for h, u in found])
         r.ctx.messages.clear()
         rec.destroy()

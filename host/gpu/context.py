@@ -161,6 +161,19 @@ class Context:
             self._sync_enables = [vk.VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT]
             features = vk.VkValidationFeaturesEXT(pEnabledValidationFeatures=self._sync_enables)
             extensions = extensions + [vk.VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME]
+            layer_exts = {str(e.extensionName) for e in vk.vkEnumerateInstanceExtensionProperties(VALIDATION_LAYER)}
+            if "VK_EXT_layer_settings" in layer_exts:
+                # layers of Vulkan SDK 1.4 (Debian 13) report a hazard between two dispatches on a
+                # storage buffer only with this setting on (what the shaders read and write, from
+                # their SPIR-V); those of SDK 1.3 (Debian 12) always did and have no such setting
+                self._sync_true = vk.ffi.new("VkBool32[1]", [1])
+                self._sync_settings = [vk.VkLayerSettingEXT(
+                    pLayerName=VALIDATION_LAYER, pSettingName="syncval_shader_accesses_heuristic",
+                    type=vk.VK_LAYER_SETTING_TYPE_BOOL32_EXT, valueCount=1, pValues=self._sync_true)]
+                settings = vk.VkLayerSettingsCreateInfoEXT(pSettings=self._sync_settings)
+                features = vk.VkValidationFeaturesEXT(pNext=settings, pEnabledValidationFeatures=self._sync_enables)
+                self._sync_chain = settings
+                extensions = extensions + ["VK_EXT_layer_settings"]
         self.instance = _make_instance(vk, layers, extensions, features)
         self._messenger = None
         if self.validation:
@@ -187,6 +200,11 @@ class Context:
 
         def on_message(severity, kind, data, user):
             text = vk.ffi.string(data.pMessage).decode(errors="replace")
+            # the layer of Vulkan SDK 1.3 writes "[ VUID-... ]" into the text, later ones give the
+            # id apart (pMessageIdName) and the text alone: each message names its id either way
+            name = vk.ffi.string(data.pMessageIdName).decode(errors="replace") if data.pMessageIdName else ""
+            if name and name not in text:
+                text = f"[ {name} ] {text}"
             self.messages.append(text)
             return 0
 
