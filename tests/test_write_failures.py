@@ -4,16 +4,15 @@ Each must end with one line on stderr naming the path and the cause, exit
 status 2, no partial file and no temporary left, and nothing the user had
 changed. The full and read-only folders are tmpfs mounts (the suite runs as
 root on a Linux machine; where mounting is not allowed those tests say so and
-skip); the file-size limit is RLIMIT_FSIZE set in the child, with SIGXFSZ
-ignored so that write() returns EFBIG instead of killing the process.
+skip); the file-size limit is RLIMIT_FSIZE set in the child when it starts
+writing its outputs, with SIGXFSZ ignored so that write() returns EFBIG
+instead of killing the process.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
-import resource
-import signal
 import subprocess
 import sys
 import threading
@@ -31,6 +30,8 @@ SCENE = ('[image]\nwidth = 128\nheight = 128\n[camera]\neye = [0.0, 0.0, 3.0]\n[
 
 
 def cli(cwd, *args, preexec_fn=None):
+    # --quiet: a render that takes over 2 s (shaders compiled cold) would add a progress line
+    args = (*args, "--quiet") if args[:1] == ("render",) else args
     return subprocess.run([sys.executable, "-m", "polyshade", *args], capture_output=True, text=True, cwd=cwd,
                           timeout=300, preexec_fn=preexec_fn, env=dict(os.environ, POLYSHADE_VALIDATION="1"))
 
@@ -93,16 +94,30 @@ def test_read_only_folder(tmp_path, mount):
         assert listing(d) == before
 
 
-def _limit_file_size():
+# The real command, with a file size limit of 100 kB from the moment it starts writing its outputs.
+# Not from the start: Mesa 25's lavapipe (Debian 13) backs device memory with memory files, which
+# the limit stops growing too, and the driver then dies of SIGBUS before anything is written.
+LIMITED_RENDER = """
+import resource, signal, sys
+import polyshade.cli.render as render_cli
+from polyshade.cli.main import main
+real = render_cli.publish_all
+def limited(*args, **kw):
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # write() fails with EFBIG instead of the signal killing us
     resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+    return real(*args, **kw)
+render_cli.publish_all = limited
+sys.exit(main(sys.argv[1:]))
+"""
 
 
 def test_file_size_limit(tmp_path):
     (tmp_path / "s.toml").write_text(SCENE)
     out = tmp_path / "out"
     out.mkdir()
-    proc = cli(tmp_path, "render", "s.toml", "-o", "out/a.png", "--raw", "out/a.npy", preexec_fn=_limit_file_size)
+    proc = subprocess.run([sys.executable, "-c", LIMITED_RENDER, "render", "s.toml", "-o", "out/a.png", "--raw",
+                           "out/a.npy", "--quiet"], capture_output=True, text=True, cwd=tmp_path, timeout=300,
+                          env=dict(os.environ, POLYSHADE_VALIDATION="1"))
     assert proc.returncode == 2, proc.stderr
     line = one_line(proc.stderr)
     assert "out/a.npy" in line and "file too large" in line
