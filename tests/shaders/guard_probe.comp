@@ -3,6 +3,8 @@
 // their raw results (no clamp to [0, 1] on the way out), so a test can show
 // what a guard prevents where no whole scene makes the failure visible.
 //   in[i] = (a, b, c, d), out[i] = the PROBE function of them (xyzw)
+//   PROBE 1 attenuated, 2 specular_power, 4 safe_length_normalize, 5 the plain
+//   normalization it guards, else depth_for_key
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "real.glsl"
@@ -23,6 +25,15 @@ void main() {
 #elif PROBE == 2
     // specular_power(x = a.x, n = a.y)
     outputs[i] = vec4(float(specular_power(real(a.x), real(a.y))), 0.0, 0.0, 0.0);
+#elif PROBE == 4
+    // safe_length_normalize(v = a.xyz): (the unit vector, the length)
+    real len;
+    real3 u = safe_length_normalize(real3(a.xyz), len);
+    outputs[i] = vec4(vec3(u), float(len));
+#elif PROBE == 5
+    // the plain formula on v = a.xyz: (v inversesqrt(v.v), sqrt(v.v)), no guard
+    real d2 = dot(real3(a.xyz), real3(a.xyz));
+    outputs[i] = vec4(vec3(real3(a.xyz) * inversesqrt(d2)), float(sqrt(d2)));
 #else
     // depth_for_key(a.x in double): its float bits as a visibility key sorts them
     float d = depth_for_key(double(a.x) + double(a.y));
