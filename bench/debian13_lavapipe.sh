@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Debian 13's lavapipe (Mesa 25), its Vulkan loader and validation layer, its
-# OpenGL on llvmpipe through EGL (the peer of polyshade bench) and its C
-# library, unpacked into one folder on a Debian 12 machine, with a
+# OpenGL on llvmpipe through EGL (the peer of polyshade bench), its
+# glslangValidator and its C library, unpacked into one folder on a Debian 12 machine, with a
 # Python wrapper that runs this checkout's virtual environment on them:
 #
 #     bash bench/debian13_lavapipe.sh DIR
@@ -21,7 +21,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 mkdir -p "$1"
 dir=$(cd "$1" && pwd)
 if [ ! -d "$root/.venv" ]; then echo "debian13_lavapipe.sh: no .venv in $root: run ./setup.sh first" >&2; exit 2; fi
-mkdir -p "$dir"/apt/{lists/partial,cache/archives/partial} "$dir/debs" "$dir/root" "$dir/icd" "$dir/layers"
+mkdir -p "$dir"/apt/{lists/partial,cache/archives/partial} "$dir/debs" "$dir/root" "$dir/icd" "$dir/layers" "$dir/bin"
 echo "deb [signed-by=/usr/share/keyrings/debian-archive-keyring.gpg] http://deb.debian.org/debian trixie main" \
     > "$dir/apt/sources.list"
 touch "$dir/apt/status"
@@ -32,7 +32,7 @@ apt-get -qq "${apt_opts[@]}" update
 # the packages and everything they depend on (virtual packages left out)
 mapfile -t pkgs < <(apt-cache "${apt_opts[@]}" depends --recurse --no-recommends --no-suggests --no-conflicts \
     --no-breaks --no-replaces --no-enhances mesa-vulkan-drivers libvulkan1 vulkan-validationlayers libc6 \
-    libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri | grep -v '^[ <]' | sort -u)
+    libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri glslang-tools | grep -v '^[ <]' | sort -u)
 (cd "$dir/debs" && apt-get -qq "${apt_opts[@]}" download "${pkgs[@]}")
 for d in "$dir"/debs/*.deb; do dpkg -x "$d" "$dir/root"; done
 lib="$dir/root/usr/lib/x86_64-linux-gnu"
@@ -40,6 +40,11 @@ sed "s|\"libvulkan_lvp.so\"|\"$lib/libvulkan_lvp.so\"|" "$dir/root/usr/share/vul
 sed "s|\"libVkLayer_khronos_validation.so\"|\"$lib/libVkLayer_khronos_validation.so\"|" \
     "$dir/root/usr/share/vulkan/explicit_layer.d/VkLayer_khronos_validation.json" \
     > "$dir/layers/VkLayer_khronos_validation.json"
+cat > "$dir/bin/glslangValidator" <<EOF
+#!/usr/bin/env bash
+exec $lib/ld-linux-x86-64.so.2 --library-path $lib $dir/root/usr/bin/glslangValidator "\$@"
+EOF
+chmod +x "$dir/bin/glslangValidator"
 site=$(ls -d "$root"/.venv/lib/python3*/site-packages)
 py=$(readlink -f "$root/.venv/bin/python")
 cat > "$dir/python" <<EOF
@@ -49,7 +54,7 @@ cat > "$dir/python" <<EOF
 if [ -z "\${POLYSHADE_DEBIAN13:-}" ]; then
     export POLYSHADE_DEBIAN13=1 VK_DRIVER_FILES=$dir/icd/lvp.json VK_ICD_FILENAMES=$dir/icd/lvp.json \\
         VK_LAYER_PATH=$dir/layers __EGL_VENDOR_LIBRARY_FILENAMES=$dir/root/usr/share/glvnd/egl_vendor.d/50_mesa.json \\
-        LIBGL_DRIVERS_PATH=$lib/dri GBM_BACKENDS_PATH=$lib/gbm
+        LIBGL_DRIVERS_PATH=$lib/dri GBM_BACKENDS_PATH=$lib/gbm PATH=$dir/bin:\$PATH
 fi
 exec $lib/ld-linux-x86-64.so.2 --library-path $lib "$py" -c '
 import os, runpy, site, sys
