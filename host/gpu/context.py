@@ -159,21 +159,21 @@ class Context:
         if self.validation and sync_validation_requested():
             # VK_EXT_validation_features in the pNext chain of the instance
             self._sync_enables = [vk.VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT]
-            features = vk.VkValidationFeaturesEXT(pEnabledValidationFeatures=self._sync_enables)
             extensions = extensions + [vk.VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME]
+            self._sync_settings = vk.ffi.NULL
             layer_exts = {str(e.extensionName) for e in vk.vkEnumerateInstanceExtensionProperties(VALIDATION_LAYER)}
             if "VK_EXT_layer_settings" in layer_exts:
                 # layers of Vulkan SDK 1.4 (Debian 13) report a hazard between two dispatches on a
                 # storage buffer only with this setting on (what the shaders read and write, from
                 # their SPIR-V); those of SDK 1.3 (Debian 12) always did and have no such setting
+                # every part of the chain lives on self until the instance is made
                 self._sync_true = vk.ffi.new("VkBool32[1]", [1])
-                self._sync_settings = [vk.VkLayerSettingEXT(
+                self._sync_setting = [vk.VkLayerSettingEXT(
                     pLayerName=VALIDATION_LAYER, pSettingName="syncval_shader_accesses_heuristic",
                     type=vk.VK_LAYER_SETTING_TYPE_BOOL32_EXT, valueCount=1, pValues=self._sync_true)]
-                settings = vk.VkLayerSettingsCreateInfoEXT(pSettings=self._sync_settings)
-                features = vk.VkValidationFeaturesEXT(pNext=settings, pEnabledValidationFeatures=self._sync_enables)
-                self._sync_chain = settings
+                self._sync_settings = vk.VkLayerSettingsCreateInfoEXT(pSettings=self._sync_setting)
                 extensions = extensions + ["VK_EXT_layer_settings"]
+            features = vk.VkValidationFeaturesEXT(pNext=self._sync_settings, pEnabledValidationFeatures=self._sync_enables)
         self.instance = _make_instance(vk, layers, extensions, features)
         self._messenger = None
         if self.validation:
