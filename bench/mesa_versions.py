@@ -30,7 +30,6 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -95,17 +94,6 @@ def worker(args) -> None:
     print(json.dumps(out))
 
 
-def run_worker(python: str, argv: list, tmp: str, tag: str) -> dict:
-    env = dict(os.environ)
-    env.pop("POLYSHADE_VALIDATION", None)
-    env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{tag}")
-    res = subprocess.run([python, str(Path(__file__).resolve()), "--worker", *argv], env=env,
-                         capture_output=True, text=True, cwd=str(ROOT), check=False)
-    if res.returncode != 0:
-        raise SystemExit(f"mesa_versions.py: the worker under {python} failed:\n{res.stderr[-3000:]}")
-    return json.loads(res.stdout.strip().splitlines()[-1])
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--python", action="append", default=[], metavar="LABEL=PATH",
@@ -136,6 +124,8 @@ def main(argv=None):
     wargv = ["--rows", *args.rows, "--modes", *args.modes, "--frames", str(args.frames), "--data", args.data]
     for d in args.define:
         wargv += ["--define", d]
+    import report
+
     per = {k: [] for k in pythons}
     machines = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -143,13 +133,11 @@ def main(argv=None):
             order = list(pythons.items())
             if rnd % 2:
                 order = order[::-1]
-            for i, (label, py) in enumerate(order):
-                res = run_worker(py, wargv, tmp, label)
+            for label, py in order:
+                res = report.run_in_checkout(__file__, wargv, None, tmp, python=py)
                 machines[label] = res.pop("_machine")
                 per[label].append(res)
                 print(f"round {rnd + 1}: {label} done", file=sys.stderr, flush=True)
-
-    import report
 
     med = statistics.median
     labels = list(pythons)
@@ -165,7 +153,6 @@ def main(argv=None):
     for key in per[first][0]:
         spec, mode = key.split("/")
         line = [spec, mode]
-        summary = {}
         for lb in labels:
             rs = [r[key] for r in per[lb]]
             gpu = med(r["plain"]["gpu_ms"] for r in rs)
@@ -175,9 +162,8 @@ def main(argv=None):
             if args.define:
                 line += [f"{med(r['define']['gpu_ms'] for r in rs):.2f}",
                          f"{med(r['plain']['gpu_ms'] / r['define']['gpu_ms'] for r in rs):.2f}"]
-            summary[lb] = rs
         for lb in labels[1:]:
-            ratios = [b["plain"]["gpu_ms"] / a["plain"]["gpu_ms"] for a, b in zip(summary[first], summary[lb])]
+            ratios = [b[key]["plain"]["gpu_ms"] / a[key]["plain"]["gpu_ms"] for a, b in zip(per[first], per[lb])]
             line.append(f"{med(ratios):.2f} ({min(ratios):.2f}-{max(ratios):.2f})")
         digests = {r[key]["plain"]["digest"] for lb in labels for r in per[lb]}
         line.append("yes" if len(digests) == 1 else "no")

@@ -20,13 +20,15 @@ def checkout_label(d: Path) -> str:
     return rev.stdout.strip() if rev.returncode == 0 and rev.stdout.strip() else Path(d).name
 
 
-def run_in_checkout(script: str, argv: list, root: Path | None, tmp: str) -> dict:
+def run_in_checkout(script: str, argv: list, root: Path | None, tmp: str, python: str | None = None) -> dict:
     """``script --worker argv`` in a process of its own that imports polyshade from checkout ``root``
-    (None: this one), with a cache folder of its own in ``tmp`` and validation off; the JSON of the
-    last line it prints. A process a checkout, so each compiles its own shaders."""
+    (None: this one), run by ``python`` (None: this interpreter), with a cache folder of its own in
+    ``tmp`` and validation off; the JSON of the last line it prints. A process a checkout (and
+    interpreter), so each compiles its own shaders."""
+    python = python or sys.executable
     env = dict(os.environ)
     env.pop("POLYSHADE_VALIDATION", None)
-    tag = abs(hash(str(root or ROOT)))
+    tag = abs(hash((str(root or ROOT), python)))
     if root is not None:
         link = Path(tmp) / f"pp-{tag}"
         link.mkdir(exist_ok=True)
@@ -34,10 +36,10 @@ def run_in_checkout(script: str, argv: list, root: Path | None, tmp: str) -> dic
             (link / "polyshade").symlink_to(Path(root) / "host")
         env["PYTHONPATH"] = str(link)
     env["POLYSHADE_CACHE_DIR"] = os.path.join(tmp, f"cache-{tag}")
-    res = subprocess.run([sys.executable, str(script), "--worker", *map(str, argv)], env=env,
+    res = subprocess.run([python, str(script), "--worker", *map(str, argv)], env=env,
                          capture_output=True, text=True, cwd=tmp, check=False)
     if res.returncode != 0:
-        raise SystemExit(f"worker failed ({root or ROOT}):\n{res.stderr[-3000:]}")
+        raise SystemExit(f"worker failed ({root or ROOT}, {python}):\n{res.stderr[-3000:]}")
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
