@@ -29,11 +29,11 @@ SCENE = ('[image]\nwidth = 128\nheight = 128\n[camera]\neye = [0.0, 0.0, 3.0]\n[
          '[[object]]\nprimitive = "icosphere"\nsubdivisions = 1\n')
 
 
-def cli(cwd, *args, preexec_fn=None):
+def cli(cwd, *args):
     # --quiet: a render that takes over 2 s (shaders compiled cold) would add a progress line
     args = (*args, "--quiet") if args[:1] == ("render",) else args
     return subprocess.run([sys.executable, "-m", "polyshade", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=300, preexec_fn=preexec_fn, env=dict(os.environ, POLYSHADE_VALIDATION="1"))
+                          timeout=300, env=dict(os.environ, POLYSHADE_VALIDATION="1"))
 
 
 def one_line(stderr: str) -> str:
