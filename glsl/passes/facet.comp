@@ -18,6 +18,7 @@
 #include "raster.glsl"
 #include "lighting.glsl"
 #include "vectors.glsl"
+#include "words.glsl"
 
 layout(local_size_x = 64) in;
 
@@ -54,12 +55,12 @@ dvec4 clip_at(uint v) { return clip[v]; }
 #endif
 #if NEED_WEIGHTS
 // three rows of interpolation weights per triangle; row0.w, row1.w = pixel origin
-layout(std430, binding = 9) writeonly buffer TriShade { sreal4 tri_shade[]; };
+layout(std430, binding = 9) writeonly buffer TriShade { SREAL4_WORDS tri_shade[]; };
 #endif
 // bit 0 drawn, bit 1 back face (two-sided), bits 2.. fan-table base + 1
 layout(std430, binding = 10) writeonly buffer TriFlags { uint tri_flags[]; };
 #if SCREEN_INTERPOLATION
-layout(std430, binding = 11) writeonly buffer FanShade { sreal4 fan_shade[]; };
+layout(std430, binding = 11) writeonly buffer FanShade { SREAL4_WORDS fan_shade[]; };
 #endif
 layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
 layout(std430, binding = 14) writeonly buffer Pieces { Piece pieces[]; };
@@ -74,7 +75,7 @@ layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positi
 #define SHADE_POSITION(i) shade_positions[i]
 #endif
 #endif
-layout(std430, binding = 12) writeonly buffer FacetColors { sreal4 facet_colors[]; };
+layout(std430, binding = 12) writeonly buffer FacetColors { SREAL4_WORDS facet_colors[]; };
 #endif
 
 layout(std430, binding = 17) buffer ClipList { uint clip_list[]; };
@@ -121,9 +122,9 @@ void write_rows(uint slot, dmat3 m, dvec2 origin, bool fan_table, double fans) {
         double extra = k == 0 ? origin.x : (k == 1 ? origin.y : fans);
         sreal4 row = sreal4(dvec4(m[0][k] * s, m[1][k] * s, m[2][k] * s, extra));
 #if SCREEN_INTERPOLATION
-        if (fan_table) { fan_shade[3 * slot + k] = row; continue; }
+        if (fan_table) { fan_shade[3 * slot + k] = SREAL4_TO_WORDS(row); continue; }
 #endif
-        tri_shade[3 * slot + k] = row;
+        tri_shade[3 * slot + k] = SREAL4_TO_WORDS(row);
     }
 }
 
@@ -363,7 +364,7 @@ void facet_color(uint t, uvec4 f, bool back) {
 #else
     real3 c = ambient_term(object, TO_REAL3(frame.ambient.xyz));
 #endif
-    facet_colors[t] = sreal4(clamp(c, R(0), R(1)), 0);
+    facet_colors[t] = SREAL4_TO_WORDS(sreal4(clamp(c, R(0), R(1)), 0));
 #endif
 }
 

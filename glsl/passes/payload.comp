@@ -21,6 +21,7 @@
 #include "real.glsl"
 #include "layouts.glsl"
 #include "vectors.glsl"
+#include "words.glsl"
 #include "../shade/texel.glsl"
 
 layout(local_size_x = 64) in;
@@ -43,10 +44,10 @@ TEXEL_F4(5, Normals, normals);
 #endif
 #if !PLANES
 #if LIGHT_AT_VERTEX
-layout(std430, binding = 27) writeonly buffer TriColors { sreal4 tri_colors[]; };
+layout(std430, binding = 27) writeonly buffer TriColors { SREAL4_WORDS tri_colors[]; };
 #else
-layout(std430, binding = 19) writeonly buffer TriPoints { sreal4 tri_points[]; };
-layout(std430, binding = 24) writeonly buffer TriNormals { sreal4 tri_normals[]; };
+layout(std430, binding = 19) writeonly buffer TriPoints { SREAL4_WORDS tri_points[]; };
+layout(std430, binding = 24) writeonly buffer TriNormals { SREAL4_WORDS tri_normals[]; };
 #endif
 #endif
 #include "../shade/gather.glsl"
@@ -58,24 +59,24 @@ layout(std430, binding = 24) writeonly buffer TriNormals { sreal4 tri_normals[];
 #define PLANES_SETUP
 #include "../shade/planes.glsl"
 TEXEL_F4(9, TriShade, tri_shade);
-layout(std430, binding = 30) writeonly buffer TriPlanes0 { sreal4 tri_planes0[]; };
+layout(std430, binding = 30) writeonly buffer TriPlanes0 { SREAL4_WORDS tri_planes0[]; };
 #if PLANE_ROWS > 3
-layout(std430, binding = 31) writeonly buffer TriPlanes1 { sreal4 tri_planes1[]; };
+layout(std430, binding = 31) writeonly buffer TriPlanes1 { SREAL4_WORDS tri_planes1[]; };
 #endif
 #if PLANE_ROWS > 6
-layout(std430, binding = 32) writeonly buffer TriPlanes2 { sreal4 tri_planes2[]; };
+layout(std430, binding = 32) writeonly buffer TriPlanes2 { SREAL4_WORDS tri_planes2[]; };
 #endif
 #if SCREEN_INTERPOLATION
 layout(std430, binding = 11) readonly buffer FanShade { sreal4 fan_shade[]; };
-layout(std430, binding = 33) writeonly buffer FanPlanes0 { sreal4 fan_planes0[]; };
+layout(std430, binding = 33) writeonly buffer FanPlanes0 { SREAL4_WORDS fan_planes0[]; };
 #if PLANE_ROWS > 3
-layout(std430, binding = 34) writeonly buffer FanPlanes1 { sreal4 fan_planes1[]; };
+layout(std430, binding = 34) writeonly buffer FanPlanes1 { SREAL4_WORDS fan_planes1[]; };
 #endif
 #endif
 
 // row k (0 .. PLANE_ROWS - 1) of slot's planes: buffer k / 3, entry 3 slot + k % 3
 void put_row(bool fan, uint slot, int k, dvec3 v, double w) {
-    sreal4 row = sreal4(dvec4(v, w));
+    SREAL4_WORDS row = SREAL4_TO_WORDS(sreal4(dvec4(v, w)));
     uint i = 3u * slot + uint(k % 3);
 #if SCREEN_INTERPOLATION
     if (fan) {
@@ -181,9 +182,9 @@ void main() {
 #endif
 #elif LIGHT_AT_VERTEX
     GouraudCorners g = gather_gouraud(t);
-    tri_colors[3u * t] = sreal4(g.c0, 0);
-    tri_colors[3u * t + 1u] = sreal4(g.d1, 0);
-    tri_colors[3u * t + 2u] = sreal4(g.d2, 0);
+    tri_colors[3u * t] = SREAL4_TO_WORDS(sreal4(g.c0, 0));
+    tri_colors[3u * t + 1u] = SREAL4_TO_WORDS(sreal4(g.d1, 0));
+    tri_colors[3u * t + 2u] = SREAL4_TO_WORDS(sreal4(g.d2, 0));
 #else
     PhongCorners d = gather_phong(t);
 #if GUARD_SHORT_NORMAL
@@ -193,11 +194,11 @@ void main() {
 #endif
     // the object as a number (the host turns the payload off past 2^24 objects, where
     // float32 would round it), the back flag as 0 or 1
-    tri_points[3u * t] = sreal4(d.p0, d.object);
-    tri_points[3u * t + 1u] = sreal4(d.h1, d.back ? 1 : 0);
-    tri_points[3u * t + 2u] = sreal4(d.h2, 0);
-    tri_normals[3u * t] = sreal4(d.n0, nf.x);
-    tri_normals[3u * t + 1u] = sreal4(d.m1, nf.y);
-    tri_normals[3u * t + 2u] = sreal4(d.m2, nf.z);
+    tri_points[3u * t] = SREAL4_TO_WORDS(sreal4(d.p0, d.object));
+    tri_points[3u * t + 1u] = SREAL4_TO_WORDS(sreal4(d.h1, d.back ? 1 : 0));
+    tri_points[3u * t + 2u] = SREAL4_TO_WORDS(sreal4(d.h2, 0));
+    tri_normals[3u * t] = SREAL4_TO_WORDS(sreal4(d.n0, nf.x));
+    tri_normals[3u * t + 1u] = SREAL4_TO_WORDS(sreal4(d.m1, nf.y));
+    tri_normals[3u * t + 2u] = SREAL4_TO_WORDS(sreal4(d.m2, nf.z));
 #endif
 }

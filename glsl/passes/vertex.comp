@@ -9,6 +9,7 @@
 #include "layouts.glsl"
 #include "lighting.glsl"
 #include "vectors.glsl"
+#include "words.glsl"
 
 layout(local_size_x = 64) in;
 
@@ -56,7 +57,7 @@ layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
 #define NORMAL(v) normals[v]
 #endif
 #endif
-layout(std430, binding = 6) writeonly buffer Colors { sreal4 colors[]; };
+layout(std430, binding = 6) writeonly buffer Colors { SREAL4_WORDS colors[]; };
 #endif
 
 void main() {
@@ -73,14 +74,14 @@ void main() {
     real3 V = view_vector(-P, dvec4(frame.view_vector));
     real3 front = shade_point(P, N, V, object, ambient, LIGHT_COUNTS(frame.lights));
 #if TWO_SIDED
-    colors[2 * v + 1] = sreal4(clamp(shade_point(P, -N, V, object, ambient, LIGHT_COUNTS(frame.lights)), R(0), R(1)), 0);
+    colors[2 * v + 1] = SREAL4_TO_WORDS(sreal4(clamp(shade_point(P, -N, V, object, ambient, LIGHT_COUNTS(frame.lights)), R(0), R(1)), 0));
 #endif
 #else
     real3 front = ambient_term(object, ambient);
 #if TWO_SIDED
-    colors[2 * v + 1] = sreal4(clamp(front, R(0), R(1)), 0);
+    colors[2 * v + 1] = SREAL4_TO_WORDS(sreal4(clamp(front, R(0), R(1)), 0));
 #endif
 #endif
-    colors[TWO_SIDED != 0 ? 2 * v : v] = sreal4(clamp(front, R(0), R(1)), 0);
+    colors[TWO_SIDED != 0 ? 2 * v : v] = SREAL4_TO_WORDS(sreal4(clamp(front, R(0), R(1)), 0));
 #endif
 }

@@ -20,6 +20,7 @@ layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 
 #include "texel.glsl"
+#include "words.glsl"
 
 TEXEL_F4(9, TriShade, tri_shade);
 TEXEL_U1(10, TriFlags, tri_flags);
@@ -77,8 +78,9 @@ uint quantize8(float c) {
 #endif
 #else
 // lavapipe stores to a storage image at ~20 ns a pixel, to a buffer at
-// ~2.5 ns: by default the colours go straight into the mapped readback buffer
-layout(std430, binding = 16) writeonly buffer ColorOut { vec4 color_out[]; };
+// ~2.5 ns: by default the colours go straight into the mapped readback buffer,
+// RGBA32F as two 64-bit words (include/words.glsl: two stores a lane, not four)
+layout(std430, binding = 16) writeonly buffer ColorOut { u64vec2 color_out[]; };
 #endif
 
 DECLARE_PUSH_CONSTANTS;
@@ -145,7 +147,7 @@ void store_color(ivec2 pb, vec4 c) {
     color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] =
         quantize8(c.x) | (quantize8(c.y) << 8) | (quantize8(c.z) << 16) | 0xFF000000u;
 #else
-    color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] = c;
+    color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] = vec4_words(c);
 #endif
 }
 
