@@ -31,7 +31,7 @@ fi
 if compgen -G "/usr/local/share/ca-certificates/*" > /dev/null; then
     mkdir -p "$dir/usr/local/share/ca-certificates"
     cp /usr/local/share/ca-certificates/* "$dir/usr/local/share/ca-certificates/"
-    chroot "$dir" update-ca-certificates > /dev/null
+    chroot "$dir" update-ca-certificates > /dev/null 2>&1
 fi
 cp /etc/resolv.conf "$dir/etc/resolv.conf"
 git clone -q "$root" "$dir/root/polyshade"
