@@ -3,9 +3,10 @@
 //   real safe_length(real3 v)         |v| without overflow or underflow of |v|^2
 //                                     (Inf only where |v| itself is beyond REAL_MAX)
 //   real3 safe_normalize(real3 v)     zero stays zero; no overflow or underflow
-//                                     for any finite v (scaled by max |v_i| first)
+//                                     for any finite v (scaled first: by a power of two
+//                                     from max |v_i| in fp32 and fp64, by max |v_i| in fp16)
 //   real3 safe_length_normalize(real3 v, out real len)   both of the above for one v, the
-//                                     same bits, with the scaled path's work done once
+//                                     same bits, with the scaling done once
 //   real3 face_normal(real3 p0, real3 p1, real3 p2)   normalize(cross(p1-p0, p2-p0)),
 //                                     zero for a triangle degenerate in `real`
 //   real3 stored_face_normal(ireal3 p0, ireal3 p1, ireal3 p2)   the face normal of corners as
@@ -60,6 +61,10 @@ real3 fast_length_normalize(real3 v_in, out real len) {
 #undef nreal3
 #endif
 
+#ifndef POLYSHADE_DIVIDED_NORMALIZE
+#define POLYSHADE_DIVIDED_NORMALIZE 0
+#endif
+
 #if FAST_NORMALIZE
 real safe_length(real3 v) {
     real len;
@@ -75,7 +80,87 @@ real3 safe_normalize(real3 v) {
 real3 safe_length_normalize(real3 v, out real len) {
     return fast_length_normalize(v, len);
 }
+#elif GUARD_SCALED_NORMALIZE && PRECISION != 16 && !POLYSHADE_DIVIDED_NORMALIZE
+// u = v 2^S, where 2^S (S = T - E, E the exponent of m = max |v_i|,
+// m = 2^E f with 1 <= f < 2; T = 60 in float32, 500 in float64) is a power
+// of two made from m's exponent bits: u is exact, its largest component lies
+// in [2^T, 2^(T+1)) (below that for m under 2^(T-127), where 2^S stops at
+// 2^127), so |u|^2 can neither overflow nor underflow whatever the scale of
+// v; then the plain formula on u, and the length scaled back by 2^-S. Square
+// root and division commute with powers of four (lavapipe's inversesqrt is a
+// square root and a division), so u inversesqrt(u.u) and sqrt(u.u) 2^-S are
+// the very bits of v inversesqrt(v.v) and sqrt(v.v) wherever those neither
+// overflow nor underflow, and within a few roundings of the exact values
+// where they would (tests/test_normalize.py). T is large so that a
+// unit-vector component that is subnormal is rounded once, in the last
+// product, as the plain formula rounds it. No branch and no division by m:
+// lavapipe runs both sides of a branch under a lane mask, so a branch
+// between the plain formula and a path scaled by 1 / m paid six divisions
+// and a square root more at every pixel and light.
+#if PRECISION == 64
+#define POW2_DOWN_BITS 0x9F200000u   // (T + 2 x 1023) << 20, T = 500: 2^S's high word is this - hi
+#define POW2_HI_LO 0x1F400000u       // E >= T - 1023 (2^S at most 2^1023)
+#define POW2_HI_HI 0x7FE00000u       // E <= 1023 (Inf and NaN as the largest finite m)
+#define POW2_UP_A 3.054936363499605e-151lf  // 2^-500
+// down = 2^S and up = 2^E' (E' = max(E, T - 1023) in float64, max(E, T - 127) in float32), so
+// that 2^-S = 2^-T 2^E': powers of two written straight into the exponent bits
+void pow2_scales(double m, out double down, out double up) {
+    uint hi = clamp(unpackDouble2x32(m).y & 0x7FF00000u, POW2_HI_LO, POW2_HI_HI);
+    down = packDouble2x32(uvec2(0u, POW2_DOWN_BITS - hi));
+    up = packDouble2x32(uvec2(0u, hi));
+}
 #else
+#define POW2_DOWN_BITS 0x9D000000u   // (T + 2 x 127) << 23, T = 60
+#define POW2_HI_LO 0x1E000000u       // E >= T - 127 (2^S at most 2^127)
+#define POW2_HI_HI 0x7F000000u       // E <= 127 (Inf and NaN as the largest finite m)
+#define POW2_UP_A 8.673617379884035e-19  // 2^-60
+void pow2_scales(float m, out float down, out float up) {
+    uint hi = clamp(floatBitsToUint(m) & 0x7F800000u, POW2_HI_LO, POW2_HI_HI);
+    down = uintBitsToFloat(POW2_DOWN_BITS - hi);
+    up = uintBitsToFloat(hi);
+}
+#endif
+
+// |v| = sqrt(u.u) 2^-S, as (sqrt(u.u) 2^-T) 2^E': both products exact (but where |v| itself
+// leaves the range)
+real safe_length(real3 v) {
+    real down, up;
+    pow2_scales(max_abs(v), down, up);
+    real3 u = v * down;
+    return (sqrt(dot(u, u)) * POW2_UP_A) * up;
+}
+
+real3 safe_normalize(real3 v) {
+    real m = max_abs(v), down, up;
+    pow2_scales(m, down, up);
+    real3 u = v * down;
+    real3 n = u * inversesqrt(dot(u, u));
+#if GUARD_ZERO_VECTOR
+    return m > R(0) ? n : R3(0);
+#else
+    return n;
+#endif
+}
+
+// safe_normalize(v), with safe_length(v) in `len`: the same bits, the
+// scaling and |u|^2 evaluated once for both
+real3 safe_length_normalize(real3 v, out real len) {
+    real m = max_abs(v), down, up;
+    pow2_scales(m, down, up);
+    real3 u = v * down;
+    real d2 = dot(u, u);
+    len = (sqrt(d2) * POW2_UP_A) * up;
+    real3 n = u * inversesqrt(d2);
+#if GUARD_ZERO_VECTOR
+    return m > R(0) ? n : R3(0);
+#else
+    return n;
+#endif
+}
+#else
+// fp16 (and the guard off): the plain formula where |v|^2 is in range, a path
+// scaled by max |v_i| elsewhere, both evaluated (lavapipe) and one kept;
+// -DPOLYSHADE_DIVIDED_NORMALIZE=1 compiles this for float32 and float64 too (to time it)
 
 real safe_length(real3 v) {
 #if GUARD_SCALED_NORMALIZE

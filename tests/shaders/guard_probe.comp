@@ -4,7 +4,10 @@
 // what a guard prevents where no whole scene makes the failure visible.
 //   in[i] = (a, b, c, d), out[i] = the PROBE function of them (xyzw)
 //   PROBE 1 attenuated, 2 specular_power, 4 safe_length_normalize, 5 the plain
-//   normalization it guards, else depth_for_key
+//   normalization it guards, 6 and 7 those two in float64 (PRECISION 64) on
+//   v_k = a_k 2^(2 e_k), the e_k three signed 10-bit fields of a.w's bits
+//   (bits 0-9, 10-19, 20-29), their four float64 results as eight 32-bit words
+//   in out[2i], out[2i + 1] (dispatched twice per input), else depth_for_key
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #include "real.glsl"
@@ -14,6 +17,28 @@
 
 layout(local_size_x = 1) in;
 layout(std430, binding = 0) readonly buffer In { vec4 inputs[]; };
+#if PROBE == 6 || PROBE == 7
+layout(std430, binding = 1) writeonly buffer Out { uvec4 outputs[]; };
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= uint(inputs.length())) return;
+    vec4 a = inputs[i];
+    int bits = floatBitsToInt(a.w);
+    ivec3 e = ivec3(bits << 22, bits << 12, bits << 2) >> 22;  // sign-extended fields
+    dvec3 v = ldexp(dvec3(a.xyz), 2 * e);
+    double len;
+#if PROBE == 6
+    dvec3 u = safe_length_normalize(v, len);
+#else
+    double d2 = dot(v, v);
+    dvec3 u = v * inversesqrt(d2);
+    len = sqrt(d2);
+#endif
+    outputs[2u * i] = uvec4(unpackDouble2x32(u.x), unpackDouble2x32(u.y));
+    outputs[2u * i + 1u] = uvec4(unpackDouble2x32(u.z), unpackDouble2x32(len));
+}
+#else
 layout(std430, binding = 1) writeonly buffer Out { vec4 outputs[]; };
 
 void main() {
@@ -40,3 +65,4 @@ void main() {
     outputs[i] = vec4(d, uintBitsToFloat(floatBitsToUint(d) >> 31), 0.0, 0.0);
 #endif
 }
+#endif
