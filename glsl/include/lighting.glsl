@@ -145,19 +145,31 @@ struct Material { real3 Cd; real ka; real3 Cs; real kd; real ks; real shininess;
 
 // d may be Inf (a distance beyond REAL_MAX): the light then contributes 0,
 // or I / c when l = q = 0.
+// GREY_POINT_LIGHTS 1 (polyshade.render.plan, specialized pipelines): every point light's
+// intensity has r = g = b
+#ifndef GREY_POINT_LIGHTS
+#define GREY_POINT_LIGHTS 0
+#endif
 real3 attenuated(real3 I, real3 abc, real d) {
 #if GUARD_ATTENUATION_HORNER
     real att = abc.x + ((abc.y > R(0) || abc.z > R(0)) ? d * (abc.y + abc.z * d) : R(0));
 #else
     real att = abc.x + abc.y * d + abc.z * d * d;
 #endif
+#if GREY_POINT_LIGHTS
+    // every point light grey (the plan knows): I.x / a is I.y / a and I.z / a bit for bit, so one
+    // division gives the three channels where three were made
+    real g = I.x;
+#else
+    real3 g = I;
+#endif
 #if GUARD_INTENSITY_SATURATE && FAST_DIVIDE
     // one reciprocal, then multiplies (arithmetic = "fast"); 1 / REAL_TINY is finite
-    return min(I * (R(1) / max(att, REAL_TINY)), R3(REAL_MAX));
+    return R3(min(g * (R(1) / max(att, REAL_TINY)), REAL_MAX));
 #elif GUARD_INTENSITY_SATURATE
-    return min(I / max(att, REAL_TINY), R3(REAL_MAX));
+    return R3(min(g / max(att, REAL_TINY), REAL_MAX));
 #else
-    return I / att;
+    return R3(g / att);
 #endif
 }
 

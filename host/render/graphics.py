@@ -59,6 +59,7 @@ from polyshade.shading.modes import MODES, PRECISION_BITS, arithmetic_defines
 from polyshade.gpu.memory import STORAGE, UNIFORM, Buffer, Image
 from polyshade.render.backend import UPLOADED
 from polyshade.render.chunks import chunk_prepared
+from polyshade.render.plan import grey_point_lights
 from polyshade.render.uniform_rows import uniform_rows_defines
 from polyshade.scene.prepared import Prepared
 from polyshade.gpu.shaders import compile_glsl
@@ -244,6 +245,8 @@ class GraphicsScene:
             "SPECIALIZED": 1,
             **arithmetic_defines(p.arithmetic),
             **row_defines,  # UNIFORM_ROWS, UNIFORM_ROWS_MAX where the rows are uniform buffers
+            # the lights as the compute backend specializes them: their counts (below) and grey point lights
+            "GREY_POINT_LIGHTS": int(grey_point_lights(p)),
         }
         self.spec = {0: n_dir, 1: n_point}
         self._make_render_pass(W, rows)

@@ -265,6 +265,12 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
     return buffers
 
 
+def grey_point_lights(p: Prepared) -> bool:
+    """Whether the scene has point lights and each one's intensity has r = g = b."""
+    i = np.asarray(p.point_intensity, np.float64).reshape(-1, 3)
+    return bool(len(i)) and bool(np.all(i == i[:, :1]))
+
+
 def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True,
               color_image: bool = False, limit: int = 128 << 20, max_chunk_faces: int | None = None,
               rgba8: bool = False, quantize_table: bool | None = None, parts: list | None = None,
@@ -392,6 +398,9 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
         "UNIFORM_MATERIAL": int(bool(uniform) and specialize),
         **arithmetic_defines(p.arithmetic),  # none for "exact": its shaders are compiled as before
         "PLANES": int(planes),
+        # every point light grey (r = g = b): its attenuated intensity is one division, not three
+        # (glsl/include/lighting.glsl attenuated; the same bits)
+        "GREY_POINT_LIGHTS": int(specialize and grey_point_lights(p)),
     }
     spec = {"N_DIR": n_dir, "N_POINT": n_point} if specialize else {}
     return Plan(

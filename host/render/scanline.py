@@ -87,6 +87,7 @@ class ScanlinePath:
             **arithmetic_defines(p.arithmetic),  # none for "exact"
             # the materials' and lights' rows as the compute scene made them (uniform buffers where they fit)
             **{k: d[k] for k in ("UNIFORM_ROWS", "UNIFORM_ROWS_MAX") if k in d},
+            "GREY_POINT_LIGHTS": d.get("GREY_POINT_LIGHTS", 0),  # as the plan found the point lights
             **gs.shader_defines,
         }
         self.defines = defines
