@@ -1,7 +1,9 @@
 """Errors that reach the user as one line and an exit status.
 
 InputError (exit 2): something the user gave is wrong (scene file, mesh,
-option). DeviceError (exit 3): the Vulkan device, driver, validation layer
+option). LimitError (exit 2): a limit the process runs under stops the
+render (a file size limit smaller than the device memory it needs, where the
+driver keeps that memory in files). DeviceError (exit 3): the Vulkan device, driver, validation layer
 or shader compiler failed. The command line prints ``polyshade: <message>``
 and never a traceback for either.
 """
@@ -15,6 +17,12 @@ class PolyshadeError(Exception):
 
 class InputError(PolyshadeError, ValueError):
     """Bad user input: the message names the key, file or value at fault."""
+
+    exit_status = 2
+
+
+class LimitError(PolyshadeError):
+    """A limit the process runs under (``ulimit -f``) stops the render; the message names it and the size."""
 
     exit_status = 2
 

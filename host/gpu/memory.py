@@ -7,12 +7,76 @@ and writes it in place (``buffer.array(dtype)``) with no staging copy.
 
 from __future__ import annotations
 
+import resource
+from pathlib import Path
+
 import numpy as np
+
+from polyshade.errors import LimitError
 
 STORAGE = "storage"
 UNIFORM = "uniform"
 INDIRECT = "indirect"
 TEXEL = "texel"  # texel buffer, storage or uniform (GLSL imageBuffer / textureBuffer)
+
+
+def mapping_is_file(address: int, maps: str | None = None) -> bool:
+    """Whether the mapping that holds ``address`` (in /proc/self/maps, or the text ``maps``) is a file's.
+
+    A memory file (memfd) or a file on disk has its path there; anonymous
+    memory has none, or a name in brackets, or /dev/zero for shared anonymous
+    memory, none of which a file size limit applies to.
+    """
+    if maps is None:
+        try:
+            maps = Path("/proc/self/maps").read_text()
+        except OSError:
+            return False
+    for line in maps.splitlines():
+        parts = line.split(None, 5)
+        if not parts or "-" not in parts[0]:
+            continue
+        lo, hi = (int(x, 16) for x in parts[0].split("-"))
+        if lo <= address < hi:
+            path = parts[5].strip() if len(parts) > 5 else ""
+            return bool(path) and not path.startswith("[") and not path.startswith("/dev/zero")
+    return False
+
+
+def memory_in_files(ctx) -> bool:
+    """Whether the driver keeps device memory in files (lavapipe on Mesa 25 does: memory files;
+    on Mesa 22.3 it does not), found once a device by mapping a small allocation and looking
+    it up in /proc/self/maps."""
+    found = getattr(ctx, "_memory_in_files", None)
+    if found is None:
+        vk = ctx.vk
+        want = vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | vk.VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+        memory = vk.vkAllocateMemory(
+            ctx.device, vk.VkMemoryAllocateInfo(allocationSize=4096, memoryTypeIndex=ctx.memory_type(~0, want)), None
+        )
+        try:
+            mapped = vk.vkMapMemory(ctx.device, memory, 0, 4096, 0)
+            address = int(vk.ffi.cast("uintptr_t", vk.ffi.from_buffer(mapped)))
+            found = mapping_is_file(address)  # the page itself is never touched
+            vk.vkUnmapMemory(ctx.device, memory)
+        finally:
+            vk.vkFreeMemory(ctx.device, memory, None)
+        ctx._memory_in_files = found
+    return found
+
+
+def check_file_size_limit(ctx, size: int, name: str) -> None:
+    """Refuse an allocation of ``size`` bytes that the file size limit (``ulimit -f``) would cut short.
+
+    Where device memory is a file, an allocation past the limit is made and
+    mapped, but the file stays shorter, and the first touch of its memory
+    kills the process with SIGBUS. Checked only where a limit is set."""
+    soft = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if soft == resource.RLIM_INFINITY or size <= soft or not memory_in_files(ctx):
+        return
+    raise LimitError(f"{name or 'device memory'}: {size} bytes of device memory, over the file size limit of {soft} "
+                     f"bytes (ulimit -f): this driver keeps device memory in files; raise the limit "
+                     f"(ulimit -f unlimited)")
 
 
 class Buffer:
@@ -38,6 +102,11 @@ class Buffer:
         )
         req = vk.vkGetBufferMemoryRequirements(ctx.device, self.handle)
         want = vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | vk.VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+        try:
+            check_file_size_limit(ctx, int(req.size), name)
+        except LimitError:
+            vk.vkDestroyBuffer(ctx.device, self.handle, None)
+            raise
         self.memory = vk.vkAllocateMemory(
             ctx.device,
             vk.VkMemoryAllocateInfo(allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, want)),
@@ -112,6 +181,11 @@ class Image:
         self.handle = vk.vkCreateImage(ctx.device, info, None)
         req = vk.vkGetImageMemoryRequirements(ctx.device, self.handle)
         self.byte_size = int(req.size)
+        try:
+            check_file_size_limit(ctx, self.byte_size, name)
+        except LimitError:
+            vk.vkDestroyImage(ctx.device, self.handle, None)
+            raise
         self.memory = vk.vkAllocateMemory(
             ctx.device,
             vk.VkMemoryAllocateInfo(allocationSize=req.size, memoryTypeIndex=ctx.memory_type(req.memoryTypeBits, 0)),
