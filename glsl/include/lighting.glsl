@@ -145,8 +145,8 @@ struct Material { real3 Cd; real ka; real3 Cs; real kd; real ks; real shininess;
 
 // d may be Inf (a distance beyond REAL_MAX): the light then contributes 0,
 // or I / c when l = q = 0.
-// GREY_POINT_LIGHTS 1 (polyshade.render.plan, specialized pipelines): every point light's
-// intensity has r = g = b
+// GREY_POINT_LIGHTS 1: every point light's intensity has r = g = b (set by
+// polyshade.render.plan for the specialized pipelines, and by the graphics backend)
 #ifndef GREY_POINT_LIGHTS
 #define GREY_POINT_LIGHTS 0
 #endif
