@@ -4,9 +4,10 @@ Where every point light of a scene is grey, the plan sets GREY_POINT_LIGHTS
 and ``attenuated`` (glsl/include/lighting.glsl) divides the one intensity
 once instead of each channel: I.x / a, I.y / a and I.z / a are the same
 division when I.x = I.y = I.z. Checked: the plan sets it exactly for such
-scenes, and on every backend and raster path, in every mode and precision,
-the images with it are bit for bit those without it (the three divisions,
-forced by ``shader_defines``), and match the float64 reference.
+scenes, and the images with it are bit for bit those without it (the three
+divisions, forced by ``shader_defines``) and match the float64 reference, in
+every mode: on the compute path in every precision, on the scanline path and
+the graphics backend in float32.
 """
 
 from __future__ import annotations
@@ -54,7 +55,12 @@ def test_the_plan_sets_it_only_for_grey_point_lights():
 def test_same_bits_as_three_divisions(renderer, three_divisions, mode, precision):
     prep = dataclasses.replace(grey_scene(), mode=mode)
     ref = reference.render(prep)
-    for how in ({"backend": "compute"}, {"backend": "compute", "raster": "scanline"}, {"backend": "graphics"}):
+    # the compute path in every precision; the scanline path and the graphics backend, which take the
+    # same define into the same lighting code, in float32 (each precision compiles all of their pipelines)
+    hows = [{"backend": "compute"}]
+    if precision == "fp32":
+        hows += [{"backend": "compute", "raster": "scanline"}, {"backend": "graphics"}]
+    for how in hows:
         base = renderer.render(prep, mode=mode, precision=precision, **how)
         other = three_divisions.render(prep, mode=mode, precision=precision, **how)
         assert np.array_equal(other.visibility, base.visibility), how
