@@ -52,7 +52,7 @@ class _Device:
     """A stand-in for a Context whose memory-in-files probe has already run."""
 
     def __init__(self, in_files):
-        self._memory_in_files = in_files
+        self.memory_in_files = in_files
 
 
 def test_the_check_refuses_only_past_the_limit_where_memory_is_in_files(monkeypatch):
@@ -74,7 +74,7 @@ def _limited():
 
 
 def test_the_command_under_a_100_kB_limit(renderer, tmp_path):
-    in_files = memory.memory_in_files(renderer.ctx)
+    in_files = renderer.ctx.memory_in_files
     out = tmp_path / "demo.png"
     env = dict(os.environ, POLYSHADE_CACHE_DIR=str(tmp_path / "cache"))
     res = subprocess.run([sys.executable, "-m", "polyshade", "render", str(ROOT / "scenes" / "demo.toml"),

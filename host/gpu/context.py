@@ -8,11 +8,13 @@ device; another is chosen by a case-insensitive substring of its name
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from dataclasses import dataclass
 
 from polyshade.errors import DeviceError, ValidationError
+from polyshade.gpu.memory import mapping_is_file
 from polyshade.gpu.cache import cache_dir, notice, unwrap_pipeline_cache, wrap_pipeline_cache, write_entry
 from polyshade.gpu.objects import CountingVk
 
@@ -316,6 +318,25 @@ class Context:
             if type_bits & (1 << i) and (flags & want) == want:
                 return i
         raise DeviceError(f"{self.info.name} has no host-visible memory for a buffer")
+
+    @functools.cached_property
+    def memory_in_files(self) -> bool:
+        """Whether the driver keeps device memory in files (lavapipe on Mesa 25 does: memory files;
+        on Mesa 22.3 it does not), found once by mapping a small allocation and looking it up in
+        /proc/self/maps (polyshade.gpu.memory.mapping_is_file); its page is never touched."""
+        vk = self.vk
+        want = vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | vk.VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
+        memory = vk.vkAllocateMemory(
+            self.device, vk.VkMemoryAllocateInfo(allocationSize=4096, memoryTypeIndex=self.memory_type(~0, want)), None
+        )
+        try:
+            mapped = vk.vkMapMemory(self.device, memory, 0, 4096, 0)
+            try:
+                return mapping_is_file(int(vk.ffi.cast("uintptr_t", vk.ffi.from_buffer(mapped))))
+            finally:
+                vk.vkUnmapMemory(self.device, memory)
+        finally:
+            vk.vkFreeMemory(self.device, memory, None)
 
     def check_validation(self):
         """Raise every validation message collected since the last check."""

@@ -43,28 +43,6 @@ def mapping_is_file(address: int, maps: str | None = None) -> bool:
     return False
 
 
-def memory_in_files(ctx) -> bool:
-    """Whether the driver keeps device memory in files (lavapipe on Mesa 25 does: memory files;
-    on Mesa 22.3 it does not), found once a device by mapping a small allocation and looking
-    it up in /proc/self/maps."""
-    found = getattr(ctx, "_memory_in_files", None)
-    if found is None:
-        vk = ctx.vk
-        want = vk.VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | vk.VK_MEMORY_PROPERTY_HOST_COHERENT_BIT
-        memory = vk.vkAllocateMemory(
-            ctx.device, vk.VkMemoryAllocateInfo(allocationSize=4096, memoryTypeIndex=ctx.memory_type(~0, want)), None
-        )
-        try:
-            mapped = vk.vkMapMemory(ctx.device, memory, 0, 4096, 0)
-            address = int(vk.ffi.cast("uintptr_t", vk.ffi.from_buffer(mapped)))
-            found = mapping_is_file(address)  # the page itself is never touched
-            vk.vkUnmapMemory(ctx.device, memory)
-        finally:
-            vk.vkFreeMemory(ctx.device, memory, None)
-        ctx._memory_in_files = found
-    return found
-
-
 def check_file_size_limit(ctx, size: int, name: str) -> None:
     """Refuse an allocation of ``size`` bytes that the file size limit (``ulimit -f``) would cut short.
 
@@ -72,7 +50,7 @@ def check_file_size_limit(ctx, size: int, name: str) -> None:
     mapped, but the file stays shorter, and the first touch of its memory
     kills the process with SIGBUS. Checked only where a limit is set."""
     soft = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
-    if soft == resource.RLIM_INFINITY or size <= soft or not memory_in_files(ctx):
+    if soft == resource.RLIM_INFINITY or size <= soft or not ctx.memory_in_files:
         return
     raise LimitError(f"{name or 'device memory'}: {size} bytes of device memory, over the file size limit of {soft} "
                      f"bytes (ulimit -f): this driver keeps device memory in files; raise the limit "
