@@ -65,22 +65,12 @@ real3 fast_length_normalize(real3 v_in, out real len) {
 #define POLYSHADE_DIVIDED_NORMALIZE 0
 #endif
 
+#define POW2_NORMALIZE (!FAST_NORMALIZE && GUARD_SCALED_NORMALIZE && PRECISION != 16 && !POLYSHADE_DIVIDED_NORMALIZE)
 #if FAST_NORMALIZE
-real safe_length(real3 v) {
-    real len;
-    fast_length_normalize(v, len);
-    return len;
-}
-
-real3 safe_normalize(real3 v) {
-    real len;
-    return fast_length_normalize(v, len);
-}
-
 real3 safe_length_normalize(real3 v, out real len) {
     return fast_length_normalize(v, len);
 }
-#elif GUARD_SCALED_NORMALIZE && PRECISION != 16 && !POLYSHADE_DIVIDED_NORMALIZE
+#elif POW2_NORMALIZE
 // u = v 2^S, where 2^S (S = T - E, E the exponent of m = max |v_i|,
 // m = 2^E f with 1 <= f < 2; T = 60 in float32, 500 in float64) is a power
 // of two made from m's exponent bits: u is exact, its largest component lies
@@ -121,29 +111,8 @@ void pow2_scales(float m, out float down, out float up) {
 }
 #endif
 
-// |v| = sqrt(u.u) 2^-S, as (sqrt(u.u) 2^-T) 2^E': both products exact (but where |v| itself
-// leaves the range)
-real safe_length(real3 v) {
-    real down, up;
-    pow2_scales(max_abs(v), down, up);
-    real3 u = v * down;
-    return (sqrt(dot(u, u)) * POW2_UP_A) * up;
-}
-
-real3 safe_normalize(real3 v) {
-    real m = max_abs(v), down, up;
-    pow2_scales(m, down, up);
-    real3 u = v * down;
-    real3 n = u * inversesqrt(dot(u, u));
-#if GUARD_ZERO_VECTOR
-    return m > R(0) ? n : R3(0);
-#else
-    return n;
-#endif
-}
-
-// safe_normalize(v), with safe_length(v) in `len`: the same bits, the
-// scaling and |u|^2 evaluated once for both
+// the unit vector, and |v| = sqrt(u.u) 2^-S in `len` as (sqrt(u.u) 2^-T) 2^E': both products
+// exact (but where |v| itself leaves the range)
 real3 safe_length_normalize(real3 v, out real len) {
     real m = max_abs(v), down, up;
     pow2_scales(m, down, up);
@@ -156,6 +125,20 @@ real3 safe_length_normalize(real3 v, out real len) {
 #else
     return n;
 #endif
+}
+#endif
+
+#if FAST_NORMALIZE || POW2_NORMALIZE
+// one function gives both: the compiler drops the half a caller does not use
+real safe_length(real3 v) {
+    real len;
+    safe_length_normalize(v, len);
+    return len;
+}
+
+real3 safe_normalize(real3 v) {
+    real len;
+    return safe_length_normalize(v, len);
 }
 #else
 // fp16 (and the guard off): the plain formula where |v|^2 is in range, a path
@@ -223,7 +206,7 @@ real3 safe_length_normalize(real3 v, out real len) {
     return v / length(v);
 #endif
 }
-#endif  // FAST_NORMALIZE
+#endif  // FAST_NORMALIZE || POW2_NORMALIZE
 
 real3 face_normal(real3 p0, real3 p1, real3 p2) {
     // half edges: exact, and never Inf however far apart the corners are
