@@ -79,6 +79,8 @@ class _Chunk:
         self.first, self.n_faces, self.n_vertices = first, n_faces, n_vertices
         self.buffers: dict = {}
         self.piece_capacity = self.fan_capacity = self.clip_capacity = 0
+        # views of words of the counters buffer, made once (_make_chunk): read after every frame
+        self.overflow = self.clip_count = self.pieces_pairs = None
 
     def name(self, buffer: str) -> str:
         """A buffer's debug name: the first chunk's plain, the others' with their first face."""
@@ -528,6 +530,7 @@ class ComputeScene:
         b["counters"] = self._buffer(L.COUNTERS.itemsize, (INDIRECT,), name=ch.name("counters"))
         ch.overflow = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["overflow"][1])
         ch.clip_count = b["counters"].array(np.uint32, 1, L.COUNTERS.fields["clip_count"][1])
+        ch.pieces_pairs = b["counters"].array(np.uint64, 1, L.COUNTERS.fields["pieces_pairs"][1])
         ch.piece_capacity = piece_capacity(nf)
         ch.fan_capacity = FAN_CAPACITY if self.screen else 0
         ch.clip_capacity = need["clip_list"] // 4
@@ -781,7 +784,7 @@ class ComputeScene:
         with atomics: the same bits."""
         if not self.exclusive or len(self.bands) > 1 or len(self.chunk_list) > 1:
             return None
-        packed = int(self.chunk_list[0].buffers["counters"].array(np.uint64, 1)[0])
+        packed = int(self.chunk_list[0].pieces_pairs[0])  # a view of the counters' word, made once
         pairs, pieces = packed & ((1 << L.PAIR_BITS) - 1), packed >> L.PAIR_BITS
         return pieces > 0 and pairs >= self.count_min_blocks * pieces
 
