@@ -1,4 +1,5 @@
-"""Shared fixtures for the GPU tests: one validating Renderer per test session.
+"""Shared fixtures for the GPU tests: one validating Renderer per test session (per worker
+process where the files run on several, pyproject.toml's addopts).
 
 ``Renderer(validation=True)`` enables the Khronos validation layer and raises
 ``polyshade.errors.ValidationError`` at the end of any render that produced a
