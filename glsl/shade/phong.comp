@@ -19,7 +19,12 @@
 #include "lighting.glsl"
 #include "vectors.glsl"
 #include "common.glsl"
-#if SHADE_RUN > 1
+// POLYSHADE_LIGHTS_IN_REGISTERS 0 reads the lights' rows where they are used (to time it:
+// bench/switch.py POLYSHADE_LIGHTS_IN_REGISTERS, docs/benchmarks.md "Inside the passes")
+#ifndef POLYSHADE_LIGHTS_IN_REGISTERS
+#define POLYSHADE_LIGHTS_IN_REGISTERS 1
+#endif
+#if SHADE_RUN > 1 && POLYSHADE_LIGHTS_IN_REGISTERS
 #define LIGHTS_IN_REGISTERS 1  // a lane shades a run of pixels: the lights' rows once a lane
 #endif
 #include "lights.glsl"
