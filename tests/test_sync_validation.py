@@ -266,6 +266,7 @@ def test_reference_comparisons_are_clean_under_sync_validation(tmp_path):
     a render there, so the inner run would fail."""
     env = dict(os.environ, POLYSHADE_VALIDATION="sync")
     here = os.path.dirname(os.path.abspath(__file__))
+    # the inner run finds pyproject.toml above the files, so it too spreads them over workers
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
                            os.path.join(here, "test_render_vs_reference.py"), os.path.join(here, "test_raster_rules.py")],
                           capture_output=True, text=True, env=env, timeout=900, cwd=tmp_path)
