@@ -326,3 +326,57 @@ def test_texel_reads_match_storage_reads(renderer, storage_reads, tmp_path, case
         assert pieces > 0 and int((keys != EMPTY).sum()) >= least
         assert np.array_equal(keys, old_keys), f"{mode}: {int((keys != old_keys).sum())} keys differ"
         assert np.array_equal(color.view(np.uint32), old_color.view(np.uint32)), f"{mode}: colours differ"
+
+
+@pytest.fixture(scope="module")
+def per_pixel():
+    """Every covered pixel an atomicMin, walked pixel by pixel over the block (the loop before the coverage
+    masks): POLYSHADE_EXCLUSIVE_BLOCKS=0 and POLYSHADE_BLOCK_MASKS=0."""
+    r = Renderer(validation=True, shader_defines={"POLYSHADE_EXCLUSIVE_BLOCKS": 0, "POLYSHADE_BLOCK_MASKS": 0})
+    yield r
+    r.close()
+
+
+@pytest.mark.parametrize("case", ["fullscreen", "ties", "mixed", "near_guard", "edges", "teapot"])
+def test_block_masks_match_the_per_pixel_loop(atomic, per_pixel, tmp_path, case):
+    """raster_large's atomic writes walked over the set bits of each block's coverage mask give the bits the
+    loop over all 64 pixels gives, in colour and in every key: blocks cut by the image border (203 x 157),
+    stacked triangles with exact depth ties and copies, small triangles in front of and behind a large one,
+    clipped pieces, edges through the last pixel centres of a block, and the teapot close up (overlapping
+    pieces of a few blocks)."""
+    if case == "fullscreen":
+        scene, least = fullscreen(203, 157), 203 * 157
+    elif case == "teapot":
+        scene, least = close_mesh_scene("teapot.obj", 320, 240), 12_000
+    elif case == "edges":
+        W, H = 64, 48
+        screen = [(7.5, 7.5), (60.0, 7.5), (7.5, 47.9), (40.5, 20.5), (40.5, 47.5), (20.0, 47.5)]
+        v = np.array([[x, H - y, 0.5 if k < 3 else 0.0] for k, (x, y) in enumerate(screen)])
+        scene, least = mesh_scene(tmp_path, v, np.arange(6).reshape(2, 3), W, H), 900
+    else:
+        scene, least = {"ties": ties_scene, "mixed": mixed_scene, "near_guard": near_guard_scene}[case](tmp_path)
+    for mode in ("flat", "phong"):
+        color, keys, _, pieces, _ = render_keys(atomic, scene, mode=mode)
+        old_color, old_keys, _, _, _ = render_keys(per_pixel, scene, mode=mode)
+        assert pieces > 0 and int((keys != EMPTY).sum()) >= least
+        assert np.array_equal(keys, old_keys), f"{mode}: {int((keys != old_keys).sum())} keys differ"
+        assert np.array_equal(color.view(np.uint32), old_color.view(np.uint32)), f"{mode}: colours differ"
+
+
+def test_block_masks_match_the_float64_reference(atomic, tmp_path):
+    """Every key of large overlapping triangles, all written by raster_large's masked atomic loop, held to
+    the float64 reference (face, depth bits, fan): a sloped triangle over the image, one tied with it in
+    places, and an exact copy of that one (the lower index wins), at a size that cuts the last blocks."""
+    W, H = 117, 91
+    v = np.array([[-4.0, -4.0, 0.0], [300.0, -4.0, 0.5], [-4.0, 300.0, 1.0],
+                  [10.0, 10.0, 0.5], [110.0, 20.0, 0.5], [40.0, 85.0, 0.5],
+                  [10.0, 10.0, 0.5], [110.0, 20.0, 0.5], [40.0, 85.0, 0.5]])
+    prep = prepare(mesh_scene(tmp_path, v, np.arange(9).reshape(3, 3), W, H))
+    _, keys, _, pieces, backend = render_keys(atomic, prep)
+    assert pieces == 3 and not backend.exclusive
+    ref = reference.render(prep)
+    assert (keys != EMPTY).all() and (ref.triangle >= 0).all()
+    low = (keys & np.uint64(0xFFFFFFFF)).astype(np.int64)
+    assert np.array_equal(np.asarray(prep.face_ids, np.int64)[low >> 2], ref.triangle)
+    assert np.array_equal((keys >> np.uint64(32)).astype(np.uint32), ref.depth.view(np.uint32))
+    assert np.array_equal(low & 3, ref.fan)

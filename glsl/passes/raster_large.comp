@@ -7,6 +7,9 @@
 // AVX2, where lavapipe runs). Every loop is bounded by the block size, far
 // below lavapipe's silent 65,535-iteration limit.
 //
+// Where a block is written with atomics, the costly part runs once a covered
+// pixel (raster_block_masked, POLYSHADE_BLOCK_MASKS).
+//
 // EXCLUSIVE_BLOCKS 1 (the default): a block that no pixel centre of the
 // piece can lie in is skipped whole, and a block that only one large piece
 // can cover is written with a plain store instead of a 64-bit atomicMin.
@@ -136,6 +139,53 @@ void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, 
         e0 += sy0; e1 += sy1; e2 += sy2;
     }
 }
+
+#ifndef POLYSHADE_BLOCK_MASKS
+#define POLYSHADE_BLOCK_MASKS 1
+#endif
+#if POLYSHADE_BLOCK_MASKS
+// POLYSHADE_BLOCK_MASKS 1 (the default; 0 compiles raster_block's per-pixel loop, to time it).
+// The atomic write of a block, the costly part once per covered pixel: a
+// cheap loop steps the edge functions over the block's pixel centres and
+// sets bit 8 j + i (in two words) for each covered one, then the depth, the
+// key and the atomicMin run once per set bit. lavapipe runs a SIMD group's
+// loops for as many trips as its longest lane, so raster_block's loop ran
+// the depth and the atomic's loop over the lanes (every lane masked where
+// no centre of its block lies at that pixel) 64 times a block; this runs
+// them as often as the group's fullest block has covered pixels. Each pixel
+// gets the very depth raster_block gives it (the same expression of i and
+// j), and the same atomicMin: the same bits.
+void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, int64_t sx2,
+                         int64_t sy0, int64_t sy1, int64_t sy2, double z00, double dzdx, double dzdy, uint key,
+                         int x0, int yb0, int rows, int cols, uint width) {
+    uvec2 mask = uvec2(0u);
+    int j = 0;
+    do {
+        int64_t w0 = e0, w1 = e1, w2 = e2;
+        int i = 0;
+        do {
+            uint bit = 1u << uint(((j & 3) << 3) + i);
+            bool covered = w0 >= 0l && w1 >= 0l && w2 >= 0l;
+            if (covered) {
+                if (j < 4) mask.x |= bit; else mask.y |= bit;
+            }
+            w0 += sx0; w1 += sx1; w2 += sx2;
+        } while (++i < cols);
+        e0 += sy0; e1 += sy1; e2 += sy2;
+    } while (++j < rows);
+    if (mask.x != 0u || mask.y != 0u) {
+        do {
+            bool low = mask.x != 0u;
+            int b = low ? findLSB(mask.x) : 32 + findLSB(mask.y);
+            if (low) mask.x &= mask.x - 1u; else mask.y &= mask.y - 1u;
+            int i = b & 7, j = b >> 3;
+            double d = z00 + double(i) * dzdx + double(j) * dzdy;
+            uint64_t k = visibility_key(depth_for_key(d), key);
+            atomicMin(vis[uint(yb0 + j) * width + uint(x0 + i)], k);
+        } while (mask.x != 0u || mask.y != 0u);
+    }
+}
+#endif
 #endif
 
 // The largest value of the edge function e + i sx + j sy over the block's
@@ -210,7 +260,12 @@ void main() {
                      uint(width), true);
     else
 #endif
+#if POLYSHADE_BLOCK_MASKS
+        raster_block_masked(e0, e1, e2, sx0, sx1, sx2, sy0, sy1, sy2, z00, dzdx, dzdy, key, x0, yb0, rows, cols,
+                            uint(width));
+#else
         raster_block(e0, e1, e2, sx0, sx1, sx2, sy0, sy1, sy2, z00, dzdx, dzdy, key, x0, yb0, rows, cols,
                      uint(width), false);
+#endif
 #endif
 }
