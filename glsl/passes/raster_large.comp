@@ -104,6 +104,16 @@ uint64_t held_key(uint idx) { return vis[idx]; }
 
 DECLARE_PUSH_CONSTANTS;
 
+// The largest and the smallest value of the edge function e + i sx + j sy over
+// the block's pixel centres (0 <= i < cols, 0 <= j < rows): at corners.
+int64_t edge_max(int64_t e, int64_t sx, int64_t sy, int cols, int rows) {
+    return e + max(int64_t(cols - 1) * sx, 0l) + max(int64_t(rows - 1) * sy, 0l);
+}
+
+int64_t edge_min(int64_t e, int64_t sx, int64_t sy, int cols, int rows) {
+    return e + min(int64_t(cols - 1) * sx, 0l) + min(int64_t(rows - 1) * sy, 0l);
+}
+
 #if !COUNT_PASS
 // The block's pixels: the three biased edge functions at its first pixel
 // centre, stepped by sx (one pixel right) and sy (one row down); the depth
@@ -158,9 +168,17 @@ void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, 
 void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, int64_t sx2,
                          int64_t sy0, int64_t sy1, int64_t sy2, double z00, double dzdx, double dzdy, uint key,
                          int x0, int yb0, int rows, int cols, uint width) {
-    uvec2 mask = uvec2(0u);
-    int j = 0;
-    do {
+    // a block whose four corner centres pass all three edges (an edge function is linear) is covered
+    // whole: its mask is every pixel's bit and the stepping loop makes no trip (a masked one where
+    // another lane of the group steps)
+    bool whole = edge_min(e0, sx0, sy0, cols, rows) >= 0l && edge_min(e1, sx1, sy1, cols, rows) >= 0l
+                 && edge_min(e2, sx2, sy2, cols, rows) >= 0l;
+    uint row_bits = (1u << uint(cols)) - 1u;
+    uvec2 mask = whole ? uvec2(rows >= 4 ? row_bits * 0x01010101u : row_bits * (0x01010101u >> (32 - 8 * rows)),
+                               rows > 4 ? row_bits * (0x01010101u >> (64 - 8 * rows)) : 0u)
+                       : uvec2(0u);
+    int j = whole ? rows : 0;
+    while (j < rows) {
         int64_t w0 = e0, w1 = e1, w2 = e2;
         int i = 0;
         do {
@@ -172,7 +190,8 @@ void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_
             w0 += sx0; w1 += sx1; w2 += sx2;
         } while (++i < cols);
         e0 += sy0; e1 += sy1; e2 += sy2;
-    } while (++j < rows);
+        ++j;
+    }
     if (mask.x != 0u || mask.y != 0u) {
         do {
             bool low = mask.x != 0u;
@@ -188,11 +207,6 @@ void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_
 #endif
 #endif
 
-// The largest value of the edge function e + i sx + j sy over the block's
-// pixel centres (0 <= i < cols, 0 <= j < rows): at a corner.
-int64_t edge_max(int64_t e, int64_t sx, int64_t sy, int cols, int rows) {
-    return e + max(int64_t(cols - 1) * sx, 0l) + max(int64_t(rows - 1) * sy, 0l);
-}
 
 void main() {
     uint pair = gl_GlobalInvocationID.x + gl_WorkGroupID.y * 65535u * 64u;
