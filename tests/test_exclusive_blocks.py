@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 from polyshade.gpu import layouts as L
+from polyshade.gpu.context import DeviceInfo
 from polyshade.render.renderer import Renderer
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
@@ -329,6 +330,16 @@ def test_texel_reads_match_storage_reads(renderer, storage_reads, tmp_path, case
 
 
 @pytest.fixture(scope="module")
+def masked():
+    """Every covered pixel an atomicMin, walked over the set bits of each block's coverage mask (the host's
+    choice on Mesa 22's lavapipe, forced here on every Mesa): POLYSHADE_EXCLUSIVE_BLOCKS=0 and
+    POLYSHADE_BLOCK_MASKS=1."""
+    r = Renderer(validation=True, shader_defines={"POLYSHADE_EXCLUSIVE_BLOCKS": 0, "POLYSHADE_BLOCK_MASKS": 1})
+    yield r
+    r.close()
+
+
+@pytest.fixture(scope="module")
 def per_pixel():
     """Every covered pixel an atomicMin, walked pixel by pixel over the block (the loop before the coverage
     masks): POLYSHADE_EXCLUSIVE_BLOCKS=0 and POLYSHADE_BLOCK_MASKS=0."""
@@ -338,7 +349,7 @@ def per_pixel():
 
 
 @pytest.mark.parametrize("case", ["fullscreen", "ties", "mixed", "near_guard", "edges", "teapot"])
-def test_block_masks_match_the_per_pixel_loop(atomic, per_pixel, tmp_path, case):
+def test_block_masks_match_the_per_pixel_loop(masked, per_pixel, tmp_path, case):
     """raster_large's atomic writes walked over the set bits of each block's coverage mask give the bits the
     loop over all 64 pixels gives, in colour and in every key: blocks cut by the image border (203 x 157),
     stacked triangles with exact depth ties and copies, small triangles in front of and behind a large one,
@@ -356,14 +367,15 @@ def test_block_masks_match_the_per_pixel_loop(atomic, per_pixel, tmp_path, case)
     else:
         scene, least = {"ties": ties_scene, "mixed": mixed_scene, "near_guard": near_guard_scene}[case](tmp_path)
     for mode in ("flat", "phong"):
-        color, keys, _, pieces, _ = render_keys(atomic, scene, mode=mode)
-        old_color, old_keys, _, _, _ = render_keys(per_pixel, scene, mode=mode)
+        color, keys, _, pieces, backend = render_keys(masked, scene, mode=mode)
+        old_color, old_keys, _, _, old_backend = render_keys(per_pixel, scene, mode=mode)
+        assert backend.block_masks and not old_backend.block_masks
         assert pieces > 0 and int((keys != EMPTY).sum()) >= least
         assert np.array_equal(keys, old_keys), f"{mode}: {int((keys != old_keys).sum())} keys differ"
         assert np.array_equal(color.view(np.uint32), old_color.view(np.uint32)), f"{mode}: colours differ"
 
 
-def test_block_masks_match_the_float64_reference(atomic, tmp_path):
+def test_block_masks_match_the_float64_reference(masked, tmp_path):
     """Every key of large overlapping triangles, all written by raster_large's masked atomic loop, held to
     the float64 reference (face, depth bits, fan): a sloped triangle over the image, one tied with it in
     places, and an exact copy of that one (the lower index wins), at a size that cuts the last blocks."""
@@ -372,11 +384,22 @@ def test_block_masks_match_the_float64_reference(atomic, tmp_path):
                   [10.0, 10.0, 0.5], [110.0, 20.0, 0.5], [40.0, 85.0, 0.5],
                   [10.0, 10.0, 0.5], [110.0, 20.0, 0.5], [40.0, 85.0, 0.5]])
     prep = prepare(mesh_scene(tmp_path, v, np.arange(9).reshape(3, 3), W, H))
-    _, keys, _, pieces, backend = render_keys(atomic, prep)
-    assert pieces == 3 and not backend.exclusive
+    _, keys, _, pieces, backend = render_keys(masked, prep)
+    assert pieces == 3 and not backend.exclusive and backend.block_masks
     ref = reference.render(prep)
     assert (keys != EMPTY).all() and (ref.triangle >= 0).all()
     low = (keys & np.uint64(0xFFFFFFFF)).astype(np.int64)
     assert np.array_equal(np.asarray(prep.face_ids, np.int64)[low >> 2], ref.triangle)
     assert np.array_equal((keys >> np.uint64(32)).astype(np.uint32), ref.depth.view(np.uint32))
     assert np.array_equal(low & 3, ref.fan)
+
+
+@pytest.mark.parametrize("driver, major", [("llvmpipe: Mesa 22.3.6 (LLVM 15.0.6)", 22),
+                                           ("llvmpipe: Mesa 25.0.7-2+deb13u1 (LLVM 19.1.7)", 25),
+                                           ("NVIDIA: 550.54.14", 0), ("", 0)])
+def test_mesa_major_from_the_driver_string(driver, major):
+    """The host picks the coverage masks by the Mesa release (on Mesa 22's lavapipe only): the major number
+    read from the driver's name and info, 0 for a driver that is not Mesa's."""
+    info = DeviceInfo(0, "llvmpipe", "cpu", "1.3.0", 0, True, True, True, 1 << 27, (65535, 65535, 65535), 1.0,
+                      driver=driver)
+    assert info.mesa_major == major

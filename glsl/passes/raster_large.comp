@@ -7,8 +7,8 @@
 // AVX2, where lavapipe runs). Every loop is bounded by the block size, far
 // below lavapipe's silent 65,535-iteration limit.
 //
-// Where a block is written with atomics, the costly part runs once a covered
-// pixel (raster_block_masked, POLYSHADE_BLOCK_MASKS).
+// Where a block is written with atomics, the costly part may run once a
+// covered pixel (raster_block_masked, POLYSHADE_BLOCK_MASKS).
 //
 // EXCLUSIVE_BLOCKS 1 (the default): a block that no pixel centre of the
 // piece can lie in is skipped whole, and a block that only one large piece
@@ -151,10 +151,11 @@ void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, 
 }
 
 #ifndef POLYSHADE_BLOCK_MASKS
-#define POLYSHADE_BLOCK_MASKS 1
+#define POLYSHADE_BLOCK_MASKS 0
 #endif
 #if POLYSHADE_BLOCK_MASKS
-// POLYSHADE_BLOCK_MASKS 1 (the default; 0 compiles raster_block's per-pixel loop, to time it).
+// POLYSHADE_BLOCK_MASKS 1 (the host's choice on Mesa 22's lavapipe; 0 compiles raster_block's
+// per-pixel loop, faster on Mesa 25's).
 // The atomic write of a block, the costly part once per covered pixel: a
 // cheap loop steps the edge functions over the block's pixel centres and
 // sets bit 8 j + i (in two words) for each covered one, then the depth, the

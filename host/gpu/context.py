@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import re
 from dataclasses import dataclass
 
 from polyshade.errors import DeviceError, ValidationError
@@ -57,6 +58,13 @@ class DeviceInfo:
     driver: str = ""  # e.g. "llvmpipe: Mesa 22.3.6 (LLVM 15.0.6)"
     max_texel_buffer_elements: int = 65536  # the Vulkan minimum, where a device was described without it
     max_uniform_buffer_range: int = 16384  # the Vulkan minimum, likewise
+
+    @property
+    def mesa_major(self) -> int:
+        """The major number of the Mesa release the driver comes from (22 for "llvmpipe: Mesa 22.3.6
+        (LLVM 15.0.6)"), 0 where the driver is not Mesa's."""
+        m = re.search(r"\bMesa (\d+)\.", self.driver)
+        return int(m.group(1)) if m else 0
 
 
 _TYPES = {0: "other", 1: "integrated", 2: "discrete", 3: "virtual", 4: "cpu"}

@@ -255,6 +255,14 @@ class ComputeScene:
         # only cost (10% of the Phong pass under four point lights, measured); other devices
         # branch. shader_defines={"POLYSHADE_EARLY_OUT": 1} forces them on, 0 off.
         self.early_out = bool(int(self.shader_defines.get("POLYSHADE_EARLY_OUT", self.ctx.info.type != "cpu")))
+        # raster_large's atomic writes walk each block's coverage bits (glsl/passes/raster_large.comp
+        # POLYSHADE_BLOCK_MASKS) on Mesa 22's lavapipe, whose compiled loop over a block's 64 pixels ran
+        # the depth and the atomic's loop over the lanes at every pixel (the raster stage 1.12-1.51x
+        # faster at 1024² with the masks); not on Mesa 25's, where the masks were 0.85-1.02x, nor on
+        # devices not measured (docs/benchmarks.md "Covered pixels only in raster_large");
+        # shader_defines={"POLYSHADE_BLOCK_MASKS": 1} forces them on, 0 off. The same bits either way.
+        self.block_masks = bool(int(self.shader_defines.get(
+            "POLYSHADE_BLOCK_MASKS", self.ctx.info.type == "cpu" and self.ctx.info.mesa_major == 22)))
         defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image), TILED=int(self.tiled))
         defines.update(row_defines)
         spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
@@ -433,6 +441,7 @@ class ComputeScene:
             variant.update(EXCLUSIVE_BLOCKS=int(self.exclusive and name != "raster_atomic"),
                            COUNT_PASS=int(name == "count_large"),
                            VIS_TEXEL_READ=int(self.vis_texel_read and name == "raster_large"),
+                           POLYSHADE_BLOCK_MASKS=int(self.block_masks),
                            PIECE_TEXEL_READS=int(self.piece_texel_reads))
         elif name == "setup":
             variant.update(COUNT_MIN_BLOCKS=self.count_min_blocks)
