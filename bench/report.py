@@ -1,6 +1,7 @@
 """The benchmark scripts' helpers: polyshade.science.report, the repository root, and timing
 another checkout beside this one."""
 
+import contextlib
 import json
 import os
 import subprocess
@@ -81,6 +82,26 @@ def rounds_in_checkouts(script: str, argv: list, roots: dict, rounds: int, flip:
                 per[name].append(res)
                 print(f"round {rnd + 1}: {name} done", file=sys.stderr, flush=True)
     return per, machine_line
+
+
+@contextlib.contextmanager
+def device_objects():
+    """A Context, a CommandPool and a list to put the Vulkan objects made with them in, each destroyed
+    (last made first) when the block ends, then the pool and the context: the micro-benchmarks' frame."""
+    from polyshade.gpu.commands import CommandPool
+    from polyshade.gpu.context import Context
+
+    ctx = Context()
+    pool = CommandPool(ctx)
+    made = []
+    try:
+        yield ctx, pool, made
+    finally:
+        ctx.wait_idle()
+        for obj in reversed(made):
+            obj.destroy()
+        pool.destroy()
+        ctx.close()
 
 
 def print_and_save(machine_line: str, header: list, rows: list, figures: dict, json_path: str | None) -> None:

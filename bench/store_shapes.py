@@ -18,7 +18,6 @@ kind's result is checked. Behind docs/benchmarks.md "Stores: their shapes, and m
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 from pathlib import Path
@@ -48,16 +47,12 @@ def expected(kind: int) -> np.ndarray:
 
 
 def measure(rounds: int) -> dict:
-    from polyshade.gpu.commands import CommandPool, Recording
-    from polyshade.gpu.context import Context
+    from polyshade.gpu.commands import Recording
     from polyshade.gpu.memory import Buffer
     from polyshade.gpu.pipeline import ComputePass
     import report  # bench/report.py
 
-    ctx = Context()
-    pool = CommandPool(ctx)
-    made = []
-    try:
+    with report.device_objects() as (ctx, pool, made):
         buf = Buffer(ctx, 16 * N, name="words")
         made.append(buf)
         recs = {}
@@ -88,12 +83,6 @@ def measure(rounds: int) -> dict:
             ms = statistics.median(times[kind])
             rows[what] = {"ms": ms, "ns_an_item": ms * 1e6 / N, "rounds_ms": times[kind]}
         return {"rows": rows, "machine": report.machine(ctx.info)}
-    finally:
-        ctx.wait_idle()
-        for obj in reversed(made):
-            obj.destroy()
-        pool.destroy()
-        ctx.close()
 
 
 def main(argv=None) -> int:
@@ -112,14 +101,10 @@ def main(argv=None) -> int:
         ns = rows[what]["ns_an_item"]
         base = one_key if size == 8 else one_colour
         table.append([what, f"{rows[what]['ms']:.2f}", f"{ns:.2f}", f"{base / ns:.2f}"])
-    print(f"Machine: {res['machine']}\n")
-    print(report.markdown_table(["write", "GPU ms (median)", "ns a key or colour",
-                                 "speed-up against one a store"], table))
-    if args.json:
-        from polyshade.files import publish
-
-        publish(args.json, json.dumps({"machine": res["machine"], "items": N, "run": RUN, "rounds": args.rounds,
-                                       "rows": rows}, indent=1) + "\n", force=True, flag="--json")
+    report.print_and_save(res["machine"], ["write", "GPU ms (median)", "ns a key or colour",
+                                           "speed-up against one a store"], table,
+                          {"machine": res["machine"], "items": N, "run": RUN, "rounds": args.rounds, "rows": rows},
+                          args.json)
     return 0
 
 

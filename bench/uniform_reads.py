@@ -17,7 +17,6 @@ docs/benchmarks.md "Uniform rows").
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -32,17 +31,13 @@ READS = REPS * 96
 
 
 def measure(repeats: int) -> dict:
-    from polyshade.gpu.commands import CommandPool, Recording
-    from polyshade.gpu.context import Context
+    from polyshade.gpu.commands import Recording
     from polyshade.gpu.memory import STORAGE, UNIFORM, Buffer
     from polyshade.gpu.pipeline import ComputePass
     import report  # bench/report.py
 
-    ctx = Context()
-    pool = CommandPool(ctx)
-    made = []
     out = {}
-    try:
+    with report.device_objects() as (ctx, pool, made):
         src = Buffer(ctx, 64 * 16, usage=(STORAGE, UNIFORM), name="src")
         src.write(np.full(256, 0.5, np.float32))
         dst = Buffer(ctx, 16 * LANES, name="dst")
@@ -74,12 +69,6 @@ def measure(repeats: int) -> dict:
                 out[key] = {"ms": best, "ns_per_lane_read": best * 1e6 / (LANES * READS)}
         out["_machine"] = report.machine(ctx.info)
         return out
-    finally:
-        ctx.wait_idle()
-        for obj in reversed(made):
-            obj.destroy()
-        pool.destroy()
-        ctx.close()
 
 
 def main(argv=None) -> int:
@@ -92,14 +81,9 @@ def main(argv=None) -> int:
     res = measure(args.repeats)
     machine = res.pop("_machine")
     rows = [[k, f"{v['ms']:.2f}", f"{v['ns_per_lane_read']:.2f}"] for k, v in res.items()]
-    print(f"Machine: {machine}\n")
-    print(report.markdown_table(["read", "GPU ms (best)", "ns a lane-read"], rows))
-    if args.json:
-        from polyshade.files import publish
-
-        publish(args.json, json.dumps({"machine": machine, "lanes": LANES, "reads_a_lane": READS,
-                                       "repeats": args.repeats, "rows": res}, indent=1) + "\n",
-                force=True, flag="--json")
+    report.print_and_save(machine, ["read", "GPU ms (best)", "ns a lane-read"], rows,
+                          {"machine": machine, "lanes": LANES, "reads_a_lane": READS, "repeats": args.repeats,
+                           "rows": res}, args.json)
     return 0
 
 
