@@ -170,8 +170,8 @@ void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_
                          int64_t sy0, int64_t sy1, int64_t sy2, double z00, double dzdx, double dzdy, uint key,
                          int x0, int yb0, int rows, int cols, uint width) {
     // a block whose four corner centres pass all three edges (an edge function is linear) is covered
-    // whole: its mask is every pixel's bit and the stepping loop makes no trip (a masked one where
-    // another lane of the group steps)
+    // whole: its mask is every pixel's bit and it leaves the stepping loop at once (on lavapipe the
+    // loop then makes one masked trip where no lane of the group steps)
     bool whole = edge_min(e0, sx0, sy0, cols, rows) >= 0l && edge_min(e1, sx1, sy1, cols, rows) >= 0l
                  && edge_min(e2, sx2, sy2, cols, rows) >= 0l;
     uint row_bits = (1u << uint(cols)) - 1u;
@@ -207,7 +207,6 @@ void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_
 }
 #endif
 #endif
-
 
 void main() {
     uint pair = gl_GlobalInvocationID.x + gl_WorkGroupID.y * 65535u * 64u;
