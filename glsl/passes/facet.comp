@@ -53,6 +53,21 @@ layout(std430, binding = 3) readonly buffer Clip { dvec4 clip[]; };
 uvec4 face_at(uint t) { return faces[t]; }
 dvec4 clip_at(uint v) { return clip[v]; }
 #endif
+// SNAPPED_VERTICES 1 (the compute backend): the vertex pass's record of each
+// vertex, its snapped screen position and outcode (vertex_codes.glsl), for the culling
+#ifndef SNAPPED_VERTICES
+#define SNAPPED_VERTICES 0
+#endif
+#if SNAPPED_VERTICES && !CLIP_PASS && !DRAW_PASS
+#include "vertex_codes.glsl"
+#if FACET_TEXEL_READS
+layout(binding = 36) uniform utextureBuffer snapped_texels;
+uvec2 snapped_at(uint v) { return texelFetch(snapped_texels, int(v)).xy; }
+#else
+layout(std430, binding = 36) readonly buffer SnappedVertices { uvec2 snapped_vertices[]; };
+uvec2 snapped_at(uint v) { return snapped_vertices[v]; }
+#endif
+#endif
 #if NEED_WEIGHTS
 // three rows of interpolation weights per triangle; row0.w, row1.w = pixel origin
 layout(std430, binding = 9) writeonly buffer TriShade { SREAL4_WORDS tri_shade[]; };
@@ -243,6 +258,14 @@ void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
 // holds within the image and the band (empty: box.x > box.z or box.y > box.w).
 struct Snapped { ivec2 a, b, c; dvec3 z; int64_t area; ivec2 lo, hi; ivec4 box; };
 
+// The pixels whose centres lie in the snapped box [lo, hi], within the image and the band.
+ivec4 pixel_box(ivec2 lo, ivec2 hi) {
+    // pixel i is a candidate when its centre 256 i + 128 lies in [lo, hi]
+    ivec4 box = ivec4((lo - 128 + 255) >> 8, (hi - 128) >> 8);
+    return ivec4(max(box.x, 0), max(box.y, pc.band_y0),
+                 min(box.z, frame.size.x - 1), min(box.w, pc.band_y0 + pc.band_rows - 1));
+}
+
 Snapped snap_triangle(dvec3 s0, dvec3 s1, dvec3 s2) {
     Snapped t;
     t.a = snap(s0.xy); t.b = snap(s1.xy); t.c = snap(s2.xy);
@@ -251,10 +274,7 @@ Snapped snap_triangle(dvec3 s0, dvec3 s1, dvec3 s2) {
     if (t.area < 0l) { ivec2 v = t.b; t.b = t.c; t.c = v; t.z = t.z.xzy; t.area = -t.area; }
     t.lo = min(t.a, min(t.b, t.c));
     t.hi = max(t.a, max(t.b, t.c));
-    // pixel i is a candidate when its centre 256 i + 128 lies in [lo, hi]
-    ivec4 box = ivec4((t.lo - 128 + 255) >> 8, (t.hi - 128) >> 8);
-    t.box = ivec4(max(box.x, 0), max(box.y, pc.band_y0),
-                  min(box.z, frame.size.x - 1), min(box.w, pc.band_y0 + pc.band_rows - 1));
+    t.box = pixel_box(t.lo, t.hi);
     return t;
 }
 
@@ -378,12 +398,122 @@ bool inside_near_far(dvec4 c) {
     return c.z + c.w >= 0.0lf && c.w - c.z >= 0.0lf;
 }
 
+#if !CLIP_PASS && !DRAW_PASS
+// The facet pass's culling from the float64 clip positions: whether the
+// triangle goes to the clip list (clipped) or draws in the draw variant (draws).
+void cull_exact(uvec4 f, inout bool clipped, inout bool draws) {
+    dvec4 c0 = clip_at(f.x), c1 = clip_at(f.y), c2 = clip_at(f.z);
+    dvec2 size = dvec2(frame.size.xy);
+    if (outside_one_plane(c0, c1, c2)) return;
+    // homogeneous orientation: valid even with vertices behind the eye
+    double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
+    bool back = det < 0.0lf;
+    if (det == 0.0lf || (back && (f.w >> 31) == 0u)) return;
+    // The common case, in this pass. A triangle that crosses the near or
+    // far plane or leaves the guard band goes to the clip list instead:
+    // the clipper's local arrays, merely present in a shader, cost
+    // lavapipe more than the whole rest of this pass (measured: 150 ms
+    // against 65 ms for 80k triangles at 1024^2), so they live in a
+    // variant of their own.
+    dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
+    clipped = !(inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2))
+              || beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size);
+    // most triangles of a mesh finer than the pixels cover no pixel
+    // centre: they get neither weights nor (flat) lighting
+    draws = !clipped && !draws_nothing(snap_triangle(s0, s1, s2));
+}
+
+#if SNAPPED_VERTICES
+// The same decisions from the vertex pass's records (vertex_codes.glsl):
+// three 8-byte reads and integer arithmetic, where cull_exact reads three
+// float64 clip positions and makes nine float64 divisions. Where the records
+// do not settle a triangle, it goes to the pass that decides it exactly
+// anyway: the draw variant (which computes the determinant for the flags)
+// or the clip variant (which computes it and clips). On lavapipe a branch
+// costs its SIMD group whether or not a lane takes it, so cull_exact here,
+// even for the few triangles that need it, would cost every group.
+//
+//   - A vertex not plain (past near or far, beyond the guard band; behind
+//     the eye or not finite, which no camera of polyshade's makes of
+//     coordinates within the scene limits): culled where all three are and
+//     their outcodes share a plane (outside_one_plane), else the clip list,
+//     whose pass culls by the determinant and facing as cull_exact does, then
+//     clips (a triangle with a plain vertex beyond the same plane, which
+//     cull_exact culls, is culled there by its clipping).
+//   - Three plain vertices: the triangle is not clipped, and the records
+//     hold the snapped corners snap_triangle computes from the same float64
+//     values, so its box, and whether it holds a pixel centre, come from
+//     them exactly. A box without one draws nothing, whatever the facing.
+//   - Else the facing: with every w > 0, det(c0.xyw, c1.xyw, c2.xyw) =
+//     w0 w1 w2 det(NDC corners, 1), and the screen map scales NDC by
+//     (W/2, -H/2), so the float64 determinant has the sign opposite to the
+//     exact screen area A of the unsnapped corners, unless its rounding
+//     flips it. Snapping moves a corner by at most 1/2 unit (1/256 px) an
+//     axis (the float64 screen mapping adds less than 2^-20 unit within the
+//     guard band), which moves the area by less than |e1|_1 + |e2|_1 + 8
+//     (E the snapped area, e1, e2 the snapped edges from the first corner);
+//     the determinant's relative rounding error is below 32 2^-53 M^2 / |A|,
+//     M the largest distance of a corner from the image centre along an
+//     axis. So where |E| > 2 (|e1|_1 + |e2|_1) + 64 + M^2 / 2^40, A has the
+//     sign of E, |A| > M^2 / 2^40, and the float64 determinant is not zero
+//     and has the sign of -E: back = E > 0, and the triangle draws unless a
+//     one-sided back face. A triangle below that bound goes to the draw list:
+//     the draw variant drops it where the determinant is zero or it is a
+//     culled back face, as cull_exact would have.
+void cull_snapped(uvec4 f, inout bool clipped, inout bool draws) {
+    uvec2 r0 = snapped_at(f.x), r1 = snapped_at(f.y), r2 = snapped_at(f.z);
+    if (r0.x == NOT_PLAIN || r1.x == NOT_PLAIN || r2.x == NOT_PLAIN) {
+        // beyond one plane (the three codes' AND, where every vertex has one) or the clip pass
+        clipped = !(r0.x == NOT_PLAIN && r1.x == NOT_PLAIN && r2.x == NOT_PLAIN
+                    && (r0.y & r1.y & r2.y & CODE_OUTSIDE) != 0u);
+        return;
+    }
+    ivec2 a = ivec2(r0.xy), b = ivec2(r1.xy), c = ivec2(r2.xy);
+    ivec4 box = pixel_box(min(a, min(b, c)), max(a, max(b, c)));
+    if (box.x > box.z || box.y > box.w) return;
+    int64_t area = edge(a, b, c);
+    i64vec2 e1 = i64vec2(b - a), e2 = i64vec2(c - a);
+    int64_t spread = abs(e1.x) + abs(e1.y) + abs(e2.x) + abs(e2.y);
+    ivec2 centre = frame.size.xy * 128;
+    ivec2 d = max(abs(a - centre), max(abs(b - centre), abs(c - centre)));
+    int64_t m = int64_t(max(d.x, d.y));
+    bool settled = abs(area) > 2l * spread + 64l + ((m * m) >> 40);
+    draws = !settled || !(area > 0l && (f.w >> 31) == 0u);
+}
+#endif
+#endif
+
+#if DRAW_PASS
+// DRAW_SPREAD K > 1 (the host's choice on lavapipe: its thread count): the
+// workgroups that run side by side take draw-list entries G/K apart.
+// lavapipe hands a dispatch's workgroups to its threads in turn, so
+// workgroups w and w + 1 run at the same time on two cores; in list order
+// they hold neighbouring triangles of a mesh, whose pixels share cache
+// lines, and each core's atomicMin then waits for the line the other core
+// holds. Workgroup w takes the c-th group of segment k (k = w mod K, c = w /
+// K) of the G groups cut into K segments, the first G mod K of them one
+// group longer: a permutation of the groups, so every entry is drawn once,
+// and the same bits (atomicMin keeps the same key in any order).
+#ifndef DRAW_SPREAD
+#define DRAW_SPREAD 1
+#endif
+uint spread_group(uint w, uint groups) {
+    uint k = w % uint(DRAW_SPREAD), c = w / uint(DRAW_SPREAD);
+    uint q = groups / uint(DRAW_SPREAD), rem = groups % uint(DRAW_SPREAD);
+    return k * q + min(k, rem) + c;
+}
+#endif
+
 void main() {
     uint id = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
 #if CLIP_PASS
     if (id >= min(counters.clip_count, pc.clip_capacity)) return;
     uint t = clip_list[id];
 #elif DRAW_PASS
+#if DRAW_SPREAD > 1
+    id = spread_group(gl_WorkGroupID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x, gl_NumWorkGroups.x * gl_NumWorkGroups.y)
+         * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
+#endif
     if (id >= counters.draw_count) return;
     uint t = draw_list[id];
 #else
@@ -391,9 +521,9 @@ void main() {
     if (t >= uint(frame.size.z)) return;
 #endif
     uvec4 f = face_at(t);
-    dvec4 c0 = clip_at(f.x), c1 = clip_at(f.y), c2 = clip_at(f.z);
     dvec2 size = dvec2(frame.size.xy);
 #if DRAW_PASS
+    dvec4 c0 = clip_at(f.x), c1 = clip_at(f.y), c2 = clip_at(f.z);
     // A triangle the facet pass found to draw: the same orientation, screen
     // positions and snapping again (the same code, so the same bits), then
     // its weights, flags, (flat) colour and raster.
@@ -401,6 +531,10 @@ void main() {
     bool back = det < 0.0lf;
     dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
     Snapped snapped = snap_triangle(s0, s1, s2);
+#if SNAPPED_VERTICES
+    // the culling left the facing of a few triangles to this determinant (cull_snapped): cull_exact's tests
+    if (det == 0.0lf || (back && (f.w >> 31) == 0u) || draws_nothing(snapped)) return;
+#endif
     dvec2 origin = weights_origin(min(s0.xy, min(s1.xy, s2.xy)), max(s0.xy, max(s1.xy, s2.xy)), size);
 #if NEED_WEIGHTS && SCREEN_INTERPOLATION
     write_rows(t, screen_weights(s0, s1, s2, dvec3(1, 0, 0), dvec3(0, 1, 0), dvec3(0, 0, 1), origin), origin, false, 0.0lf);
@@ -421,28 +555,15 @@ void main() {
     // each: every store and atomic is a loop over the lanes, run whether or
     // not a lane takes its branch.
     bool clipped = false, draws = false;
-    if (!outside_one_plane(c0, c1, c2)) {
-        // homogeneous orientation: valid even with vertices behind the eye
-        double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
-        bool back = det < 0.0lf;
-        if (det != 0.0lf && !(back && (f.w >> 31) == 0u)) {
-            // The common case, in this pass. A triangle that crosses the near or
-            // far plane or leaves the guard band goes to the clip list instead:
-            // the clipper's local arrays, merely present in a shader, cost
-            // lavapipe more than the whole rest of this pass (measured: 150 ms
-            // against 65 ms for 80k triangles at 1024^2), so they live in a
-            // variant of their own.
-            dvec3 s0 = to_screen(c0, size), s1 = to_screen(c1, size), s2 = to_screen(c2, size);
-            clipped = !(inside_near_far(c0) && inside_near_far(c1) && inside_near_far(c2))
-                      || beyond_guard(s0, size) || beyond_guard(s1, size) || beyond_guard(s2, size);
-            // most triangles of a mesh finer than the pixels cover no pixel
-            // centre: they get neither weights nor (flat) lighting
-            draws = !clipped && !draws_nothing(snap_triangle(s0, s1, s2));
-        }
-    }
+#if SNAPPED_VERTICES
+    cull_snapped(f, clipped, draws);
+#else
+    cull_exact(f, clipped, draws);
+#endif
     if (clipped) append_to_clip_list(t);
     if (draws) draw_list[atomicAdd(counters.draw_count, 1u)] = t;
 #else
+    dvec4 c0 = clip_at(f.x), c1 = clip_at(f.y), c2 = clip_at(f.z);
     // homogeneous orientation: valid even with vertices behind the eye
     double det = determinant(dmat3(c0.xyw, c1.xyw, c2.xyw));
     if (det == 0.0lf) return;

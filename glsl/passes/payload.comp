@@ -3,8 +3,8 @@
 // passes, dispatched indirectly over the draw list and then the clip list
 // (glsl/passes/setup.comp), not over every face: on a fine mesh most faces
 // are culled, and a lane per face would run its gathers masked for them.
-// Every triangle the facet pass drew (tri_flags bit 0: every draw-list
-// entry, and the clip-list entries the clip pass kept) gets the values its
+// Every triangle the facet pass drew (tri_flags bit 0: the draw-list and
+// clip-list entries the draw and clip variants kept) gets the values its
 // shade pass would otherwise gather from its corners for each run of
 // pixels (glsl/shade/gather.glsl), stored as three rows a triangle, so that
 // a shade lane's triangle load is a few fetches indexed by the triangle
@@ -155,13 +155,15 @@ void main() {
     uint drawn = counters.draw_count;
     uint t;
     if (id < drawn) {
-        t = draw_list[id];  // the draw variant set its flags: it draws
+        t = draw_list[id];
     } else {
         if (id - drawn >= min(counters.clip_count, pc.clip_capacity)) return;
         t = clip_list[id - drawn];
-        // a clipped triangle the clip pass dropped (culled, nothing left) needs no record
-        if ((FETCH(tri_flags, t).x & 1u) == 0u) return;
     }
+    // a triangle the draw variant dropped (the few whose facing the culling left to it,
+    // glsl/passes/facet.comp cull_snapped) or the clip pass dropped (culled, nothing left)
+    // needs no record
+    if ((FETCH(tri_flags, t).x & 1u) == 0u) return;
 #if PLANES
     dvec4 r0 = dvec4(FETCH(tri_shade, 3u * t)), r1 = dvec4(FETCH(tri_shade, 3u * t + 1u));
     dvec4 r2 = dvec4(FETCH(tri_shade, 3u * t + 2u));

@@ -42,6 +42,18 @@ layout(std430, binding = 2) readonly buffer Positions { dvec4 positions[]; };
 dvec4 position_at(uint v) { return positions[v]; }
 #endif
 layout(std430, binding = 3) writeonly buffer Clip { dvec4 clip[]; };
+// SNAPPED_VERTICES 1 (the compute backend): each vertex's snapped screen
+// position and outcode too, for the facet pass's culling (vertex_codes.glsl)
+#ifndef SNAPPED_VERTICES
+#define SNAPPED_VERTICES 0
+#endif
+#if SNAPPED_VERTICES
+#include "geometry.glsl"
+#include "raster.glsl"
+#include "vertex_codes.glsl"
+// one 64-bit word a vertex (words.glsl: one store a lane, not two)
+layout(std430, binding = 36) writeonly buffer SnappedVertices { uint64_t snapped_vertices[]; };
+#endif
 #if LIGHT_AT_VERTEX
 #if LIT
 #if VERTEX_TEXEL_SHADING
@@ -64,7 +76,11 @@ void main() {
     uint v = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
     if (v >= uint(frame.size.w)) return;
     dvec4 p = position_at(v);
-    clip[v] = frame.clip_from_eye * dvec4(p.xyz, 1.0lf);
+    dvec4 c = frame.clip_from_eye * dvec4(p.xyz, 1.0lf);
+    clip[v] = c;
+#if SNAPPED_VERTICES
+    snapped_vertices[v] = packUint2x32(vertex_record(c, dvec2(frame.size.xy)));
+#endif
 #if LIGHT_AT_VERTEX
     uint object = uint(p.w);
     real3 ambient = TO_REAL3(frame.ambient.xyz);

@@ -125,6 +125,9 @@ BINDINGS = {
     # the visibility buffer again, as a uniform texel view: raster_large's exclusive blocks read it
     # there (VIS_TEXEL_READ) and write it through "visibility"
     "visibility_texels": 44,
+    # each vertex's snapped screen position and outcode, for the facet pass's culling
+    # (glsl/include/vertex_codes.glsl)
+    "snapped_vertices": 36,
 }
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from polyshade.errors import DeviceError, InputError
 from polyshade.gpu import layouts as L
+from polyshade.gpu.context import lavapipe_threads
 from polyshade.gpu.commands import Recording, groups_1d
 from polyshade.gpu.memory import INDIRECT, STORAGE, TEXEL, UNIFORM, Buffer, StorageImage
 from polyshade.gpu.pipeline import ComputePass
@@ -64,7 +65,7 @@ TEXEL_READ = {
 # buffers where the device allows (ComputeScene._facet_texel_reads_fit):
 # bytes a texel. The clip positions are float64: two RGBA32UI texels each
 # (glsl/passes/facet.comp FACET_TEXEL_READS).
-FACET_TEXEL_READ = {"faces": 16, "clip": 16, "shade_positions": 16}
+FACET_TEXEL_READ = {"faces": 16, "clip": 16, "shade_positions": 16, "snapped_vertices": 8}
 # the vertex pass's texel reads (glsl/passes/vertex.comp VERTEX_TEXEL_READS): bytes a texel
 VERTEX_TEXEL_READ = {"positions": 16, "shade_positions": 16, "normals": 16}
 # the most large-triangle pieces one face can make: up to three fan triangles from the near/far
@@ -99,6 +100,16 @@ class ComputeScene:
         # extra -D flags on every pass, after the plan's: e.g. GUARD_<NAME>=0 compiles a guard
         # of glsl/include/guards.glsl out, to show what it prevents
         self.shader_defines = dict(shader_defines or {})
+        # the vertex pass records each vertex's snapped screen position and outcode, and the facet
+        # pass culls from those records where they settle a triangle (glsl/passes/facet.comp
+        # cull_snapped: the same decisions); shader_defines={"POLYSHADE_SNAPPED_VERTICES": 0} culls
+        # from the float64 clip positions alone (to time it)
+        self.snapped_vertices = bool(int(self.shader_defines.get("POLYSHADE_SNAPPED_VERTICES", 1)))
+        # the facet pass's draw variant spreads the workgroups that run side by side over the draw
+        # list, on lavapipe one segment a thread (glsl/passes/facet.comp DRAW_SPREAD: the same
+        # bits); shader_defines={"POLYSHADE_DRAW_SPREAD": 1} draws in list order
+        self.draw_spread = int(self.shader_defines.get(
+            "POLYSHADE_DRAW_SPREAD", lavapipe_threads() if ctx.info.type == "cpu" else 1))
         self.specialize = specialize
         if output not in ("float", "rgba8"):
             raise InputError(f"output {output!r}: one of float, rgba8")
@@ -285,8 +296,9 @@ class ComputeScene:
             shade_binds = [n for n in shade_binds if n not in MODES[p.mode].payload["replaces"]]
             shade_binds += payload_rows
         self._pass_binds = {
-            "vertex": ["frame", "positions", "clip", *extra.get("vertex", ())],
-            "facet": facet_binds,
+            "vertex": ["frame", "positions", "clip", *(["snapped_vertices"] if self.snapped_vertices else []),
+                       *extra.get("vertex", ())],
+            "facet": [*facet_binds, *(["snapped_vertices"] if self.snapped_vertices else [])],
             "clip": facet_binds,
             "draw": facet_binds,
             "setup": ["counters"],
@@ -413,7 +425,7 @@ class ComputeScene:
         """The bindings pass ``name`` reads as uniform texel buffers (facet and clip passes)."""
         if name not in ("facet", "clip", "draw") or not self.facet_texel_reads:
             return set()
-        sampled = {"faces", "clip"}
+        sampled = {"faces", "clip", *(["snapped_vertices"] if name == "facet" and self.snapped_vertices else [])}
         if self.prep.precision != "fp64":  # float32 shading positions: an RGBA32F texel each
             sampled.add("shade_positions")
         return sampled
@@ -421,6 +433,10 @@ class ComputeScene:
     def _variant(self, name: str) -> dict:
         """The defines of pass ``name``: the plan's, the pass's own, then the caller's shader_defines."""
         variant = dict(self.defines, CLIP_PASS=int(name == "clip"), DRAW_PASS=int(name == "draw"))
+        if name in ("vertex", "facet", "draw"):
+            variant.update(SNAPPED_VERTICES=int(self.snapped_vertices))
+        if name == "draw":
+            variant.update(DRAW_SPREAD=max(1, self.draw_spread))
         if name == "vertex":
             sampled = self._vertex_sampled(name)
             variant.update(VERTEX_TEXEL_READS=int(bool(sampled)), VERTEX_TEXEL_SHADING=int("normals" in sampled))
@@ -518,6 +534,9 @@ class ComputeScene:
         b["positions"] = self._upload(pos, ch.name("positions"), (TEXEL,))
         b["clip"] = self._buffer(max(nv, 1) * 32, (TEXEL,), name=ch.name("clip"))
         b["clip"].texel_format = self.ctx.vk.VK_FORMAT_R32G32B32A32_UINT
+        if self.snapped_vertices:
+            b["snapped_vertices"] = self._buffer(max(nv, 1) * 8, (TEXEL,), name=ch.name("snapped_vertices"))
+            b["snapped_vertices"].texel_format = self.ctx.vk.VK_FORMAT_R32G32_UINT
         if "shade_positions" in need:
             b["shade_positions"] = self._upload(pos.astype(real), ch.name("shade_positions"), (TEXEL,))
         elif self.plan.defines["LIT"]:

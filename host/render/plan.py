@@ -233,6 +233,7 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
         "faces": 16 * max(nf, 1),
         "positions": 32 * max(nv, 1),
         "clip": 32 * max(nv, 1),
+        "snapped_vertices": 8 * max(nv, 1),  # snapped screen position and outcode, for the culling
     }
     if lit and real == 4:
         buffers["shade_positions"] = 16 * max(nv, 1)  # the face normal (flat, phong fallback), V and L
