@@ -1,13 +1,12 @@
-"""The facet pass's culling from snapped vertex records, and the draw variant's spread order.
+"""The facet pass's culling from snapped vertex records.
 
 The vertex pass records each vertex's screen position snapped to 1/256 px,
 or its outcode where it has none inside the near and far planes and the
 guard band (glsl/include/vertex_codes.glsl), and the facet pass culls from
 those records, leaving to the float64 determinant only the triangles whose
 facing a bound does not settle (glsl/passes/facet.comp cull_snapped,
-docs/rasterization.md "Culling from snapped vertices"). The draw variant
-takes its workgroups' draw-list segments in a spread order on lavapipe
-(DRAW_SPREAD). Neither may change a bit. Here:
+docs/rasterization.md "Culling from snapped vertices"). It may not change
+a bit. Here:
 
 - the records as read back from the GPU, against the definition computed
   in numpy from the GPU's own clip positions;
@@ -20,9 +19,7 @@ takes its workgroups' draw-list segments in a spread order on lavapipe
   and far, behind the eye) and real meshes: every visibility key against
   the float64 reference and every colour byte against the float64-only
   culling (POLYSHADE_SNAPPED_VERTICES=0), in chunks and bands, with both
-  rasterizers;
-- the spread order with 1, 2, 3 and 7 segments, the same bytes;
-- the thread count it is sized by, from LP_NUM_THREADS.
+  rasterizers.
 """
 
 from __future__ import annotations
@@ -35,11 +32,10 @@ import pytest
 
 from polyshade import Renderer
 from polyshade.gpu import layouts as L
-from polyshade.gpu.context import lavapipe_threads
 from polyshade.scene.format import Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import extremes as X
-from test_facet_raster import assert_keys_match_reference, gpu_keys, pixel_prep
+from test_facet_raster import assert_keys_match_reference, pixel_prep
 
 MESHES = Path(__file__).resolve().parent / "meshes"
 GUARD_PX = 2097152.0  # the guard band's half-width (docs/rasterization.md)
@@ -59,16 +55,11 @@ def rasterizer(request):
     return request.param
 
 
-def draw_counters(renderer, prep, **kw) -> tuple[int, int]:
-    """The draw list's length and the draw variant's workgroups after a frame (one chunk, one band)."""
+def draw_count(renderer, prep, **kw) -> int:
+    """The draw list's length after a frame (one chunk, one band)."""
     backend = renderer.upload(prep, **kw)
     backend.run_band(0)
-    c = backend.chunk_list[0].buffers["counters"].array(L.COUNTERS, 1)[0]
-    return int(c["draw_count"]), int(c["draw_dispatch"][0]) * int(c["draw_dispatch"][1])
-
-
-def draw_count(renderer, prep, **kw) -> int:
-    return draw_counters(renderer, prep, **kw)[0]
+    return int(backend.chunk_list[0].buffers["counters"].array(L.COUNTERS, 1)[0]["draw_count"])
 
 
 def same_as_exact(renderer, exact, prep, min_covered, **kw):
@@ -380,49 +371,3 @@ def test_real_meshes_in_chunks_and_bands(renderer, exact, rasterizer):
 def test_orthographic_and_perspective_spheres(renderer, exact):
     for prep in (X.sphere_scene(64), X.build(*X.icosphere(5), size=(64, 48), ortho_height=2.5, two_sided=False)):
         same_as_exact(renderer, exact, prep, min_covered=800)
-
-
-# --- the spread order ----------------------------------------------------------------------------
-
-def test_draw_spread_changes_no_bit():
-    """1, 2, 3 and 7 segments, on scenes whose draw lists (hundreds of workgroups) are no multiple of 3 or 7."""
-    scenes = [sphere_100k(), mesh("spot.obj"), pixel_prep(bound_slivers(96), 96)]
-    frames = {}
-    for k in (1, 2, 3, 7):
-        r = Renderer(validation=True, shader_defines={"POLYSHADE_DRAW_SPREAD": k})
-        try:
-            assert r.upload(scenes[0]).draw_spread == k
-            frames[k] = [r.render(p) for p in scenes]
-            if k == 1:
-                counts = [draw_counters(r, p) for p in scenes]
-        finally:
-            r.close()
-    # G workgroups, x * y of the indirect dispatch: the segments are uneven where G is no multiple of K
-    assert counts[0][0] > 20000 and any(g % 3 for _, g in counts) and any(g % 7 for _, g in counts)
-    for k in (2, 3, 7):
-        for a, b in zip(frames[k], frames[1]):
-            assert np.array_equal(a.visibility, b.visibility) and a.color.tobytes() == b.color.tobytes()
-
-
-def test_draw_spread_keys_match_the_reference():
-    prep = sphere_100k()
-    r = Renderer(validation=True, shader_defines={"POLYSHADE_DRAW_SPREAD": 7})
-    try:
-        assert_keys_match_reference(r, prep, min_covered=6000)
-        assert len(gpu_keys(r, prep)) == prep.height
-    finally:
-        r.close()
-
-
-@pytest.mark.parametrize("value, expected", [("3", 3), ("1", 1), ("0", 1), ("64", 32), (" 5 ", 5)])
-def test_lavapipe_threads_from_the_environment(monkeypatch, value, expected):
-    monkeypatch.setenv("LP_NUM_THREADS", value)
-    assert lavapipe_threads() == expected
-
-
-@pytest.mark.parametrize("value", ["", "many"])
-def test_lavapipe_threads_default_to_the_cpus(monkeypatch, value):
-    import os
-
-    monkeypatch.setenv("LP_NUM_THREADS", value)
-    assert lavapipe_threads() == min(len(os.sched_getaffinity(0)), 32)

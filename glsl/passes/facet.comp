@@ -450,8 +450,9 @@ void cull_exact(uvec4 f, inout bool clipped, inout bool draws) {
 //     exact screen area A of the unsnapped corners, unless its rounding
 //     flips it. Snapping moves a corner by at most 1/2 unit (1/256 px) an
 //     axis (the float64 screen mapping adds less than 2^-20 unit within the
-//     guard band), which moves the area by less than |e1|_1 + |e2|_1 + 8
-//     (E the snapped area, e1, e2 the snapped edges from the first corner);
+//     guard band), which moves the area by at most (1 + 2^-19) (|e1|_1 +
+//     |e2|_1) + 5 (E the snapped area, e1, e2 the snapped edges from the
+//     first corner);
 //     the determinant's relative rounding error is below 32 2^-53 M^2 / |A|,
 //     M the largest distance of a corner from the image centre along an
 //     axis. So where |E| > 2 (|e1|_1 + |e2|_1) + 64 + M^2 / 2^40, A has the
@@ -459,7 +460,9 @@ void cull_exact(uvec4 f, inout bool clipped, inout bool draws) {
 //     and has the sign of -E: back = E > 0, and the triangle draws unless a
 //     one-sided back face. A triangle below that bound goes to the draw list:
 //     the draw variant drops it where the determinant is zero or it is a
-//     culled back face, as cull_exact would have.
+//     culled back face, as cull_exact would have. The bound's steps, and
+//     its check in exact arithmetic: docs/rasterization.md, "Culling from
+//     snapped vertices".
 void cull_snapped(uvec4 f, inout bool clipped, inout bool draws) {
     uvec2 r0 = snapped_at(f.x), r1 = snapped_at(f.y), r2 = snapped_at(f.z);
     if (r0.x == NOT_PLAIN || r1.x == NOT_PLAIN || r2.x == NOT_PLAIN) {
@@ -483,37 +486,12 @@ void cull_snapped(uvec4 f, inout bool clipped, inout bool draws) {
 #endif
 #endif
 
-#if DRAW_PASS
-// DRAW_SPREAD K > 1 (the host's choice on lavapipe: its thread count): the
-// workgroups that run side by side take draw-list entries G/K apart.
-// lavapipe hands a dispatch's workgroups to its threads in turn, so
-// workgroups w and w + 1 run at the same time on two cores; in list order
-// they hold neighbouring triangles of a mesh, whose pixels share cache
-// lines, and each core's atomicMin then waits for the line the other core
-// holds. Workgroup w takes the c-th group of segment k (k = w mod K, c = w /
-// K) of the G groups cut into K segments, the first G mod K of them one
-// group longer: a permutation of the groups, so every entry is drawn once,
-// and the same bits (atomicMin keeps the same key in any order).
-#ifndef DRAW_SPREAD
-#define DRAW_SPREAD 1
-#endif
-uint spread_group(uint w, uint groups) {
-    uint k = w % uint(DRAW_SPREAD), c = w / uint(DRAW_SPREAD);
-    uint q = groups / uint(DRAW_SPREAD), rem = groups % uint(DRAW_SPREAD);
-    return k * q + min(k, rem) + c;
-}
-#endif
-
 void main() {
     uint id = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x;
 #if CLIP_PASS
     if (id >= min(counters.clip_count, pc.clip_capacity)) return;
     uint t = clip_list[id];
 #elif DRAW_PASS
-#if DRAW_SPREAD > 1
-    id = spread_group(gl_WorkGroupID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x, gl_NumWorkGroups.x * gl_NumWorkGroups.y)
-         * gl_WorkGroupSize.x + gl_LocalInvocationID.x;
-#endif
     if (id >= counters.draw_count) return;
     uint t = draw_list[id];
 #else

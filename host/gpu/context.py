@@ -132,17 +132,6 @@ def list_devices() -> list[DeviceInfo]:
         vk.vkDestroyInstance(instance, None)
 
 
-def lavapipe_threads() -> int:
-    """The threads lavapipe runs a dispatch's workgroups on: LP_NUM_THREADS where set (0: none but
-    the submitting one), else one a CPU this process may run on (lavapipe's default), at most 32."""
-    value = os.environ.get("LP_NUM_THREADS", "").strip()
-    try:
-        n = int(value) if value else len(os.sched_getaffinity(0))
-    except ValueError:
-        n = len(os.sched_getaffinity(0))
-    return max(1, min(n, 32))
-
-
 def validation_requested() -> bool:
     return os.environ.get("POLYSHADE_VALIDATION", "") not in ("", "0")
 

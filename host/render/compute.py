@@ -19,7 +19,6 @@ import numpy as np
 
 from polyshade.errors import DeviceError, InputError
 from polyshade.gpu import layouts as L
-from polyshade.gpu.context import lavapipe_threads
 from polyshade.gpu.commands import Recording, groups_1d
 from polyshade.gpu.memory import INDIRECT, STORAGE, TEXEL, UNIFORM, Buffer, StorageImage
 from polyshade.gpu.pipeline import ComputePass
@@ -105,11 +104,6 @@ class ComputeScene:
         # cull_snapped: the same decisions); shader_defines={"POLYSHADE_SNAPPED_VERTICES": 0} culls
         # from the float64 clip positions alone (to time it)
         self.snapped_vertices = bool(int(self.shader_defines.get("POLYSHADE_SNAPPED_VERTICES", 1)))
-        # the facet pass's draw variant spreads the workgroups that run side by side over the draw
-        # list, on lavapipe one segment a thread (glsl/passes/facet.comp DRAW_SPREAD: the same
-        # bits); shader_defines={"POLYSHADE_DRAW_SPREAD": 1} draws in list order
-        self.draw_spread = int(self.shader_defines.get(
-            "POLYSHADE_DRAW_SPREAD", lavapipe_threads() if ctx.info.type == "cpu" else 1))
         self.specialize = specialize
         if output not in ("float", "rgba8"):
             raise InputError(f"output {output!r}: one of float, rgba8")
@@ -435,8 +429,6 @@ class ComputeScene:
         variant = dict(self.defines, CLIP_PASS=int(name == "clip"), DRAW_PASS=int(name == "draw"))
         if name in ("vertex", "facet", "draw"):
             variant.update(SNAPPED_VERTICES=int(self.snapped_vertices))
-        if name == "draw":
-            variant.update(DRAW_SPREAD=max(1, self.draw_spread))
         if name == "vertex":
             sampled = self._vertex_sampled(name)
             variant.update(VERTEX_TEXEL_READS=int(bool(sampled)), VERTEX_TEXEL_SHADING=int("normals" in sampled))
