@@ -371,3 +371,17 @@ def test_real_meshes_in_chunks_and_bands(renderer, exact, rasterizer):
 def test_orthographic_and_perspective_spheres(renderer, exact):
     for prep in (X.sphere_scene(64), X.build(*X.icosphere(5), size=(64, 48), ortho_height=2.5, two_sided=False)):
         same_as_exact(renderer, exact, prep, min_covered=800)
+
+
+def test_records_from_storage_buffers(exact):
+    """The facet pass's storage-buffer reads of the records (no texel buffers), the same bits."""
+    r = Renderer(validation=True, shader_defines={"POLYSHADE_NO_TEXEL_READS": 1})
+    try:
+        for prep in (pixel_prep(flipping_slivers(96), 96, two_sided=False), mesh("spot.obj")):
+            backend = r.upload(prep)
+            assert not backend.facet_texel_reads and "snapped_vertices" in backend.chunk_list[0].buffers
+            assert_keys_match_reference(r, prep, min_covered=100)
+            a, b = r.render(prep), exact.render(prep)
+            assert np.array_equal(a.visibility, b.visibility) and a.color.tobytes() == b.color.tobytes()
+    finally:
+        r.close()
