@@ -373,6 +373,18 @@ def test_orthographic_and_perspective_spheres(renderer, exact):
         same_as_exact(renderer, exact, prep, min_covered=800)
 
 
+def test_no_records_without_the_switch(renderer, exact):
+    """POLYSHADE_SNAPPED_VERTICES=0 makes no record buffer and binds none; the default makes one of 8 bytes a
+    vertex, bound to the vertex and facet passes only."""
+    prep = mesh("spot.obj")
+    off = exact.upload(prep)
+    assert "snapped_vertices" not in off.chunk_list[0].buffers
+    assert not any("snapped_vertices" in binds for binds in off._pass_binds.values())
+    on = renderer.upload(prep)
+    assert on.chunk_list[0].buffers["snapped_vertices"].size == max(16, 8 * len(prep.positions))
+    assert sorted(k for k, binds in on._pass_binds.items() if "snapped_vertices" in binds) == ["facet", "vertex"]
+
+
 def test_records_from_storage_buffers(exact):
     """The facet pass's storage-buffer reads of the records (no texel buffers), the same bits."""
     r = Renderer(validation=True, shader_defines={"POLYSHADE_NO_TEXEL_READS": 1})
