@@ -58,8 +58,10 @@ dvec4 clip_at(uint v) { return clip[v]; }
 #ifndef SNAPPED_VERTICES
 #define SNAPPED_VERTICES 0
 #endif
+#if !CLIP_PASS && !DRAW_PASS
+#include "vertex_codes.glsl"  // the outcodes of the culling, from either clip positions or records
+#endif
 #if SNAPPED_VERTICES && !CLIP_PASS && !DRAW_PASS
-#include "vertex_codes.glsl"
 #if FACET_TEXEL_READS
 layout(binding = 36) uniform utextureBuffer snapped_texels;
 uvec2 snapped_at(uint v) { return texelFetch(snapped_texels, int(v)).xy; }
@@ -339,11 +341,11 @@ void emit_fan_triangle(dvec3 s0, dvec3 s1, dvec3 s2, uint key, dvec2 size) {
 }
 #endif
 
+#if !CLIP_PASS && !DRAW_PASS
 bool outside_one_plane(dvec4 c0, dvec4 c1, dvec4 c2) {
-    return (c0.x < -c0.w && c1.x < -c1.w && c2.x < -c2.w) || (c0.x > c0.w && c1.x > c1.w && c2.x > c2.w)
-        || (c0.y < -c0.w && c1.y < -c1.w && c2.y < -c2.w) || (c0.y > c0.w && c1.y > c1.w && c2.y > c2.w)
-        || (c0.z < -c0.w && c1.z < -c1.w && c2.z < -c2.w) || (c0.z > c0.w && c1.z > c1.w && c2.z > c2.w);
+    return (outcode(c0) & outcode(c1) & outcode(c2)) != 0u;
 }
+#endif
 
 #if NEED_WEIGHTS && !SCREEN_INTERPOLATION
 // e_k = (r_{k+1} x r_{k+2}) . (xn, yn, 1), and (xn, yn, 1) = T (dx, dy, 1):

@@ -289,10 +289,10 @@ class ComputeScene:
         if self.payload:  # the payload's rows in place of the corners' gathers
             shade_binds = [n for n in shade_binds if n not in MODES[p.mode].payload["replaces"]]
             shade_binds += payload_rows
+        records = ["snapped_vertices"] if self.snapped_vertices else []  # written by vertex, read by facet
         self._pass_binds = {
-            "vertex": ["frame", "positions", "clip", *(["snapped_vertices"] if self.snapped_vertices else []),
-                       *extra.get("vertex", ())],
-            "facet": [*facet_binds, *(["snapped_vertices"] if self.snapped_vertices else [])],
+            "vertex": ["frame", "positions", "clip", *records, *extra.get("vertex", ())],
+            "facet": [*facet_binds, *records],
             "clip": facet_binds,
             "draw": facet_binds,
             "setup": ["counters"],
