@@ -35,6 +35,7 @@ from polyshade.gpu import layouts as L
 from polyshade.scene.format import Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import extremes as X
+from rasterizers import Rasterizing, renderer  # noqa: F401  (the image tests over both rasterizers)
 from test_facet_raster import assert_keys_match_reference, pixel_prep
 
 MESHES = Path(__file__).resolve().parent / "meshes"
@@ -43,16 +44,17 @@ UNIT = 256  # snapped units a pixel
 
 
 @pytest.fixture(scope="module")
-def exact():
+def exact_renderer():
     """Culling from the float64 clip positions only, the baseline the snapped culling must equal."""
     r = Renderer(validation=True, shader_defines={"POLYSHADE_SNAPPED_VERTICES": 0})
     yield r
     r.close()
 
 
-@pytest.fixture(params=["atomic", "tiled"])
-def rasterizer(request):
-    return request.param
+@pytest.fixture
+def exact(exact_renderer, renderer):
+    """The baseline, drawing with the rasterizer of this test's ``renderer``."""
+    return Rasterizing(exact_renderer, renderer.rasterizer)
 
 
 def draw_count(renderer, prep, **kw) -> int:
@@ -62,17 +64,10 @@ def draw_count(renderer, prep, **kw) -> int:
     return int(backend.chunk_list[0].buffers["counters"].array(L.COUNTERS, 1)[0]["draw_count"])
 
 
-def same_as_exact(renderer, exact, prep, min_covered, **kw):
+def same_as_exact(renderer, exact, prep, min_covered):
     """Keys against the reference, then colours and visibility byte for byte against the float64 culling."""
-    class Fixed:  # assert_keys_match_reference's renderer, with this test's options
-        def render(self, p, **k):
-            return renderer.render(p, **kw, **k)
-
-        def upload(self, p, **k):
-            return renderer.upload(p, **kw, **k)
-
-    assert_keys_match_reference(Fixed(), prep, min_covered)
-    a, b = renderer.render(prep, **kw), exact.render(prep, **kw)
+    assert_keys_match_reference(renderer, prep, min_covered)
+    a, b = renderer.render(prep), exact.render(prep)
     assert np.array_equal(a.visibility, b.visibility)
     assert a.color.tobytes() == b.color.tobytes()
     return a
@@ -298,7 +293,7 @@ def test_bound_settles_only_the_true_facing():
 # --- the images ----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("two_sided", [False, True])
-def test_flipping_slivers(renderer, exact, rasterizer, two_sided):
+def test_flipping_slivers(renderer, exact, two_sided):
     n = 96
     tri = flipping_slivers(n)
     # the scene does what it says: the snapped and exact orientations disagree on triangles that draw
@@ -310,37 +305,37 @@ def test_flipping_slivers(renderer, exact, rasterizer, two_sided):
                     - (a[:, 1, 1] - a[:, 0, 1]) * (a[:, 2, 0] - a[:, 0, 0]))
     assert (np.sign(exact_area) == -np.sign(snapped_area)).all()
     prep = pixel_prep(tri, n, z=np.random.default_rng(1).uniform(-5, 5, tri.shape[:2]), two_sided=two_sided)
-    frame = same_as_exact(renderer, exact, prep, min_covered=150, rasterizer=rasterizer)
+    frame = same_as_exact(renderer, exact, prep, min_covered=150)
     drawn = np.unique(frame.visibility[frame.visibility >= 0])
     assert len(drawn) >= 30  # slivers of both mirror images and windings draw
     if not two_sided:
         # the facing of these is the determinant's to decide: the draw list holds triangles the
         # float64 culling dropped, and the draw variant drops them
-        assert draw_count(renderer, prep, rasterizer=rasterizer) > draw_count(exact, prep, rasterizer=rasterizer)
+        assert draw_count(renderer, prep) > draw_count(exact, prep)
 
 
 @pytest.mark.parametrize("two_sided", [False, True])
-def test_slivers_near_the_bound(renderer, exact, rasterizer, two_sided):
+def test_slivers_near_the_bound(renderer, exact, two_sided):
     n = 96
     tri = bound_slivers(n)
     prep = pixel_prep(tri, n, z=np.random.default_rng(2).uniform(-5, 5, tri.shape[:2]), two_sided=two_sided)
-    same_as_exact(renderer, exact, prep, min_covered=400, rasterizer=rasterizer)
+    same_as_exact(renderer, exact, prep, min_covered=400)
 
 
-def test_needles_from_the_guard_band(renderer, exact, rasterizer):
+def test_needles_from_the_guard_band(renderer, exact):
     n = 64
     tri = guard_needles(n)
     for two_sided in (False, True):
         prep = pixel_prep(tri, n, z=np.random.default_rng(4).uniform(-5, 5, tri.shape[:2]), two_sided=two_sided)
-        same_as_exact(renderer, exact, prep, min_covered=100, rasterizer=rasterizer)
+        same_as_exact(renderer, exact, prep, min_covered=100)
 
 
-def test_every_clipping_category(renderer, exact, rasterizer):
+def test_every_clipping_category(renderer, exact):
     n = 64
     tri, z = clip_categories(n)
     for two_sided in (False, True):
         prep = pixel_prep(tri, n, z=z, two_sided=two_sided)
-        frame = same_as_exact(renderer, exact, prep, min_covered=1000, rasterizer=rasterizer)
+        frame = same_as_exact(renderer, exact, prep, min_covered=1000)
         # the triangles beyond one plane draw nothing; the spanning ones draw
         ids = set(np.unique(frame.visibility[frame.visibility >= 0]).tolist())
         assert not ids & {0, 1, 2, 3, 4, 5, 6, 7, 14, 15}, ids
@@ -359,10 +354,10 @@ def test_extreme_catalogue(renderer, exact, name):
                                 else 10)
 
 
-def test_real_meshes_in_chunks_and_bands(renderer, exact, rasterizer):
+def test_real_meshes_in_chunks_and_bands(renderer, exact):
     for prep in (mesh("spot.obj"), mesh("teapot.obj", cull="none", rotate=[20.0, 30.0, 0.0]), sphere_100k()):
-        same_as_exact(renderer, exact, prep, min_covered=2000, rasterizer=rasterizer)
-        kw = dict(rasterizer=rasterizer, max_chunk_faces=len(prep.faces) // 3 + 5, max_band_rows=37)
+        same_as_exact(renderer, exact, prep, min_covered=2000)
+        kw = dict(max_chunk_faces=len(prep.faces) // 3 + 5, max_band_rows=37)
         a, b = renderer.render(prep, **kw), exact.render(prep, **kw)
         assert a.chunks >= 3 and a.bands >= 3
         assert np.array_equal(a.visibility, b.visibility) and a.color.tobytes() == b.color.tobytes()
@@ -385,7 +380,7 @@ def test_no_records_without_the_switch(renderer, exact):
     assert sorted(k for k, binds in on._pass_binds.items() if "snapped_vertices" in binds) == ["facet", "vertex"]
 
 
-def test_records_from_storage_buffers(exact):
+def test_records_from_storage_buffers(exact_renderer):
     """The facet pass's storage-buffer reads of the records (no texel buffers), the same bits."""
     r = Renderer(validation=True, shader_defines={"POLYSHADE_NO_TEXEL_READS": 1})
     try:
@@ -393,7 +388,7 @@ def test_records_from_storage_buffers(exact):
             backend = r.upload(prep)
             assert not backend.facet_texel_reads and "snapped_vertices" in backend.chunk_list[0].buffers
             assert_keys_match_reference(r, prep, min_covered=100)
-            a, b = r.render(prep), exact.render(prep)
+            a, b = r.render(prep), exact_renderer.render(prep)
             assert np.array_equal(a.visibility, b.visibility) and a.color.tobytes() == b.color.tobytes()
     finally:
         r.close()
