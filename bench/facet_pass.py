@@ -1,7 +1,7 @@
 """Facet-pass nanoseconds a triangle and whole-frame ratios, this checkout against another, in one run.
 
     python bench/facet_pass.py [--also DIR] [--also-label NAME] [--scenes ico6 ico8] [--modes ...]
-                               [--rounds 2] [--frames 5] [--size 1024] [--json FILE]
+                               [--rounds 2] [--frames 5] [--size 1024] [--pass facet] [--json FILE]
 
 The scenes of `polyshade bench` (ico6: 81,920 triangles, ico8: 1,310,720)
 at 1024². Each checkout renders in a process of its own (its host/ as the
@@ -16,7 +16,8 @@ and their ratio (graphics / compute: above 1 the compute backend is
 faster), and the compute frame's CPU ms (the process's CPU time a frame,
 every lavapipe thread; unlike the timestamps it does not count time other
 processes held the cores). Figures: median over rounds of each round's
-median of ``--frames`` frames after 2 warm-up frames. Also checks that the
+median of ``--frames`` frames after 2 warm-up frames. ``--pass vertex`` (or
+any other pass of Frame.timings) times that pass in the facet pass's place. Also checks that the
 two checkouts' images are the same bits (colour and visibility hashes).
 Prints a Markdown table; ``--json FILE`` writes every figure with the machine.
 """
@@ -38,7 +39,11 @@ def worker(args) -> None:
     import report  # bench/report.py: the timing loop shared with exclusive_blocks.py
 
     rows = [(name, name, args.size) for name in args.scenes]
-    print(json.dumps(report.time_pass(rows, args.modes, args.frames, args.data, "facet")))
+    res = report.time_pass(rows, args.modes, args.frames, args.data, args.pass_name)
+    for key, r in res.items():
+        if key != "_machine":
+            r["facet_ms"] = r.pop(f"{args.pass_name}_ms")  # the timed pass, under one name
+    print(json.dumps(res))
 
 
 def main(argv=None) -> int:
@@ -51,6 +56,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--frames", type=int, default=5)
     ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--pass", dest="pass_name", default="facet", help="the pass timed (a key of Frame.timings)")
     args = ap.parse_args(argv)
     if args.worker:
         worker(args)
@@ -58,17 +64,17 @@ def main(argv=None) -> int:
 
     checkouts = report.checkouts(args.also, args.also_label)
     runs, machine = report.rounds_in_checkouts(__file__, ["--size", args.size, "--frames", args.frames, "--data",
-                                                          args.data, "--scenes", *args.scenes, "--modes", *args.modes],
+                                                          args.data, "--pass", args.pass_name, "--scenes", *args.scenes, "--modes", *args.modes],
                                                checkouts, args.rounds)
     per = {n: {key: [res[key] for res in rs] for key in rs[0]} for n, rs in runs.items()}
     names = list(checkouts)
     med = statistics.median
     header = ["scene", "mode"]
     for n in names:
-        header += [f"{n}: facet ns a triangle", f"{n}: compute GPU ms", f"{n}: graphics / compute",
+        header += [f"{n}: {args.pass_name} ns a triangle", f"{n}: compute GPU ms", f"{n}: graphics / compute",
                    f"{n}: frame CPU ms"]
     if len(names) == 2:
-        header += ["facet ms, first / second", "same bits"]
+        header += [f"{args.pass_name} ms, first / second", "same bits"]
     rows, figures = [], {"machine": machine, "checkouts": names, "rows": {}}
     for key in per[names[-1]]:
         scene, mode = key.split("/")

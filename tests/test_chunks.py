@@ -215,9 +215,10 @@ def test_graphics_backend_refuses_what_one_buffer_cannot_hold(renderer, monkeypa
 
 def test_bytes_uploaded_counts_every_chunk(renderer):
     """Faces are 16 bytes each however they are split, and each chunk uploads
-    its own vertices: 32 bytes of float64 positions, 16 of float32 shading
-    positions and 16 of normals each (fp32 Gouraud), counted here from the
-    faces of each run of 80 with numpy, plus a 256-byte frame per chunk."""
+    its own vertices: 32 bytes of float64 positions and 16 of normals each
+    (fp32 Gouraud, whose vertex pass rounds the float64 positions to shade at:
+    no float32 copy of them), counted here from the faces of each run of 80
+    with numpy, plus a 256-byte frame per chunk."""
     from polyshade.science.metrics import bytes_uploaded
 
     scene = Scene(image=Image(width=24, height=24), lights=[SUN],
@@ -227,4 +228,4 @@ def test_bytes_uploaded_counts_every_chunk(renderer):
     split = bytes_uploaded(renderer.upload(scene, mode="gouraud", max_chunk_faces=80))["uploaded"]
     vertices = sum(len(np.unique(prep.faces[a : a + 80])) for a in range(0, 320, 80))
     assert vertices > len(prep.positions) == 162  # shared vertices are uploaded by each chunk using them
-    assert split - whole == (64 * vertices + 4 * 256) - (64 * 162 + 256)
+    assert split - whole == (48 * vertices + 4 * 256) - (48 * 162 + 256)

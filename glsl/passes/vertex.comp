@@ -18,8 +18,8 @@ layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #include "lights.glsl"
 #endif
 // VERTEX_TEXEL_READS 1 (the host's choice, ComputeScene._vertex_sampled):
-// what a lane reads (its position; with Gouraud lighting, its shading
-// position and normal) goes through uniform texel buffers, as in the facet
+// what a lane reads (its position; with Gouraud lighting, its normal) goes
+// through uniform texel buffers, as in the facet
 // pass: on lavapipe a texelFetch whose index differs between lanes is one
 // vector gather, a storage-buffer read a loop over the lanes. A float64 is
 // read as its two 32-bit words: the same bits.
@@ -57,15 +57,11 @@ layout(std430, binding = 36) writeonly buffer SnappedVertices { uint64_t snapped
 #if LIGHT_AT_VERTEX
 #if LIT
 #if VERTEX_TEXEL_SHADING
-// float32 shading positions and normals (fp32 only): an RGBA32F texel each
-layout(binding = 4) uniform textureBuffer shade_position_texels;
+// float32 normals (fp32 only): an RGBA32F texel each
 layout(binding = 5) uniform textureBuffer normal_texels;
-#define SHADE_POSITION(v) texelFetch(shade_position_texels, int(v))
 #define NORMAL(v) texelFetch(normal_texels, int(v))
 #else
-layout(std430, binding = 4) readonly buffer ShadePositions { sreal4 shade_positions[]; };
 layout(std430, binding = 5) readonly buffer Normals { sreal4 normals[]; };
-#define SHADE_POSITION(v) shade_positions[v]
 #define NORMAL(v) normals[v]
 #endif
 #endif
@@ -85,7 +81,10 @@ void main() {
     uint object = uint(p.w);
     real3 ambient = TO_REAL3(frame.ambient.xyz);
 #if LIT
-    real3 P = TO_REAL3(SHADE_POSITION(v).xyz);
+    // the shading position from the float64 position read above: TO_REAL3 rounds it to float32
+    // first, as the host rounds the shading positions the other passes read (fp64: itself), so
+    // the vertex pass needs no buffer of them (the same bits)
+    real3 P = TO_REAL3(p.xyz);
     real3 N = real3(NORMAL(v).xyz);
     real3 V = view_vector(-P, dvec4(frame.view_vector));
     real3 front = shade_point(P, N, V, object, ambient, LIGHT_COUNTS(frame.lights));

@@ -66,7 +66,7 @@ TEXEL_READ = {
 # (glsl/passes/facet.comp FACET_TEXEL_READS).
 FACET_TEXEL_READ = {"faces": 16, "clip": 16, "shade_positions": 16, "snapped_vertices": 8}
 # the vertex pass's texel reads (glsl/passes/vertex.comp VERTEX_TEXEL_READS): bytes a texel
-VERTEX_TEXEL_READ = {"positions": 16, "shade_positions": 16, "normals": 16}
+VERTEX_TEXEL_READ = {"positions": 16, "normals": 16}
 # the most large-triangle pieces one face can make: up to three fan triangles from the near/far
 # clip, each cut into up to five by the guard band (glsl/passes/facet.comp emit_fan_triangle)
 MAX_PIECES_A_FACE = 15
@@ -403,7 +403,7 @@ class ComputeScene:
     def _vertex_sampled(self, name: str) -> set:
         """The bindings the vertex pass reads as uniform texel buffers (glsl/passes/vertex.comp
         VERTEX_TEXEL_READS): its float64 positions as pairs of 32-bit words, and where it lights the
-        vertices in float32 (Gouraud), their shading positions and normals. The same trade as the
+        vertices in float32 (Gouraud), their normals. The same trade as the
         facet pass's, where every buffer fits (``_texels_fit``). Not the shading reads in float16:
         there texel reads changed low bits of a Gouraud image against storage reads on lavapipe
         (tests/test_shade_reads.py holds every way to the same bits), so fp16 keeps the storage
@@ -411,8 +411,8 @@ class ComputeScene:
         if name != "vertex" or not self.vertex_texel_reads:
             return set()
         sampled = {"positions"}
-        if self.prep.precision == "fp32" and {"shade_positions", "normals"} <= set(self._pass_binds["vertex"]):
-            sampled |= {"shade_positions", "normals"}
+        if self.prep.precision == "fp32" and "normals" in self._pass_binds["vertex"]:
+            sampled.add("normals")
         return sampled
 
     def _facet_sampled(self, name: str) -> set:
@@ -531,7 +531,7 @@ class ComputeScene:
             b["snapped_vertices"].texel_format = self.ctx.vk.VK_FORMAT_R32G32_UINT
         if "shade_positions" in need:
             b["shade_positions"] = self._upload(pos.astype(real), ch.name("shade_positions"), (TEXEL,))
-        elif self.plan.defines["LIT"]:
+        elif self.plan.defines["LIT"] and p.precision == "fp64":
             b["shade_positions"] = b["positions"]  # fp64: the float64 positions serve shading as they are
         if "normals" in need:
             nrm = np.zeros((max(nv, 1), 4), real)

@@ -235,8 +235,10 @@ def chunk_buffers(p: Prepared, lit: bool, screen: bool, band_rows: int = 1, limi
         "clip": 32 * max(nv, 1),
         "snapped_vertices": 8 * max(nv, 1),  # snapped screen position and outcode, for the culling
     }
-    if lit and real == 4:
-        buffers["shade_positions"] = 16 * max(nv, 1)  # the face normal (flat, phong fallback), V and L
+    if lit and real == 4 and mode.light_at != "vertex":
+        # the face normal (flat, phong fallback), V and L; Gouraud's vertex pass rounds the float64
+        # positions it reads anyway (glsl/passes/vertex.comp)
+        buffers["shade_positions"] = 16 * max(nv, 1)
     if mode.light_at != "facet" and lit:  # vertex normals: lit at the vertices or the pixels
         buffers["normals"] = 4 * real * max(nv, 1)
     if mode.light_at == "vertex":

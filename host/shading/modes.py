@@ -50,7 +50,7 @@ MODES = {
             "shade": ("facet_colors",),
         }, 0),
         ShadingMode("gouraud", "Gouraud", "vertex", "shade/gouraud.comp", "the clamped vertex colours", {
-            "vertex": ("shade_positions", "normals", "colors", "materials", "lights"),
+            "vertex": ("normals", "colors", "materials", "lights"),
             "facet": ("tri_shade",),
             "shade": ("tri_shade", "faces", "colors"),
         }, 1, {"rows": ("tri_colors",), "reads": ("frame", "faces", "tri_flags", "colors"),
