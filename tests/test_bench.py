@@ -55,7 +55,13 @@ def test_quick_bench_prints_every_row(tmp_path):
             # triangle (README, "The frame"): 96 x 96 = 9216 pixels, so at most 288 triangles
             payload = row[3] != "flat" and 32 * int(row[1]) <= 96 * 96
             want = ["clear", "vertex", "facet", "raster", *(["payload"] if payload else []), "shade"]
-            assert [p.split()[0] for p in row[9].split(", ")] == want
+            names = [p.split()[0] for p in row[9].split(", ")]
+            # lit Phong may list its shade tiles first (glsl/shade/occupancy.comp): in the frames whose
+            # recording holds the list, the first at least
+            if row[3] == "phong" and "occupancy" in names:
+                assert names.index("occupancy") == len(names) - 2
+                names.remove("occupancy")
+            assert names == want
         assert all(float(p.split()[1]) >= 0 for p in row[9].split(", "))
         assert row[12] == "1"  # chunks: every quick scene fits one set of buffers
     # the 8-bit output of every compute row, its host time split into driver, Python and copy
@@ -143,8 +149,8 @@ def test_bench_writes_its_section_and_plots(tmp_path, monkeypatch, capsys):
 
 
 def test_bad_arguments_are_one_line_errors(tmp_path):
-    r = bench("--scenes", "teapot", cwd=tmp_path)
-    assert r.returncode == 2 and "teapot" in r.stderr and "Traceback" not in r.stderr
+    r = bench("--scenes", "kettle", cwd=tmp_path)
+    assert r.returncode == 2 and "kettle" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_bench_times_a_users_scene_file(tmp_path):

@@ -124,9 +124,16 @@ def test_both_backends_are_backends(renderer):
     # "raster_atomic" are raster_large's variants (a recording holds count_large and raster_large, or raster_atomic),
     # each made when a recording first holds it: at 8 x 8 no piece can span COUNT_MIN_BLOCKS (64) blocks of 8 x 8,
     # so the scene never records the count pass; at 64 x 64 (64 blocks) its first recording does (and there the
-    # 20 triangles have pixels enough for the payload pass, render.plan.payload_for)
-    assert renderer.upload(scene).pass_names == ["vertex", "facet", "draw", "setup", "raster_atomic", "shade"]
+    # 20 triangles have pixels enough for the payload pass, render.plan.payload_for); Gouraud, which has no
+    # shade tiles
+    assert renderer.upload(scene, mode="gouraud").pass_names == ["vertex", "facet", "draw", "setup", "raster_atomic",
+                                                                 "shade"]
     wide = Scene(image=Image(width=64, height=64), lights=[Light(type="directional")],
                  objects=[Object(primitive="icosphere", params={"subdivisions": 0})])
+    # lit Phong in one chunk and band: the occupancy pass and its setup, the shade pass over the listed
+    # tiles and the background pass beside the plain shade pass (glsl/shade/occupancy.comp)
     assert renderer.upload(wide).pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large",
-                                                "payload", "shade"]
+                                                "payload", "occupancy", "occupancy_setup", "shade", "shade_listed",
+                                                "background"]
+    assert renderer.upload(wide, mode="gouraud").pass_names == ["vertex", "facet", "draw", "setup", "count_large",
+                                                                "raster_large", "payload", "shade"]

@@ -15,6 +15,45 @@
 #ifndef SHADE_RUN_GLSL
 #define SHADE_RUN_GLSL
 
+// SHADE_TILES (the host's choice, one chunk of faces): the workgroups are
+// the tiles glsl/shade/occupancy.comp listed, 1 those that show a triangle
+// (the shade pass), 2 those of background only (the background pass, which
+// stores the background and nothing else); 0: one workgroup a tile of the
+// band, all of them. The same pixels get the same values either way.
+#ifndef SHADE_TILES
+#define SHADE_TILES 0
+#endif
+#if SHADE_TILES
+#include "tiles.glsl"
+#endif
+
+// The first pixel (x, band row) of this lane's run.
+ivec2 lane_origin() {
+#if SHADE_TILES
+    uvec2 n = shade_tile_counts(frame.size.x, pc.band_rows);
+    uint w = gl_WorkGroupID.x + gl_WorkGroupID.y * 65535u;
+    uint t = shade_tiles.list[SHADE_TILES == 1 ? w : n.x * n.y - 1u - w];
+    return ivec2(int(t % n.x) * SHADE_TILE_W + int(gl_LocalInvocationID.x) * SHADE_RUN,
+                 int(t / n.x) * SHADE_GROUP_Y + int(gl_LocalInvocationID.y));
+#else
+    return ivec2(int(gl_GlobalInvocationID.x) * SHADE_RUN, int(gl_GlobalInvocationID.y));
+#endif
+}
+
+#if SHADE_TILES == 2
+// a tile where no pixel shows a triangle: the background at each pixel
+void main() {
+    ivec2 o = lane_origin();
+    if (o.y >= pc.band_rows) return;
+    vec4 c = background_value();
+    int i = 0;
+    do {
+        if (o.x + i >= frame.size.x) break;
+        store_color(ivec2(o.x + i, o.y), c);
+    } while (++i < SHADE_RUN);
+}
+#else
+
 // lavapipe runs a SIMD group's branches under a lane mask and never jumps
 // over an `if`: a load under `if (key != loaded)` is executed (masked) at
 // every pixel. Only a loop ends early, when no lane is left in it, and it
@@ -26,9 +65,10 @@
 // pixels: triangles of 1024 px or more). Each pixel is shaded from the same
 // values as before: the same bits.
 void main() {
-    int y = int(gl_GlobalInvocationID.y);
+    ivec2 origin = lane_origin();
+    int y = origin.y;
     if (y >= pc.band_rows) return;
-    int x0 = int(gl_GlobalInvocationID.x) * SHADE_RUN;
+    int x0 = origin.x;
 #ifdef SHADE_PREPARE
     SHADE_PREPARE();
 #endif
@@ -91,5 +131,6 @@ void main() {
     } while (i < SHADE_RUN);
 #endif
 }
+#endif
 
 #endif

@@ -71,12 +71,16 @@ PEER_NAME = {"graphics": "graphics", "opengl": "OpenGL"}
 # snapping (float32 in llvmpipe, float64 in polyshade) may give a pixel to the neighbour.
 MATCH_TOLERANCE, MATCH_INTERIOR, MATCH_ALL = 1e-3, 0.999, 0.98
 MODES = MODE_NAMES
-FULL_SCENES = ("ico4", "ico6", "ico8", "soup2k", "fullscreen", "fullscreen4", "rock", "mesh10m")
+FULL_SCENES = ("ico4", "ico6", "ico8", "soup2k", "fullscreen", "fullscreen4", "rock", "spot", "teapot", "mesh10m")
 QUICK_SCENES = ("ico4", "soup2k", "fullscreen", "rock")
 # the 10-million-triangle mesh: compute only (the graphics backend keeps its
 # faces in one storage buffer, which cannot hold them), at 1024² only
 COMPUTE_ONLY = {"mesh10m"}
 SIZES_OF = {"mesh10m": (1024,), "fullscreen4": (1024,)}
+# real public meshes: the repository's tests/meshes (their licences in LICENSE.md there), in a
+# checkout only (an installed package has no tests/): the full run leaves them out elsewhere
+PUBLIC_MESHES = {"spot": "spot.obj", "teapot": "teapot.obj"}
+PUBLIC_MESH_DIR = Path(__file__).resolve().parents[2] / "tests" / "meshes"
 
 
 # -- scenes ---------------------------------------------------------------------
@@ -155,6 +159,23 @@ def rock_mesh(path: Path, rings: int = 120, segments: int = 240, seed: int = 3) 
     return path
 
 
+def unit_mesh(name: str, data: Path) -> Path:
+    """Public mesh ``name`` (PUBLIC_MESHES) centred on the origin and scaled to a bounding radius of 1,
+    written into the data folder beside the generated meshes, so that it takes the icospheres'
+    camera and lights; made once."""
+    out = data / f"{name}_unit.ply"
+    if out.exists():
+        return out
+    import trimesh
+
+    mesh = trimesh.load(PUBLIC_MESH_DIR / PUBLIC_MESHES[name], process=False, force="mesh")
+    v = np.asarray(mesh.vertices, np.float64)
+    centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
+    v = (v - centre) / np.linalg.norm(v - centre, axis=1).max()
+    _write_ply(out, v, np.asarray(mesh.faces, np.int64))
+    return out
+
+
 def bench_scene(name: str, data: Path, quick: bool):
     """The Scene of a bench row (its image size is set per row)."""
     from polyshade.scene.format import Camera, Image, Material, Object, Scene
@@ -180,6 +201,13 @@ def bench_scene(name: str, data: Path, quick: bool):
         return Scene(image=image, camera=Camera(eye=(0.0, 0.0, 2.6), fov_y=45.0), lights=_lights(),
                      objects=[Object(primitive="uv_sphere", params={"rings": 1120, "segments": 2240},
                                      material=material)])
+    if name in PUBLIC_MESHES:
+        # Spot (5,856 triangles, closed) seen from the front; the Utah teapot (6,320, open where its
+        # lid meets its body, so both sides drawn) from above
+        spot = name == "spot"
+        return Scene(image=image, camera=Camera(eye=(0.0, 0.0, 2.6), fov_y=45.0), lights=_lights(),
+                     objects=[Object(mesh=str(unit_mesh(name, data)), rotate=(10.0, 210.0, 0.0) if spot
+                                     else (25.0, -30.0, 0.0), cull="back" if spot else "none", material=material)])
     if name == "rock":
         path = rock_mesh(data / "rock_small.ply", rings=20, segments=24) if quick else rock_mesh(data / "rock.ply")
         return Scene(image=image, camera=Camera(eye=(0.3, 0.5, 2.8), fov_y=45.0), lights=_lights(),
@@ -773,6 +801,13 @@ def _settings(args):
         s.compute_options[key] = value
     if args.files and args.scenes:
         raise InputError("--scenes: the built-in rows or scene files, not both")
+    missing = [n for n in PUBLIC_MESHES if not (PUBLIC_MESH_DIR / PUBLIC_MESHES[n]).is_file()]
+    if args.scenes is None and not args.files:
+        s.scenes = [n for n in s.scenes if n not in missing]  # outside a checkout the full run has no meshes
+    for name in s.scenes:
+        if name in missing:
+            raise InputError(f"--scenes: {name} is the public mesh tests/meshes/{PUBLIC_MESHES[name]} of a "
+                             f"checkout of the repository, which this installation does not have")
     for name in s.scenes:
         if args.files:
             from polyshade.scene.format import Scene

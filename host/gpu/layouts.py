@@ -128,7 +128,13 @@ BINDINGS = {
     # each vertex's snapped screen position and outcode, for the facet pass's culling
     # (glsl/include/vertex_codes.glsl)
     "snapped_vertices": 36,
+    # the shade pass's tiles that show a triangle and those of background only, with their
+    # dispatches (glsl/shade/occupancy.comp, glsl/shade/tiles.glsl)
+    "shade_tiles": 45,
 }
+# its header: two uvec4 dispatches and four uints, before the list
+SHADE_TILES_HEADER = 48
+SHADE_TILES_BACKGROUND_OFFSET = 16
 
 
 def material_rows(p, dtype) -> np.ndarray:

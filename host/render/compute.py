@@ -36,6 +36,10 @@ SHADE_GROUP = (8, 8)  # lanes per workgroup of the shade passes (x, y)
 # exclusive blocks: the count pass runs where the large pieces average at least this many 8x8
 # blocks (glsl/passes/setup.comp, its default there too)
 COUNT_MIN_BLOCKS = 64
+# the share of the shade tiles showing a triangle above which the shade pass runs over every tile
+# (glsl/shade/occupancy.comp): measured, the list cost 1.3-4.4 ms at 1024² and saved Phong's
+# shading of each background tile (docs/benchmarks.md "Shade tiles")
+SHADE_TILES_MAX_SHOWN = 0.5
 
 
 # What the shade pass gathers per triangle or vertex, read as uniform texel
@@ -224,6 +228,19 @@ class ComputeScene:
         if "block_counts" in need:
             shared["block_counts"] = self._buffer(need["block_counts"], (TEXEL,), name="block_counts")
             shared["block_counts"].texel_format = ctx.vk.VK_FORMAT_R32_UINT
+        # the shade pass over the tiles that show a triangle, a plain pass storing the background of
+        # the others (glsl/shade/occupancy.comp), where the plan has room for their list (one chunk,
+        # one band); shader_defines={"POLYSHADE_SHADE_TILES": 0} shades every tile (to time it)
+        # Only where a pixel's shading is costly (the lighting model at every pixel, with a lit term):
+        # the list's key reads cost about what flat or Gouraud shading does at a pixel. The first
+        # frame is recorded with them; after a frame whose tiles show a triangle in more than
+        # SHADE_TILES_MAX_SHOWN of the tiles, the scene is recorded without (_shade_tiles_worth).
+        self.shade_tiles = ("shade_tiles" in need and p.raster != "scanline"
+                            and MODES[p.mode].light_at == "pixel" and bool(self.plan.defines["LIT"])
+                            and bool(int(self.shader_defines.get("POLYSHADE_SHADE_TILES", 1))))
+        self.shade_tiles_recorded = self.shade_tiles
+        if self.shade_tiles:
+            shared["shade_tiles"] = self._buffer(need["shade_tiles"], (INDIRECT,), name="shade_tiles")
         if self.quantize_table:
             shared["quantize"] = self._upload(quantize_thresholds(p.srgb), "quantize", (TEXEL,))
             shared["quantize"].texel_format = ctx.vk.VK_FORMAT_R32_SFLOAT
@@ -305,6 +322,10 @@ class ComputeScene:
             "shade": ["frame", "tri_flags", "visibility", "color_out", "quantize",
                       *(["fan_shade"] if self.screen else []), *shade_binds],
         }
+        if self.shade_tiles:  # the shade pass over the listed tiles, and what lists them
+            self._pass_binds.update(occupancy=["frame", "visibility", "shade_tiles"], occupancy_setup=["shade_tiles"],
+                                    shade_listed=[*self._pass_binds["shade"], "shade_tiles"],
+                                    background=["frame", "color_out", "quantize", "shade_tiles"])
         if self.payload:
             self._pass_binds["payload"] = ["counters", "clip_list", "draw_list", *MODES[p.mode].payload["reads"],
                                            *payload_reads, *payload_rows]
@@ -321,6 +342,9 @@ class ComputeScene:
         }
         if self.payload:
             shaders["payload"] = "passes/payload.comp"
+        if self.shade_tiles:
+            shaders.update(occupancy="shade/occupancy.comp", occupancy_setup="shade/occupancy.comp",
+                           shade_listed=MODES[p.mode].shader, background=MODES[p.mode].shader)
         if self.tiled:
             del shaders["raster_large"], self._pass_binds["raster_large"]
             for name, (shader, binds) in tiles.PASSES.items():
@@ -436,13 +460,15 @@ class ComputeScene:
             sampled = self._facet_sampled(name)
             variant.update(FACET_TEXEL_READS=int(bool(sampled)),
                            FACET_TEXEL_POSITIONS=int("shade_positions" in sampled))
-        if name == "shade":
+        if name in ("shade", "shade_listed", "background", "occupancy", "occupancy_setup"):
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
                            QUANTIZE_TEXEL_READS=int(self.quantize_texel_reads),
                            SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run,
                            TEXEL_READS=int(self.texel_reads), SUBGROUP_EARLY_OUT=int(self.early_out),
-                           PAYLOAD=int(self.payload))
+                           PAYLOAD=int(self.payload),
+                           SHADE_TILES={"shade_listed": 1, "background": 2}.get(name, 0),
+                           SETUP=int(name == "occupancy_setup"))
         elif name == "payload":
             variant.update(TEXEL_READS=int(self.texel_reads))
         elif name in ("raster_large", "count_large", "raster_atomic"):
@@ -465,13 +491,15 @@ class ComputeScene:
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "draw": L.PUSH.itemsize,
                 "raster_large": L.PUSH.itemsize, "count_large": L.PUSH.itemsize, "raster_atomic": L.PUSH.itemsize,
                 "payload": L.PUSH.itemsize,
-                "shade": L.PUSH.itemsize, **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
+                "shade": L.PUSH.itemsize, "shade_listed": L.PUSH.itemsize, "background": L.PUSH.itemsize,
+                "occupancy": L.PUSH.itemsize,
+                **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k in self.uniform_buffers else "storage") for k in self._pass_binds[name]}
-        if name == "shade" and self.texel_reads:
+        if name in ("shade", "shade_listed", "occupancy") and self.texel_reads:
             for k in TEXEL_READ:
                 if B[k] in kinds:
                     kinds[B[k]] = "sampled"
-        if name == "shade" and self.quantize_texel_reads:
+        if name in ("shade", "shade_listed", "background") and self.quantize_texel_reads:
             kinds[B["quantize"]] = "sampled"
         for k in self._sampled(name):
             if B[k] in kinds:
@@ -489,7 +517,9 @@ class ComputeScene:
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
         cp = ComputePass(self.ctx, shader, bindings=kinds, defines=self._variant(name), push_size=push.get(name, 0),
-                         spec=self._spec if name in ("vertex", "facet", "clip", "draw", "shade") else None,
+                         spec=self._spec if name in ("vertex", "facet", "clip", "draw", "shade", "shade_listed",
+                                                     "background")
+                         else None,
                          name=name,
                          sets=len(self.chunk_list), model=p.lighting.glsl)
         self.passes[name] = cp
@@ -633,6 +663,8 @@ class ComputeScene:
             rec.fill(self.shared["visibility"], 0xFFFFFFFF)
             if self.exclusive:
                 rec.fill(self.shared["block_counts"], 0)
+            if self.shade_tiles_recorded:
+                rec.fill(self.shared["shade_tiles"], 0)
             for _, ch in chunks:
                 rec.fill(ch.buffers["counters"], 0)
                 # 0: not drawn, unless the draw or clip variant of the facet pass says otherwise
@@ -702,8 +734,18 @@ class ComputeScene:
                 # every chunk's shade pass colours its own pixels (the first, the background too)
                 run = self.plan.shade_run  # pixels a lane (glsl/shade/run.glsl)
                 groups = (-(-W // (SHADE_GROUP[0] * run)), -(-rows // SHADE_GROUP[1]), 1)
-                for i, ch in chunks:
-                    rec.dispatch(P["shade"], groups, push[i], set_index=i)
+                if self.shade_tiles_recorded:  # one chunk: the tiles that show a triangle, then the others
+                    tiles_ = self.shared["shade_tiles"]
+                    rec.dispatch(P["occupancy"], groups, push[0])
+                    rec.barrier()
+                    rec.dispatch(P["occupancy_setup"], (1, 1, 1))
+                    rec.barrier()
+                    rec.mark("occupancy")
+                    rec.dispatch_indirect(P["shade_listed"], tiles_, 0, push[0])
+                    rec.dispatch_indirect(P["background"], tiles_, L.SHADE_TILES_BACKGROUND_OFFSET, push[0])
+                else:
+                    for i, ch in chunks:
+                        rec.dispatch(P["shade"], groups, push[i], set_index=i)
             if self.color_image:
                 rec.image_for_copy(self.image)
                 rec.mark("shade")
@@ -775,6 +817,9 @@ class ComputeScene:
         if worth is not None and worth != self.count_recorded:  # the next frame records the other way
             self.count_recorded = worth
             self._record()
+        if self.shade_tiles_recorded and not self._shade_tiles_worth():
+            self.shade_tiles_recorded = False  # the scene is drawn the same way every frame: for good
+            self._record()
         t0 = time.perf_counter()
         if self.rgba8:
             # the packed 8-bit image alone: one copy of 4 bytes a pixel
@@ -795,6 +840,14 @@ class ComputeScene:
             np.copyto(keys_out, vis)
         self.copy_ms = 1e3 * (time.perf_counter() - t0)
         return y0, rgba_out[:, :, :3], keys_out, ms
+
+    def _shade_tiles_worth(self) -> bool:
+        """After a frame recorded with the shade tiles: whether few enough of them showed a triangle
+        for the list to pay (at most SHADE_TILES_MAX_SHOWN of them). Without the list the shade pass
+        runs over every tile: the same bits."""
+        header = self.shared["shade_tiles"].array(np.uint32, L.SHADE_TILES_HEADER // 4)
+        shown, empty = int(header[8]), int(header[9])
+        return shown <= SHADE_TILES_MAX_SHOWN * max(shown + empty, 1)
 
     def _count_worth(self) -> bool | None:
         """After a frame: whether its pieces were worth counting (glsl/passes/setup.comp's rule:
@@ -834,7 +887,8 @@ class ComputeScene:
     @property
     def pass_names(self) -> list:
         names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "count_large", "raster_large",
-                             "raster_atomic", *tiles.PASSES, "payload", "shade")
+                             "raster_atomic", *tiles.PASSES, "payload", "occupancy", "occupancy_setup",
+                             "shade", "shade_listed", "background")
                  if n in self.passes]
         if self.prep.raster == "scanline":
             names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]

@@ -1,0 +1,147 @@
+"""The shade pass over the tiles that show a triangle (glsl/shade/occupancy.comp) changes no bit.
+
+Where the lighting model runs at every pixel (Phong, lit), a frame of one
+chunk and one band lists the shade workgroups' tiles that show a triangle;
+the shade pass runs over those and a plain pass stores the background of the
+others. Every pixel must get the bits it gets when the shade pass runs over
+every tile (``POLYSHADE_SHADE_TILES=0``), and the frame must match the
+float64 reference. The list itself is checked against the tiles counted
+here with numpy from the frame's visibility: a tile is 8 lanes x the run
+length wide and 8 rows high, and shows a triangle where one of its pixels
+does.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from imagecheck import compare
+from polyshade import Renderer
+from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from polyshade.scene.prepare import prepare
+from polyshade.science import reference
+
+MESHES = Path(__file__).resolve().parent / "meshes"
+LIGHTS = [Light(type="directional", direction=(-1.0, -1.0, -1.0), intensity=(0.8, 0.8, 0.8)),
+          Light(type="point", position=(2.0, 2.0, 2.0), intensity=(0.7, 0.6, 0.5))]
+MATERIAL = Material(color=(0.8, 0.3, 0.2), ka=0.1, kd=0.7, ks=0.5, shininess=32.0)
+
+
+@pytest.fixture(scope="module")
+def every_tile():
+    """The shade pass over every tile: the baseline."""
+    r = Renderer(validation=True, shader_defines={"POLYSHADE_SHADE_TILES": 0})
+    yield r
+    r.close()
+
+
+def mesh_scene(name, width=200, height=150, eye=6.0, translate=(0.0, 0.0, 0.0)):
+    """A public mesh small in the image (mostly background), seen from the front, lit by two lights."""
+    cull = "back" if name == "spot" else "none"  # the teapot is open where its lid meets its body
+    return Scene(image=Image(width=width, height=height), camera=Camera(eye=(0.0, 1.0, eye), fov_y=45.0),
+                 lights=LIGHTS, objects=[Object(mesh=str(MESHES / f"{name}.obj"), cull=cull, scale=0.4,
+                                                rotate=(10.0, 210.0, 0.0), translate=translate, material=MATERIAL)])
+
+
+def shown_tiles(visibility: np.ndarray, run: int) -> int:
+    """Tiles of (8 run) x 8 pixels (the last ones cut by the image's edge) where a pixel shows a triangle."""
+    h, w = visibility.shape
+    tw, th = 8 * run, 8
+    shown = np.zeros((-(-h // th), -(-w // tw)), bool)
+    ys, xs = np.nonzero(visibility >= 0)
+    shown[ys // th, xs // tw] = True
+    return int(shown.sum())
+
+
+def tiles_of(renderer, prep):
+    gs = renderer.upload(prep)
+    return gs, gs.shared.get("shade_tiles")
+
+
+def same_bits(a, b):
+    assert np.array_equal(a.color, b.color)
+    assert np.array_equal(a.visibility, b.visibility)
+
+
+@pytest.mark.parametrize("name", ["spot", "teapot"])
+@pytest.mark.parametrize("precision", ["fp16", "fp32", "fp64"])
+def test_listed_tiles_give_the_same_bits(renderer, every_tile, name, precision):
+    scene = mesh_scene(name).replace(mode="phong", precision=precision)
+    prep = prepare(scene)
+    listed = renderer.render(prep)
+    gs, tiles = tiles_of(renderer, prep)
+    assert tiles is not None and gs.shade_tiles_recorded  # sparse: the list pays, and is kept
+    same_bits(listed, every_tile.render(prep))
+    same_bits(renderer.render(prep), listed)  # a frame again from the same recording
+    # the list's counts: the tiles that show a triangle, counted here, and every other one behind them
+    header = tiles.array(np.uint32, 12)
+    run = gs.plan.shade_run
+    total = -(-prep.height // 8) * -(-prep.width // (8 * run))
+    assert int(header[8]) == shown_tiles(np.asarray(listed.visibility), run)
+    assert int(header[8]) + int(header[9]) == total and 0 < header[8] < total
+    # and the dispatches made from them: one workgroup a listed tile
+    assert tuple(header[0:3]) == (header[8], 1, 1) and tuple(header[4:7]) == (header[9], 1, 1)
+    if precision == "fp32":
+        compare(listed, reference.render(prep), color_tol=1e-4, max_coverage_mismatch=0,
+                name=f"shade_tiles_{name}")
+
+
+@pytest.mark.parametrize("run", [1, 2, 4, 8, 16])
+def test_every_run_and_a_ragged_edge_give_the_same_bits(renderer, every_tile, run):
+    # 157 x 77: the last tile of each row and the last row of tiles are cut by the image's edge
+    prep = prepare(mesh_scene("teapot", 157, 77).replace(mode="phong"))
+    same_bits(renderer.render(prep, shade_run=run), every_tile.render(prep, shade_run=run))
+    assert renderer.upload(prep, shade_run=run).shade_tiles_recorded
+
+
+@pytest.mark.parametrize("srgb", [False, True])
+def test_eight_bit_output_gives_the_same_bits(renderer, every_tile, srgb):
+    prep = prepare(mesh_scene("spot").replace(mode="phong", srgb=srgb, background=(0.2, 0.4, 0.6)))
+    a = renderer.render(prep, output="rgba8")
+    b = every_tile.render(prep, output="rgba8")
+    assert np.array_equal(a.image, b.image)
+    assert renderer.upload(prep, output="rgba8").shade_tiles_recorded
+    assert (a.image[0, 0] == b.image[0, 0]).all() and a.image[0, 0].tolist() != [0, 0, 0]  # the background
+
+
+def test_nothing_in_view_is_all_background(renderer, every_tile):
+    # the mesh far to the side of the view: no tile shows a triangle, the shade pass gets no workgroup
+    scene = mesh_scene("spot", translate=(40.0, 0.0, 0.0)).replace(mode="phong", background=(0.1, 0.2, 0.3))
+    prep = prepare(scene)
+    a = renderer.render(prep)
+    assert (np.asarray(a.visibility) < 0).all()
+    assert np.allclose(a.color, np.float32([0.1, 0.2, 0.3]))
+    same_bits(a, every_tile.render(prep))
+    header = tiles_of(renderer, prep)[1].array(np.uint32, 12)
+    assert header[8] == 0 and header[0] == 0
+
+
+def test_a_full_image_is_shaded_over_every_tile_after_its_first_frame(renderer, every_tile):
+    # a plane over every pixel: every tile shows it, above SHADE_TILES_MAX_SHOWN, so after the first
+    # frame the scene is recorded without the list; every frame the same bits
+    scene = Scene(image=Image(width=96, height=64), camera=Camera(type="orthographic", eye=(0.0, 0.0, 3.0), height=2.0),
+                  lights=LIGHTS, objects=[Object(primitive="plane", params={"size": 4.0}, material=MATERIAL)],
+                  ).replace(mode="phong")
+    prep = prepare(scene)
+    first = renderer.render(prep)
+    assert not renderer.upload(prep).shade_tiles_recorded
+    same_bits(renderer.render(prep), first)
+    same_bits(first, every_tile.render(prep))
+
+
+@pytest.mark.parametrize("mode", ["flat", "gouraud"])
+def test_only_where_every_pixel_is_lit(renderer, mode):
+    # flat and Gouraud shade a pixel for about what listing its tile costs: no list
+    gs = renderer.upload(prepare(mesh_scene("spot").replace(mode=mode)))
+    assert "shade_tiles" not in gs.shared and not gs.shade_tiles_recorded
+
+
+def test_not_for_several_chunks_or_bands(renderer, every_tile):
+    prep = prepare(mesh_scene("spot").replace(mode="phong"))
+    for kw in (dict(max_chunk_faces=2000), dict(max_band_rows=40)):
+        gs = renderer.upload(prep, **kw)
+        assert "shade_tiles" not in gs.shared, kw
+        same_bits(renderer.render(prep, **kw), every_tile.render(prep, **kw))
