@@ -130,10 +130,10 @@ def test_both_backends_are_backends(renderer):
                                                                  "shade"]
     wide = Scene(image=Image(width=64, height=64), lights=[Light(type="directional")],
                  objects=[Object(primitive="icosphere", params={"subdivisions": 0})])
-    # lit Phong in one chunk and band: the occupancy pass and its setup, the shade pass over the listed
+    # lit Phong in one chunk: the occupancy pass, its list and setup, the shade pass over the listed
     # tiles and the background pass beside the plain shade pass (glsl/shade/occupancy.comp)
     assert renderer.upload(wide).pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large",
-                                                "payload", "occupancy", "occupancy_setup", "shade", "shade_listed",
-                                                "background"]
+                                                "payload", "occupancy", "occupancy_list", "occupancy_setup", "shade",
+                                                "shade_listed", "background"]
     assert renderer.upload(wide, mode="gouraud").pass_names == ["vertex", "facet", "draw", "setup", "count_large",
                                                                 "raster_large", "payload", "shade"]

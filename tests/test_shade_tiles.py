@@ -139,9 +139,21 @@ def test_only_where_every_pixel_is_lit(renderer, mode):
     assert "shade_tiles" not in gs.shared and not gs.shade_tiles_recorded
 
 
-def test_not_for_several_chunks_or_bands(renderer, every_tile):
+def test_bands_list_their_own_tiles(renderer, every_tile):
+    # 150 rows in bands of 40: each band's recording lists the tiles of its rows (the last band's 30
+    # rows end inside a row of tiles), and the image is the one drawn in one band
+    prep = prepare(mesh_scene("teapot").replace(mode="phong"))
+    gs = renderer.upload(prep, max_band_rows=40)
+    assert len(gs.bands) == 4 and "shade_tiles" in gs.shared
+    banded = renderer.render(prep, max_band_rows=40)
+    assert gs.shade_tiles_recorded
+    same_bits(banded, every_tile.render(prep, max_band_rows=40))
+    same_bits(banded, every_tile.render(prep))
+
+
+def test_not_for_several_chunks(renderer, every_tile):
+    # another chunk's triangles may show in a tile this chunk's keys leave empty: no list
     prep = prepare(mesh_scene("spot").replace(mode="phong"))
-    for kw in (dict(max_chunk_faces=2000), dict(max_band_rows=40)):
-        gs = renderer.upload(prep, **kw)
-        assert "shade_tiles" not in gs.shared, kw
-        same_bits(renderer.render(prep, **kw), every_tile.render(prep, **kw))
+    gs = renderer.upload(prep, max_chunk_faces=2000)
+    assert len(gs.chunk_list) > 1 and "shade_tiles" not in gs.shared
+    same_bits(renderer.render(prep, max_chunk_faces=2000), every_tile.render(prep))

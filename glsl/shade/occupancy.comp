@@ -9,8 +9,9 @@
 // long with a mesh over 0.4% of the image as over 27%. A workgroup that is
 // never dispatched costs nothing.
 //   default: one workgroup a tile, each lane reading the keys of its run of
-//            pixels; the tile goes to the front of the list if one shows a
-//            triangle, to the back if none does
+//            pixels; the tile's flag is set if one shows a triangle
+//   LIST 1:  one lane a tile puts it at the front of the list if its flag is
+//            set, at the back if not
 //   SETUP 1: one lane turns the two counts into the indirect dispatches
 // The host records this only for one chunk of faces (every pixel is then
 // this chunk's triangle or the background, which it writes).
@@ -18,12 +19,16 @@
 #extension GL_EXT_samplerless_texture_functions : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #extension GL_KHR_shader_subgroup_vote : require
+#extension GL_KHR_shader_subgroup_basic : require
 #include "layouts.glsl"
 #include "raster.glsl"
 #include "tiles.glsl"
 
 #ifndef SETUP
 #define SETUP 0
+#endif
+#ifndef LIST
+#define LIST 0
 #endif
 
 #if SETUP
@@ -39,8 +44,23 @@ void main() {
     shade_tiles.shade_dispatch = grid(shade_tiles.shown);
     shade_tiles.background_dispatch = grid(shade_tiles.empty);
 }
+#elif LIST
+// one lane a tile: to the front of the list where its flag is set, to the back where not
+layout(local_size_x = 64) in;
+layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
+DECLARE_PUSH_CONSTANTS;
+
+void main() {
+    uvec2 n = shade_tile_counts(frame.size.x, pc.band_rows);
+    uint t = gl_GlobalInvocationID.x, count = n.x * n.y;
+    if (t >= count) return;
+    if (shade_tiles.list[count + t] != 0u) shade_tiles.list[atomicAdd(shade_tiles.shown, 1u)] = t;
+    else shade_tiles.list[count - 1u - atomicAdd(shade_tiles.empty, 1u)] = t;
+}
 #else
-// one workgroup a tile, its lanes laid out as the shade pass's (SHADE_RUN pixels a lane)
+// one workgroup a tile, its lanes laid out as the shade pass's (SHADE_RUN pixels a lane); each
+// SIMD group (a subgroup) that sees a triangle sets the tile's flag, one atomic from one lane: no
+// barrier, which on lavapipe switches between the workgroup's SIMD groups
 layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
 layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
 #ifndef TEXEL_READS
@@ -55,11 +75,7 @@ uint64_t vis_key(uint i) { return vis[i]; }
 #endif
 DECLARE_PUSH_CONSTANTS;
 
-shared uint tile_shown;
-
 void main() {
-    if (gl_LocalInvocationIndex == 0u) tile_shown = 0u;
-    barrier();
     int y = int(gl_GlobalInvocationID.y), x0 = int(gl_GlobalInvocationID.x) * SHADE_RUN;
     bool shown = false;
     if (y < pc.band_rows) {
@@ -71,14 +87,9 @@ void main() {
             shown = shown || (k != VIS_EMPTY && tri < uint(frame.size.z));
         }
     }
-    // every lane of a SIMD group that saw one stores the same 1
-    if (subgroupAny(shown)) tile_shown = 1u;
-    barrier();
-    if (gl_LocalInvocationIndex == 0u) {
+    if (subgroupAny(shown) && subgroupElect()) {
         uvec2 n = shade_tile_counts(frame.size.x, pc.band_rows);
-        uint t = gl_WorkGroupID.y * n.x + gl_WorkGroupID.x;
-        if (tile_shown != 0u) shade_tiles.list[atomicAdd(shade_tiles.shown, 1u)] = t;
-        else shade_tiles.list[n.x * n.y - 1u - atomicAdd(shade_tiles.empty, 1u)] = t;
+        atomicOr(shade_tiles.list[n.x * n.y + gl_WorkGroupID.y * n.x + gl_WorkGroupID.x], 1u);
     }
 }
 #endif

@@ -14,7 +14,7 @@ layout(std430, binding = 45) buffer ShadeTiles {
     uint shown;                 // tiles listed from the front
     uint empty;                 // tiles listed from the back
     uint pad0, pad1;
-    uint list[];
+    uint list[];                // the n tiles' list, then one flag a tile (set where one shows a triangle)
 } shade_tiles;
 
 uvec2 shade_tile_counts(int width, int band_rows) {

@@ -37,8 +37,8 @@ SHADE_GROUP = (8, 8)  # lanes per workgroup of the shade passes (x, y)
 # blocks (glsl/passes/setup.comp, its default there too)
 COUNT_MIN_BLOCKS = 64
 # the share of the shade tiles showing a triangle above which the shade pass runs over every tile
-# (glsl/shade/occupancy.comp): measured, the list cost 1.3-4.4 ms at 1024² and saved Phong's
-# shading of each background tile (docs/benchmarks.md "Shade tiles")
+# (glsl/shade/occupancy.comp): measured, the list cost about 3.4 ms at 1024² and saved Phong's
+# shading of each background tile, about 28 ns a pixel (docs/benchmarks.md "Shade tiles")
 SHADE_TILES_MAX_SHOWN = 0.5
 
 
@@ -229,8 +229,8 @@ class ComputeScene:
             shared["block_counts"] = self._buffer(need["block_counts"], (TEXEL,), name="block_counts")
             shared["block_counts"].texel_format = ctx.vk.VK_FORMAT_R32_UINT
         # the shade pass over the tiles that show a triangle, a plain pass storing the background of
-        # the others (glsl/shade/occupancy.comp), where the plan has room for their list (one chunk,
-        # one band); shader_defines={"POLYSHADE_SHADE_TILES": 0} shades every tile (to time it)
+        # the others (glsl/shade/occupancy.comp), where the plan has room for their list (one chunk);
+        # shader_defines={"POLYSHADE_SHADE_TILES": 0} shades every tile (to time it)
         # Only where a pixel's shading is costly (the lighting model at every pixel, with a lit term):
         # the list's key reads cost about what flat or Gouraud shading does at a pixel. The first
         # frame is recorded with them; after a frame whose tiles show a triangle in more than
@@ -324,6 +324,7 @@ class ComputeScene:
         }
         if self.shade_tiles:  # the shade pass over the listed tiles, and what lists them
             self._pass_binds.update(occupancy=["frame", "visibility", "shade_tiles"], occupancy_setup=["shade_tiles"],
+                                    occupancy_list=["frame", "shade_tiles"],
                                     shade_listed=[*self._pass_binds["shade"], "shade_tiles"],
                                     background=["frame", "color_out", "quantize", "shade_tiles"])
         if self.payload:
@@ -344,6 +345,7 @@ class ComputeScene:
             shaders["payload"] = "passes/payload.comp"
         if self.shade_tiles:
             shaders.update(occupancy="shade/occupancy.comp", occupancy_setup="shade/occupancy.comp",
+                           occupancy_list="shade/occupancy.comp",
                            shade_listed=MODES[p.mode].shader, background=MODES[p.mode].shader)
         if self.tiled:
             del shaders["raster_large"], self._pass_binds["raster_large"]
@@ -460,7 +462,7 @@ class ComputeScene:
             sampled = self._facet_sampled(name)
             variant.update(FACET_TEXEL_READS=int(bool(sampled)),
                            FACET_TEXEL_POSITIONS=int("shade_positions" in sampled))
-        if name in ("shade", "shade_listed", "background", "occupancy", "occupancy_setup"):
+        if name in ("shade", "shade_listed", "background", "occupancy", "occupancy_setup", "occupancy_list"):
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
                            QUANTIZE_TEXEL_READS=int(self.quantize_texel_reads),
@@ -468,7 +470,7 @@ class ComputeScene:
                            TEXEL_READS=int(self.texel_reads), SUBGROUP_EARLY_OUT=int(self.early_out),
                            PAYLOAD=int(self.payload),
                            SHADE_TILES={"shade_listed": 1, "background": 2}.get(name, 0),
-                           SETUP=int(name == "occupancy_setup"))
+                           SETUP=int(name == "occupancy_setup"), LIST=int(name == "occupancy_list"))
         elif name == "payload":
             variant.update(TEXEL_READS=int(self.texel_reads))
         elif name in ("raster_large", "count_large", "raster_atomic"):
@@ -492,7 +494,7 @@ class ComputeScene:
                 "raster_large": L.PUSH.itemsize, "count_large": L.PUSH.itemsize, "raster_atomic": L.PUSH.itemsize,
                 "payload": L.PUSH.itemsize,
                 "shade": L.PUSH.itemsize, "shade_listed": L.PUSH.itemsize, "background": L.PUSH.itemsize,
-                "occupancy": L.PUSH.itemsize,
+                "occupancy": L.PUSH.itemsize, "occupancy_list": L.PUSH.itemsize,
                 **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k in self.uniform_buffers else "storage") for k in self._pass_binds[name]}
         if name in ("shade", "shade_listed", "occupancy") and self.texel_reads:
@@ -738,6 +740,8 @@ class ComputeScene:
                     tiles_ = self.shared["shade_tiles"]
                     rec.dispatch(P["occupancy"], groups, push[0])
                     rec.barrier()
+                    rec.dispatch(P["occupancy_list"], (-(-groups[0] * groups[1] // 64), 1, 1), push[0])
+                    rec.barrier()
                     rec.dispatch(P["occupancy_setup"], (1, 1, 1))
                     rec.barrier()
                     rec.mark("occupancy")
@@ -887,7 +891,8 @@ class ComputeScene:
     @property
     def pass_names(self) -> list:
         names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "count_large", "raster_large",
-                             "raster_atomic", *tiles.PASSES, "payload", "occupancy", "occupancy_setup",
+                             "raster_atomic", *tiles.PASSES, "payload", "occupancy", "occupancy_list",
+                             "occupancy_setup",
                              "shade", "shade_listed", "background")
                  if n in self.passes]
         if self.prep.raster == "scanline":

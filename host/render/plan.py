@@ -387,11 +387,11 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     if rgba8 and (bool(p.srgb) if quantize_table is None else quantize_table):
         buffers["quantize"] = 4 * 256
     buffers["readback"] = (4 if rgba8 else 16) * W * band_rows
-    if len(chunks) == 1 and band_rows >= H and not color_image and mode.light_at == "pixel" and lit:
-        # the shade tiles that show a triangle and those that do not (glsl/shade/occupancy.comp), where
-        # the lighting model runs at every pixel: one a shade workgroup's pixels, at most one an 8 x 8
-        # block (a run of one pixel a lane)
-        buffers["shade_tiles"] = L.SHADE_TILES_HEADER + 4 * (-(-W // 8)) * (-(-band_rows // 8))
+    if len(chunks) == 1 and not color_image and mode.light_at == "pixel" and lit:
+        # the shade tiles of a band that show a triangle and those that do not (glsl/shade/occupancy.comp),
+        # where the lighting model runs at every pixel: one a shade workgroup's pixels, at most one an
+        # 8 x 8 block (a run of one pixel a lane)
+        buffers["shade_tiles"] = L.SHADE_TILES_HEADER + 8 * (-(-W // 8)) * (-(-band_rows // 8))  # list, flags
 
     defines = {
         "PRECISION": PRECISION_BITS[p.precision],
