@@ -130,10 +130,12 @@ def test_both_backends_are_backends(renderer):
                                                                  "shade"]
     wide = Scene(image=Image(width=64, height=64), lights=[Light(type="directional")],
                  objects=[Object(primitive="icosphere", params={"subdivisions": 0})])
-    # lit Phong in one chunk: the occupancy pass, its list and setup, the shade pass over the listed
-    # tiles and the background pass beside the plain shade pass (glsl/shade/occupancy.comp)
-    assert renderer.upload(wide).pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large",
-                                                "payload", "occupancy", "occupancy_list", "occupancy_setup", "shade",
-                                                "shade_listed", "background"]
+    # lit Phong in one chunk, where the device lists shade tiles (Mesa 22's lavapipe): the occupancy
+    # pass, its list and setup, the shade pass over the listed tiles and the background pass beside
+    # the plain shade pass (glsl/shade/occupancy.comp)
+    gs = renderer.upload(wide)
+    tiles = ["occupancy", "occupancy_list", "occupancy_setup"] if gs.shade_tiles else []
+    assert gs.pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large", "payload", *tiles,
+                             "shade", *(["shade_listed", "background"] if gs.shade_tiles else [])]
     assert renderer.upload(wide, mode="gouraud").pass_names == ["vertex", "facet", "draw", "setup", "count_large",
                                                                 "raster_large", "payload", "shade"]

@@ -38,6 +38,14 @@ def every_tile():
     r.close()
 
 
+@pytest.fixture(scope="module")
+def listed():
+    """The shade tiles' list on whatever the device (by default only on Mesa 22's lavapipe)."""
+    r = Renderer(validation=True, shader_defines={"POLYSHADE_SHADE_TILES": 1})
+    yield r
+    r.close()
+
+
 def mesh_scene(name, width=200, height=150, eye=6.0, translate=(0.0, 0.0, 0.0)):
     """A public mesh small in the image (mostly background), seen from the front, lit by two lights."""
     cull = "back" if name == "spot" else "none"  # the teapot is open where its lid meets its body
@@ -68,92 +76,101 @@ def same_bits(a, b):
 
 @pytest.mark.parametrize("name", ["spot", "teapot"])
 @pytest.mark.parametrize("precision", ["fp16", "fp32", "fp64"])
-def test_listed_tiles_give_the_same_bits(renderer, every_tile, name, precision):
+def test_listed_tiles_give_the_same_bits(listed, every_tile, name, precision):
     scene = mesh_scene(name).replace(mode="phong", precision=precision)
     prep = prepare(scene)
-    listed = renderer.render(prep)
-    gs, tiles = tiles_of(renderer, prep)
+    frame = listed.render(prep)
+    gs, tiles = tiles_of(listed, prep)
     assert tiles is not None and gs.shade_tiles_recorded  # sparse: the list pays, and is kept
-    same_bits(listed, every_tile.render(prep))
-    same_bits(renderer.render(prep), listed)  # a frame again from the same recording
+    same_bits(frame, every_tile.render(prep))
+    same_bits(listed.render(prep), frame)  # a frame again from the same recording
     # the list's counts: the tiles that show a triangle, counted here, and every other one behind them
     header = tiles.array(np.uint32, 12)
     run = gs.plan.shade_run
     total = -(-prep.height // 8) * -(-prep.width // (8 * run))
-    assert int(header[8]) == shown_tiles(np.asarray(listed.visibility), run)
+    assert int(header[8]) == shown_tiles(np.asarray(frame.visibility), run)
     assert int(header[8]) + int(header[9]) == total and 0 < header[8] < total
     # and the dispatches made from them: one workgroup a listed tile
     assert tuple(header[0:3]) == (header[8], 1, 1) and tuple(header[4:7]) == (header[9], 1, 1)
     if precision == "fp32":
-        compare(listed, reference.render(prep), color_tol=1e-4, max_coverage_mismatch=0,
+        compare(frame, reference.render(prep), color_tol=1e-4, max_coverage_mismatch=0,
                 name=f"shade_tiles_{name}")
 
 
 @pytest.mark.parametrize("run", [1, 2, 4, 8, 16])
-def test_every_run_and_a_ragged_edge_give_the_same_bits(renderer, every_tile, run):
+def test_every_run_and_a_ragged_edge_give_the_same_bits(listed, every_tile, run):
     # 157 x 77: the last tile of each row and the last row of tiles are cut by the image's edge
     prep = prepare(mesh_scene("teapot", 157, 77).replace(mode="phong"))
-    same_bits(renderer.render(prep, shade_run=run), every_tile.render(prep, shade_run=run))
-    assert renderer.upload(prep, shade_run=run).shade_tiles_recorded
+    same_bits(listed.render(prep, shade_run=run), every_tile.render(prep, shade_run=run))
+    assert listed.upload(prep, shade_run=run).shade_tiles_recorded
 
 
 @pytest.mark.parametrize("srgb", [False, True])
-def test_eight_bit_output_gives_the_same_bits(renderer, every_tile, srgb):
+def test_eight_bit_output_gives_the_same_bits(listed, every_tile, srgb):
     prep = prepare(mesh_scene("spot").replace(mode="phong", srgb=srgb, background=(0.2, 0.4, 0.6)))
-    a = renderer.render(prep, output="rgba8")
+    a = listed.render(prep, output="rgba8")
     b = every_tile.render(prep, output="rgba8")
     assert np.array_equal(a.image, b.image)
-    assert renderer.upload(prep, output="rgba8").shade_tiles_recorded
+    assert listed.upload(prep, output="rgba8").shade_tiles_recorded
     assert (a.image[0, 0] == b.image[0, 0]).all() and a.image[0, 0].tolist() != [0, 0, 0]  # the background
 
 
-def test_nothing_in_view_is_all_background(renderer, every_tile):
+def test_nothing_in_view_is_all_background(listed, every_tile):
     # the mesh far to the side of the view: no tile shows a triangle, the shade pass gets no workgroup
     scene = mesh_scene("spot", translate=(40.0, 0.0, 0.0)).replace(mode="phong", background=(0.1, 0.2, 0.3))
     prep = prepare(scene)
-    a = renderer.render(prep)
+    a = listed.render(prep)
     assert (np.asarray(a.visibility) < 0).all()
     assert np.allclose(a.color, np.float32([0.1, 0.2, 0.3]))
     same_bits(a, every_tile.render(prep))
-    header = tiles_of(renderer, prep)[1].array(np.uint32, 12)
+    header = tiles_of(listed, prep)[1].array(np.uint32, 12)
     assert header[8] == 0 and header[0] == 0
 
 
-def test_a_full_image_is_shaded_over_every_tile_after_its_first_frame(renderer, every_tile):
+def test_a_full_image_is_shaded_over_every_tile_after_its_first_frame(listed, every_tile):
     # a plane over every pixel: every tile shows it, above SHADE_TILES_MAX_SHOWN, so after the first
     # frame the scene is recorded without the list; every frame the same bits
     scene = Scene(image=Image(width=96, height=64), camera=Camera(type="orthographic", eye=(0.0, 0.0, 3.0), height=2.0),
                   lights=LIGHTS, objects=[Object(primitive="plane", params={"size": 4.0}, material=MATERIAL)],
                   ).replace(mode="phong")
     prep = prepare(scene)
-    first = renderer.render(prep)
-    assert not renderer.upload(prep).shade_tiles_recorded
-    same_bits(renderer.render(prep), first)
+    first = listed.render(prep)
+    assert not listed.upload(prep).shade_tiles_recorded
+    same_bits(listed.render(prep), first)
     same_bits(first, every_tile.render(prep))
 
 
 @pytest.mark.parametrize("mode", ["flat", "gouraud"])
-def test_only_where_every_pixel_is_lit(renderer, mode):
+def test_only_where_every_pixel_is_lit(listed, mode):
     # flat and Gouraud shade a pixel for about what listing its tile costs: no list
-    gs = renderer.upload(prepare(mesh_scene("spot").replace(mode=mode)))
+    gs = listed.upload(prepare(mesh_scene("spot").replace(mode=mode)))
     assert "shade_tiles" not in gs.shared and not gs.shade_tiles_recorded
 
 
-def test_bands_list_their_own_tiles(renderer, every_tile):
+def test_bands_list_their_own_tiles(listed, every_tile):
     # 150 rows in bands of 40: each band's recording lists the tiles of its rows (the last band's 30
     # rows end inside a row of tiles), and the image is the one drawn in one band
     prep = prepare(mesh_scene("teapot").replace(mode="phong"))
-    gs = renderer.upload(prep, max_band_rows=40)
+    gs = listed.upload(prep, max_band_rows=40)
     assert len(gs.bands) == 4 and "shade_tiles" in gs.shared
-    banded = renderer.render(prep, max_band_rows=40)
+    banded = listed.render(prep, max_band_rows=40)
     assert gs.shade_tiles_recorded
     same_bits(banded, every_tile.render(prep, max_band_rows=40))
     same_bits(banded, every_tile.render(prep))
 
 
-def test_not_for_several_chunks(renderer, every_tile):
+def test_not_for_several_chunks(listed, every_tile):
     # another chunk's triangles may show in a tile this chunk's keys leave empty: no list
     prep = prepare(mesh_scene("spot").replace(mode="phong"))
-    gs = renderer.upload(prep, max_chunk_faces=2000)
+    gs = listed.upload(prep, max_chunk_faces=2000)
     assert len(gs.chunk_list) > 1 and "shade_tiles" not in gs.shared
-    same_bits(renderer.render(prep, max_chunk_faces=2000), every_tile.render(prep))
+    same_bits(listed.render(prep, max_chunk_faces=2000), every_tile.render(prep))
+
+
+def test_by_default_only_on_mesa_22s_lavapipe(renderer):
+    # measured: the list pays on Mesa 22.3's lavapipe, whose Phong pass shaded every background pixel
+    # at full cost, and not on Mesa 25.0's (docs/benchmarks.md "Shade tiles")
+    info = renderer.ctx.info
+    gs = renderer.upload(prepare(mesh_scene("spot").replace(mode="phong")))
+    assert gs.shade_tiles == (info.type == "cpu" and info.mesa_major == 22)
+    assert ("shade_tiles" in gs.plan.buffers) == gs.shade_tiles

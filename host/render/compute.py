@@ -171,9 +171,17 @@ class ComputeScene:
         # the per-triangle shade payload: the plan's rule (payload_for), or
         # shader_defines={"POLYSHADE_PAYLOAD": 1 or 0} forcing it on or off
         forced = self.shader_defines.get("POLYSHADE_PAYLOAD")
+        # the shade pass over the tiles that show a triangle, a plain pass storing the background of
+        # the others (glsl/shade/occupancy.comp), where the plan has room for their list (lit Phong,
+        # one chunk), on Mesa 22's lavapipe: its Phong pass shaded every background pixel at full cost
+        # (the list 1.19-1.59x faster on the public meshes); Mesa 25's costs half as much there, and
+        # the list made it 0.79-0.88x as fast (docs/benchmarks.md "Shade tiles"); devices not measured
+        # leave it out. shader_defines={"POLYSHADE_SHADE_TILES": 1} forces it on, 0 off (to time it)
+        list_tiles = bool(int(self.shader_defines.get("POLYSHADE_SHADE_TILES",
+                                                      ctx.info.type == "cpu" and ctx.info.mesa_major == 22)))
         self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image,
                               rgba8=self.rgba8, quantize_table=self.quantize_table, parts=parts,
-                              payload=None if forced is None else bool(int(forced)))
+                              payload=None if forced is None else bool(int(forced)), shade_tiles=list_tiles)
         self.payload = self.plan.payload
         self.bands = [(y0, min(rows, H - y0)) for y0 in range(0, H, rows)]
         if shade_run is not None:
@@ -228,16 +236,12 @@ class ComputeScene:
         if "block_counts" in need:
             shared["block_counts"] = self._buffer(need["block_counts"], (TEXEL,), name="block_counts")
             shared["block_counts"].texel_format = ctx.vk.VK_FORMAT_R32_UINT
-        # the shade pass over the tiles that show a triangle, a plain pass storing the background of
-        # the others (glsl/shade/occupancy.comp), where the plan has room for their list (one chunk);
-        # shader_defines={"POLYSHADE_SHADE_TILES": 0} shades every tile (to time it)
-        # Only where a pixel's shading is costly (the lighting model at every pixel, with a lit term):
-        # the list's key reads cost about what flat or Gouraud shading does at a pixel. The first
-        # frame is recorded with them; after a frame whose tiles show a triangle in more than
-        # SHADE_TILES_MAX_SHOWN of the tiles, the scene is recorded without (_shade_tiles_worth).
-        self.shade_tiles = ("shade_tiles" in need and p.raster != "scanline"
-                            and MODES[p.mode].light_at == "pixel" and bool(self.plan.defines["LIT"])
-                            and bool(int(self.shader_defines.get("POLYSHADE_SHADE_TILES", 1))))
+        # the shade tiles' list, where the plan has made room for it (make_plan shade_tiles): only
+        # where a pixel's shading is costly (the lighting model at every pixel, with a lit term), since
+        # reading its keys costs about what flat or Gouraud shading does at a pixel. The first frame
+        # is recorded with it; after a frame whose tiles show a triangle in more than
+        # SHADE_TILES_MAX_SHOWN of the tiles, the scene is recorded without (_shade_tiles_worth)
+        self.shade_tiles = "shade_tiles" in need
         self.shade_tiles_recorded = self.shade_tiles
         if self.shade_tiles:
             shared["shade_tiles"] = self._buffer(need["shade_tiles"], (INDIRECT,), name="shade_tiles")

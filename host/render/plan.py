@@ -277,7 +277,7 @@ def grey_point_lights(p: Prepared) -> bool:
 def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True,
               color_image: bool = False, limit: int = 128 << 20, max_chunk_faces: int | None = None,
               rgba8: bool = False, quantize_table: bool | None = None, parts: list | None = None,
-              payload: bool | None = None) -> Plan:
+              payload: bool | None = None, shade_tiles: bool = False) -> Plan:
     """The plan for ``p`` in its own mode.
 
     ``band_rows``: rows per band (default: as many as keep the visibility
@@ -293,7 +293,10 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     the scene (every term, every buffer, light counts and camera type read
     per frame): the baseline that specialization is measured against.
     ``payload``: the per-triangle shade payload on or off where the scene's
-    mode has one (default: ``payload_for``).
+    mode has one (default: ``payload_for``). ``shade_tiles``: room for the
+    list of the shade tiles that show a triangle (glsl/shade/occupancy.comp)
+    where the lighting model runs at every pixel and the faces are one
+    chunk; the compute backend asks for it on the devices where it pays.
     """
     mode = MODES[p.mode]
     real_bytes = 8 if p.precision == "fp64" else 4
@@ -387,7 +390,7 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     if rgba8 and (bool(p.srgb) if quantize_table is None else quantize_table):
         buffers["quantize"] = 4 * 256
     buffers["readback"] = (4 if rgba8 else 16) * W * band_rows
-    if len(chunks) == 1 and not color_image and mode.light_at == "pixel" and lit:
+    if shade_tiles and len(chunks) == 1 and not color_image and mode.light_at == "pixel" and lit:
         # the shade tiles of a band that show a triangle and those that do not (glsl/shade/occupancy.comp),
         # where the lighting model runs at every pixel: one a shade workgroup's pixels, at most one an
         # 8 x 8 block (a run of one pixel a lane)
