@@ -2,6 +2,7 @@
 // mirrors every one of them byte for byte (tests/test_layouts.py checks).
 //   struct FrameData, struct Piece, struct Counters, PIECE_TILE, DECLARE_PUSH_CONSTANTS
 //   uint chunk_first_face(FrameData f), bool chunk_writes_background(FrameData f)
+//   DISPATCH_ROW, uvec4 dispatch_grid(uint groups)
 #ifndef LAYOUTS_GLSL
 #define LAYOUTS_GLSL
 
@@ -21,6 +22,14 @@ struct FrameData {
 // into one visibility buffer; keys hold scene-wide face numbers.
 uint chunk_first_face(FrameData f) { return uint(f.lights.z); }
 bool chunk_writes_background(FrameData f) { return f.lights.w != 0; }
+
+// An indirect dispatch of `groups` workgroups, in rows of at most DISPATCH_ROW
+// (maxComputeWorkGroupCount per dimension); a workgroup's index in it is
+// gl_WorkGroupID.x + gl_WorkGroupID.y * DISPATCH_ROW.
+const uint DISPATCH_ROW = 65535u;
+uvec4 dispatch_grid(uint groups) {
+    return uvec4(min(groups, DISPATCH_ROW), (groups + DISPATCH_ROW - 1u) / DISPATCH_ROW, 1u, 0u);
+}
 
 // A triangle (or piece of one) too large to rasterize in the facet pass,
 // waiting for one raster_large lane per PIECE_TILE x PIECE_TILE block.

@@ -18,19 +18,13 @@
 layout(local_size_x = 1) in;
 layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
 
-const uint ROW = 65535u;
-
-uvec4 grid(uint groups) {
-    return uvec4(min(groups, ROW), (groups + ROW - 1u) / ROW, 1u, 0u);
-}
-
 void main() {
     uint pairs = uint(counters.pieces_pairs & 0xFFFFFFFFFFul), pieces = uint(counters.pieces_pairs >> 40);
-    counters.dispatch = grid((pairs + 63u) / 64u);
+    counters.dispatch = dispatch_grid((pairs + 63u) / 64u);
     bool worth = pieces > 0u && uint64_t(pairs) >= uint64_t(COUNT_MIN_BLOCKS) * uint64_t(pieces);
     counters.count_dispatch = worth ? counters.dispatch : uvec4(0u, 1u, 1u, 0u);
-    counters.clip_dispatch = grid((counters.clip_count + 63u) / 64u);
-    counters.draw_dispatch = grid((counters.draw_count + 63u) / 64u);
+    counters.clip_dispatch = dispatch_grid((counters.clip_count + 63u) / 64u);
+    counters.draw_dispatch = dispatch_grid((counters.draw_count + 63u) / 64u);
     // the payload pass: the draw list, then the clip list (it skips entries past the list's room)
-    counters.payload_dispatch = grid((counters.draw_count + counters.clip_count + 63u) / 64u);
+    counters.payload_dispatch = dispatch_grid((counters.draw_count + counters.clip_count + 63u) / 64u);
 }

@@ -22,7 +22,7 @@
 #extension GL_KHR_shader_subgroup_basic : require
 #include "layouts.glsl"
 #include "raster.glsl"
-#include "tiles.glsl"
+#include "shade_tiles.glsl"
 
 #ifndef SETUP
 #define SETUP 0
@@ -34,15 +34,9 @@
 #if SETUP
 layout(local_size_x = 1) in;
 
-const uint ROW = 65535u;  // maxComputeWorkGroupCount per dimension
-
-uvec4 grid(uint groups) {
-    return uvec4(min(groups, ROW), (groups + ROW - 1u) / ROW, 1u, 0u);
-}
-
 void main() {
-    shade_tiles.shade_dispatch = grid(shade_tiles.shown);
-    shade_tiles.background_dispatch = grid(shade_tiles.empty);
+    shade_tiles.shade_dispatch = dispatch_grid(shade_tiles.shown);
+    shade_tiles.background_dispatch = dispatch_grid(shade_tiles.empty);
 }
 #elif LIST
 // one lane a tile: to the front of the list where its flag is set, to the back where not
@@ -58,22 +52,12 @@ void main() {
     else shade_tiles.list[count - 1u - atomicAdd(shade_tiles.empty, 1u)] = t;
 }
 #else
-// one workgroup a tile, its lanes laid out as the shade pass's (SHADE_RUN pixels a lane); each
-// SIMD group (a subgroup) that sees a triangle sets the tile's flag, one atomic from one lane: no
-// barrier, which on lavapipe switches between the workgroup's SIMD groups
-layout(local_size_x = SHADE_GROUP_X, local_size_y = SHADE_GROUP_Y) in;
-layout(std140, binding = 0) uniform FrameBlock { FrameData frame; };
-#ifndef TEXEL_READS
-#define TEXEL_READS 0
-#endif
-#if TEXEL_READS
-layout(binding = 13) uniform utextureBuffer vis;
-uint64_t vis_key(uint i) { return packUint2x32(texelFetch(vis, int(i)).xy); }
-#else
-layout(std430, binding = 13) readonly buffer Visibility { uint64_t vis[]; };
-uint64_t vis_key(uint i) { return vis[i]; }
-#endif
-DECLARE_PUSH_CONSTANTS;
+// one workgroup a tile, its lanes laid out as the shade pass's (SHADE_RUN pixels a lane: the
+// workgroup shape, bindings and key reads of glsl/shade/common.glsl); each SIMD group (a subgroup)
+// that sees a triangle sets the tile's flag, one atomic from one lane: no barrier, which on
+// lavapipe switches between the workgroup's SIMD groups
+#include "real.glsl"
+#include "common.glsl"
 
 void main() {
     int y = int(gl_GlobalInvocationID.y), x0 = int(gl_GlobalInvocationID.x) * SHADE_RUN;
@@ -81,10 +65,8 @@ void main() {
     if (y < pc.band_rows) {
         int x1 = min(x0 + SHADE_RUN, frame.size.x);
         for (int x = x0; x < x1; ++x) {
-            // a key that names a triangle of this chunk, as visible_triangle reads it (glsl/shade/common.glsl)
-            uint64_t k = vis_key(uint(y) * uint(frame.size.x) + uint(x));
-            uint tri = (uint(k & 0xFFFFFFFFul) >> 2) - chunk_first_face(frame);
-            shown = shown || (k != VIS_EMPTY && tri < uint(frame.size.z));
+            uint tri, fan;
+            shown = drawn_triangle(ivec2(x, y), tri, fan) || shown;
         }
     }
     if (subgroupAny(shown) && subgroupElect()) {

@@ -24,14 +24,14 @@
 #define SHADE_TILES 0
 #endif
 #if SHADE_TILES
-#include "tiles.glsl"
+#include "shade_tiles.glsl"
 #endif
 
 // The first pixel (x, band row) of this lane's run.
 ivec2 lane_origin() {
 #if SHADE_TILES
     uvec2 n = shade_tile_counts(frame.size.x, pc.band_rows);
-    uint w = gl_WorkGroupID.x + gl_WorkGroupID.y * 65535u;
+    uint w = gl_WorkGroupID.x + gl_WorkGroupID.y * DISPATCH_ROW;
     uint t = shade_tiles.list[SHADE_TILES == 1 ? w : n.x * n.y - 1u - w];
     return ivec2(int(t % n.x) * SHADE_TILE_W + int(gl_LocalInvocationID.x) * SHADE_RUN,
                  int(t / n.x) * SHADE_GROUP_Y + int(gl_LocalInvocationID.y));

@@ -9,9 +9,7 @@
 layout(local_size_x = 1) in;
 layout(std430, binding = 26) buffer TileCountersBlock { TileCounters tile_counters; };
 
-const uint ROW = 65535u;
-
 void main() {
     uint groups = (min(tile_counters.small_count, tile_counters.small_capacity) + 63u) / 64u;
-    tile_counters.small_dispatch = uvec4(min(groups, ROW), (groups + ROW - 1u) / ROW, 1u, 0u);
+    tile_counters.small_dispatch = dispatch_grid(groups);
 }

@@ -129,7 +129,7 @@ BINDINGS = {
     # (glsl/include/vertex_codes.glsl)
     "snapped_vertices": 36,
     # the shade pass's tiles that show a triangle and those of background only, with their
-    # dispatches (glsl/shade/occupancy.comp, glsl/shade/tiles.glsl)
+    # dispatches (glsl/shade/occupancy.comp, glsl/shade/shade_tiles.glsl)
     "shade_tiles": 45,
 }
 # its header: two uvec4 dispatches and four uints, before the list
