@@ -40,6 +40,10 @@ COUNT_MIN_BLOCKS = 64
 # (glsl/shade/occupancy.comp): measured, the list cost about 3.4 ms at 1024² and saved Phong's
 # shading of each background tile, about 28 ns a pixel (docs/benchmarks.md "Shade tiles")
 SHADE_TILES_MAX_SHOWN = 0.5
+# the passes of the mode's shade shader (over every tile, over the listed ones, the background of
+# the others), and the occupancy shader's, which list the tiles
+SHADE_VARIANTS = ("shade", "shade_listed", "background")
+OCCUPANCY_PASSES = ("occupancy", "occupancy_list", "occupancy_setup")
 
 
 # What the shade pass gathers per triangle or vertex, read as uniform texel
@@ -348,8 +352,7 @@ class ComputeScene:
         if self.payload:
             shaders["payload"] = "passes/payload.comp"
         if self.shade_tiles:
-            shaders.update(occupancy="shade/occupancy.comp", occupancy_setup="shade/occupancy.comp",
-                           occupancy_list="shade/occupancy.comp",
+            shaders.update({name: "shade/occupancy.comp" for name in OCCUPANCY_PASSES},
                            shade_listed=MODES[p.mode].shader, background=MODES[p.mode].shader)
         if self.tiled:
             del shaders["raster_large"], self._pass_binds["raster_large"]
@@ -466,7 +469,7 @@ class ComputeScene:
             sampled = self._facet_sampled(name)
             variant.update(FACET_TEXEL_READS=int(bool(sampled)),
                            FACET_TEXEL_POSITIONS=int("shade_positions" in sampled))
-        if name in ("shade", "shade_listed", "background", "occupancy", "occupancy_setup", "occupancy_list"):
+        if name in SHADE_VARIANTS + OCCUPANCY_PASSES:
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
                            QUANTIZE_TEXEL_READS=int(self.quantize_texel_reads),
@@ -497,15 +500,14 @@ class ComputeScene:
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "draw": L.PUSH.itemsize,
                 "raster_large": L.PUSH.itemsize, "count_large": L.PUSH.itemsize, "raster_atomic": L.PUSH.itemsize,
                 "payload": L.PUSH.itemsize,
-                "shade": L.PUSH.itemsize, "shade_listed": L.PUSH.itemsize, "background": L.PUSH.itemsize,
-                "occupancy": L.PUSH.itemsize, "occupancy_list": L.PUSH.itemsize,
+                **{name: L.PUSH.itemsize for name in SHADE_VARIANTS + ("occupancy", "occupancy_list")},
                 **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k in self.uniform_buffers else "storage") for k in self._pass_binds[name]}
         if name in ("shade", "shade_listed", "occupancy") and self.texel_reads:
             for k in TEXEL_READ:
                 if B[k] in kinds:
                     kinds[B[k]] = "sampled"
-        if name in ("shade", "shade_listed", "background") and self.quantize_texel_reads:
+        if name in SHADE_VARIANTS and self.quantize_texel_reads:
             kinds[B["quantize"]] = "sampled"
         for k in self._sampled(name):
             if B[k] in kinds:
@@ -523,9 +525,7 @@ class ComputeScene:
         if self.color_image and "color_out" in self._pass_binds[name]:
             kinds[B["color_out"]] = "image"
         cp = ComputePass(self.ctx, shader, bindings=kinds, defines=self._variant(name), push_size=push.get(name, 0),
-                         spec=self._spec if name in ("vertex", "facet", "clip", "draw", "shade", "shade_listed",
-                                                     "background")
-                         else None,
+                         spec=self._spec if name in ("vertex", "facet", "clip", "draw", *SHADE_VARIANTS) else None,
                          name=name,
                          sets=len(self.chunk_list), model=p.lighting.glsl)
         self.passes[name] = cp
@@ -895,9 +895,7 @@ class ComputeScene:
     @property
     def pass_names(self) -> list:
         names = [n for n in ("vertex", "facet", "draw", "setup", "clip", "count_large", "raster_large",
-                             "raster_atomic", *tiles.PASSES, "payload", "occupancy", "occupancy_list",
-                             "occupancy_setup",
-                             "shade", "shade_listed", "background")
+                             "raster_atomic", *tiles.PASSES, "payload", *OCCUPANCY_PASSES, *SHADE_VARIANTS)
                  if n in self.passes]
         if self.prep.raster == "scanline":
             names = [n for n in names if n != "shade"] + [f"scanline_{n}" for n in self.scanline.passes]
