@@ -30,6 +30,7 @@ from polyshade.render.renderer import Renderer
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import reference
+from switched import switched
 
 MESHES = Path(__file__).resolve().parent / "meshes"
 MAT = Material(color=(0.8, 0.3, 0.2), ka=0.2, kd=0.7, ks=0.4, shininess=16.0)
@@ -37,19 +38,9 @@ EMPTY = np.uint64(0xFFFFFFFFFFFFFFFF)
 LIGHTS = [Light(type="directional", direction=(-0.3, -0.2, -1.0)), Light(type="point", position=(1.0, 2.0, 3.0))]
 
 
-@pytest.fixture(scope="module")
-def atomic():
-    r = Renderer(validation=True, shader_defines={"POLYSHADE_EXCLUSIVE_BLOCKS": 0})
-    yield r
-    r.close()
-
-
-@pytest.fixture(scope="module")
-def counting():
-    """Counts blocks whatever the pieces' size (by default only where they average 64 blocks or more)."""
-    r = Renderer(validation=True, shader_defines={"COUNT_MIN_BLOCKS": 0})
-    yield r
-    r.close()
+atomic = switched("atomic", {"POLYSHADE_EXCLUSIVE_BLOCKS": 0}, "Every covered pixel an atomicMin: the baseline.")
+counting = switched("counting", {"COUNT_MIN_BLOCKS": 0},
+                    "Counts blocks whatever the pieces' size (by default only where they average 64 blocks or more).")
 
 
 def render_keys(renderer, scene, **kw):

@@ -17,17 +17,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from polyshade import Renderer
 from polyshade.render.plan import grey_point_lights, make_plan
 from polyshade.science import extremes as X
 from polyshade.science import reference
+from switched import switched
 
 
-@pytest.fixture(scope="module")
-def three_divisions():
-    r = Renderer(validation=True, shader_defines={"GREY_POINT_LIGHTS": 0})
-    yield r
-    r.close()
+three_divisions = switched("three_divisions", {"GREY_POINT_LIGHTS": 0},
+                           "Grey point lights attenuated with three divisions: the baseline.")
 
 
 def grey_scene():

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from imagecheck import compare
-from polyshade import Renderer
+from switched import switched
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import reference
@@ -30,20 +30,9 @@ LIGHTS = [Light(type="directional", direction=(-1.0, -1.0, -1.0), intensity=(0.8
 MATERIAL = Material(color=(0.8, 0.3, 0.2), ka=0.1, kd=0.7, ks=0.5, shininess=32.0)
 
 
-@pytest.fixture(scope="module")
-def every_tile():
-    """The shade pass over every tile: the baseline."""
-    r = Renderer(validation=True, shader_defines={"POLYSHADE_SHADE_TILES": 0})
-    yield r
-    r.close()
-
-
-@pytest.fixture(scope="module")
-def listed():
-    """The shade tiles' list on whatever the device (by default only on Mesa 22's lavapipe)."""
-    r = Renderer(validation=True, shader_defines={"POLYSHADE_SHADE_TILES": 1})
-    yield r
-    r.close()
+every_tile = switched("every_tile", {"POLYSHADE_SHADE_TILES": 0}, "The shade pass over every tile: the baseline.")
+listed = switched("listed", {"POLYSHADE_SHADE_TILES": 1},
+                  "The shade tiles' list on whatever the device (by default only on Mesa 22's lavapipe).")
 
 
 def mesh_scene(name, width=200, height=150, eye=6.0, translate=(0.0, 0.0, 0.0)):

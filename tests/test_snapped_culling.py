@@ -36,6 +36,7 @@ from polyshade.scene.format import Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import extremes as X
 from rasterizers import Rasterizing, renderer  # noqa: F401  (the image tests over both rasterizers)
+from switched import switched
 from test_facet_raster import assert_keys_match_reference, pixel_prep
 
 MESHES = Path(__file__).resolve().parent / "meshes"
@@ -43,12 +44,8 @@ GUARD_PX = 2097152.0  # the guard band's half-width (docs/rasterization.md)
 UNIT = 256  # snapped units a pixel
 
 
-@pytest.fixture(scope="module")
-def exact_renderer():
-    """Culling from the float64 clip positions only, the baseline the snapped culling must equal."""
-    r = Renderer(validation=True, shader_defines={"POLYSHADE_SNAPPED_VERTICES": 0})
-    yield r
-    r.close()
+exact_renderer = switched("exact_renderer", {"POLYSHADE_SNAPPED_VERTICES": 0},
+                          "Culling from the float64 clip positions only, the baseline the snapped culling must equal.")
 
 
 @pytest.fixture
