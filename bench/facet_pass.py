@@ -39,11 +39,7 @@ def worker(args) -> None:
     import report  # bench/report.py: the timing loop shared with exclusive_blocks.py
 
     rows = [(name, name, args.size) for name in args.scenes]
-    res = report.time_pass(rows, args.modes, args.frames, args.data, args.pass_name)
-    for key, r in res.items():
-        if key != "_machine":
-            r["facet_ms"] = r.pop(f"{args.pass_name}_ms")  # the timed pass, under one name
-    print(json.dumps(res))
+    print(json.dumps(report.time_pass(rows, args.modes, args.frames, args.data, args.pass_name)))
 
 
 def main(argv=None) -> int:
@@ -64,8 +60,10 @@ def main(argv=None) -> int:
 
     checkouts = report.checkouts(args.also, args.also_label)
     runs, machine = report.rounds_in_checkouts(__file__, ["--size", args.size, "--frames", args.frames, "--data",
-                                                          args.data, "--pass", args.pass_name, "--scenes", *args.scenes, "--modes", *args.modes],
+                                                          args.data, "--pass", args.pass_name, "--scenes", *args.scenes,
+                                                          "--modes", *args.modes],
                                                checkouts, args.rounds)
+    timed = f"{args.pass_name}_ms"  # report.time_pass's key for the pass timed
     per = {n: {key: [res[key] for res in rs] for key in rs[0]} for n, rs in runs.items()}
     names = list(checkouts)
     med = statistics.median
@@ -83,17 +81,17 @@ def main(argv=None) -> int:
         for n in names:
             rs = per[n][key]
             tri = rs[0]["triangles"]
-            facet = med(r["facet_ms"] for r in rs)
+            facet = med(r[timed] for r in rs)
             gpu = med(r["gpu_ms"] for r in rs)
             ratio = med(r["graphics_ms"] / r["gpu_ms"] for r in rs)
             fcpu = med(r["frame_cpu_ms"] for r in rs)
             row += [f"{1e6 * facet / tri:.1f}", f"{gpu:.1f}", f"{ratio:.2f}", f"{fcpu:.1f}"]
-            fig[n] = dict(triangles=tri, facet_ms=facet, facet_ns=1e6 * facet / tri, gpu_ms=gpu,
+            fig[n] = dict(triangles=tri, **{timed: facet, f"{args.pass_name}_ns": 1e6 * facet / tri}, gpu_ms=gpu,
                           graphics_ms=med(r["graphics_ms"] for r in rs), ratio=ratio, frame_cpu_ms=fcpu,
                           hashes=sorted({r["hash"] for r in rs}))
         if len(names) == 2:
             a, b = per[names[0]][key], per[names[1]][key]
-            row.append(f"{med(x['facet_ms'] / y['facet_ms'] for x, y in zip(a, b)):.2f}")
+            row.append(f"{med(x[timed] / y[timed] for x, y in zip(a, b)):.2f}")
             row.append("yes" if {r["hash"] for r in a} == {r["hash"] for r in b} else "NO")
         rows.append(row)
         figures["rows"][key] = fig
