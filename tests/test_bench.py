@@ -56,9 +56,9 @@ def test_quick_bench_prints_every_row(tmp_path):
             payload = row[3] != "flat" and 32 * int(row[1]) <= 96 * 96
             want = ["clear", "vertex", "facet", "raster", *(["payload"] if payload else []), "shade"]
             names = [p.split()[0] for p in row[9].split(", ")]
-            # lit Phong may list its shade tiles first (glsl/shade/occupancy.comp): in the frames whose
-            # recording holds the list, the first at least
-            if row[3] == "phong" and "occupancy" in names:
+            # lit Phong and Gouraud may list their shade tiles first (glsl/shade/occupancy.comp): in
+            # the frames whose recording holds the list, the first at least
+            if row[3] in ("phong", "gouraud") and "occupancy" in names:
                 assert names.index("occupancy") == len(names) - 2
                 names.remove("occupancy")
             assert names == want

@@ -124,18 +124,19 @@ def test_both_backends_are_backends(renderer):
     # "raster_atomic" are raster_large's variants (a recording holds count_large and raster_large, or raster_atomic),
     # each made when a recording first holds it: at 8 x 8 no piece can span COUNT_MIN_BLOCKS (64) blocks of 8 x 8,
     # so the scene never records the count pass; at 64 x 64 (64 blocks) its first recording does (and there the
-    # 20 triangles have pixels enough for the payload pass, render.plan.payload_for); Gouraud, which has no
-    # shade tiles
-    assert renderer.upload(scene, mode="gouraud").pass_names == ["vertex", "facet", "draw", "setup", "raster_atomic",
-                                                                 "shade"]
+    # 20 triangles have pixels enough for the payload pass, render.plan.payload_for); flat at 8 x 8, which
+    # has no shade tiles (render.plan.shade_tiles_pay: flat lists them from 1024 x 1024)
+    assert renderer.upload(scene, mode="flat").pass_names == ["vertex", "facet", "draw", "setup", "raster_atomic",
+                                                              "shade"]
     wide = Scene(image=Image(width=64, height=64), lights=[Light(type="directional")],
                  objects=[Object(primitive="icosphere", params={"subdivisions": 0})])
-    # lit Phong in one chunk, where the device lists shade tiles (Mesa 22's lavapipe): the occupancy
-    # pass, its list and setup, the shade pass over the listed tiles and the background pass beside
-    # the plain shade pass (glsl/shade/occupancy.comp)
-    gs = renderer.upload(wide)
-    tiles = ["occupancy", "occupancy_list", "occupancy_setup"] if gs.shade_tiles else []
-    assert gs.pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large", "payload", *tiles,
-                             "shade", *(["shade_listed", "background"] if gs.shade_tiles else [])]
-    assert renderer.upload(wide, mode="gouraud").pass_names == ["vertex", "facet", "draw", "setup", "count_large",
-                                                                "raster_large", "payload", "shade"]
+    # lit Phong and Gouraud in one chunk, where the device lists shade tiles (Mesa 22's lavapipe): the
+    # list and its setup, the shade pass over the listed tiles and the background pass beside the plain
+    # shade pass (glsl/shade/occupancy.comp)
+    for mode in ("phong", "gouraud"):
+        gs = renderer.upload(wide, mode=mode)
+        tiles = ["occupancy_list", "occupancy_setup"] if gs.shade_tiles else []
+        assert gs.pass_names == ["vertex", "facet", "draw", "setup", "count_large", "raster_large", "payload",
+                                 *tiles, "shade", *(["shade_listed", "background"] if gs.shade_tiles else [])]
+    assert renderer.upload(wide, mode="flat").pass_names == ["vertex", "facet", "draw", "setup", "count_large",
+                                                             "raster_large", "shade"]

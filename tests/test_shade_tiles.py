@@ -1,14 +1,18 @@
 """The shade pass over the tiles that show a triangle (glsl/shade/occupancy.comp) changes no bit.
 
-Where the lighting model runs at every pixel (Phong, lit), a frame of one
-chunk and one band lists the shade workgroups' tiles that show a triangle;
-the shade pass runs over those and a plain pass stores the background of the
-others. Every pixel must get the bits it gets when the shade pass runs over
-every tile (``POLYSHADE_SHADE_TILES=0``), and the frame must match the
-float64 reference. The list itself is checked against the tiles counted
-here with numpy from the frame's visibility: a tile is 8 lanes x the run
-length wide and 8 rows high, and shows a triangle where one of its pixels
-does.
+Where the list pays (lit Phong and Gouraud; flat and unlit Phong from
+1024 x 1024 pixels: polyshade.render.plan.shade_tiles_pay), a frame of one
+chunk lists the shade workgroups' tiles where the rasterizers drew: the
+facet pass flags the tiles that each small triangle's box meets where it
+covers a pixel centre, raster_large the tile of each block a large piece
+may cover. The shade pass runs over those and a plain pass stores the
+background of the others. Every pixel must get the bits it gets when the
+shade pass runs over every tile (``POLYSHADE_SHADE_TILES=0``), and the
+frame must match the float64 reference. The list itself is checked against
+the tiles found here with numpy from the frame's visibility: a tile is 8
+lanes x the run length wide and 8 rows high, and shows a triangle where one
+of its pixels does; every such tile must be listed (a flag more only costs
+the shading of a tile of background).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import pytest
 
 from imagecheck import compare
 from switched import switched
+from polyshade.gpu import layouts as L
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import reference
@@ -43,14 +48,28 @@ def mesh_scene(name, width=200, height=150, eye=6.0, translate=(0.0, 0.0, 0.0)):
                                                 rotate=(10.0, 210.0, 0.0), translate=translate, material=MATERIAL)])
 
 
-def shown_tiles(visibility: np.ndarray, run: int) -> int:
-    """Tiles of (8 run) x 8 pixels (the last ones cut by the image's edge) where a pixel shows a triangle."""
+def shown_tiles(visibility: np.ndarray, run: int) -> set:
+    """The tiles of (8 run) x 8 pixels (the last ones cut by the image's edge) where a pixel shows a
+    triangle, as indices row by row."""
     h, w = visibility.shape
     tw, th = 8 * run, 8
-    shown = np.zeros((-(-h // th), -(-w // tw)), bool)
     ys, xs = np.nonzero(visibility >= 0)
-    shown[ys // th, xs // tw] = True
-    return int(shown.sum())
+    return set(((ys // th) * -(-w // tw) + xs // tw).tolist())
+
+
+def check_list(gs, tiles, prep, frame):
+    """The list's counts and dispatches, and every tile that shows a triangle at its front."""
+    header = tiles.array(np.uint32, 12)
+    run = gs.plan.shade_run
+    total = -(-prep.height // 8) * -(-prep.width // (8 * run))
+    listed = tiles.array(np.uint32, 12 + total)[12:]
+    n = int(header[8])
+    shown = shown_tiles(np.asarray(frame.visibility), run)
+    assert shown <= set(listed[:n].tolist()) and len(set(listed.tolist())) == total
+    assert n + int(header[9]) == total and 0 < n < total
+    # the dispatches made from them: one workgroup a listed tile
+    assert tuple(header[0:3]) == (n, 1, 1) and tuple(header[4:7]) == (header[9], 1, 1)
+    return n, len(shown)
 
 
 def tiles_of(renderer, prep):
@@ -64,26 +83,35 @@ def same_bits(a, b):
 
 
 @pytest.mark.parametrize("name", ["spot", "teapot"])
+@pytest.mark.parametrize("mode", ["gouraud", "phong"])
 @pytest.mark.parametrize("precision", ["fp16", "fp32", "fp64"])
-def test_listed_tiles_give_the_same_bits(listed, every_tile, name, precision):
-    scene = mesh_scene(name).replace(mode="phong", precision=precision)
+def test_listed_tiles_give_the_same_bits(listed, every_tile, name, mode, precision):
+    scene = mesh_scene(name).replace(mode=mode, precision=precision)
     prep = prepare(scene)
     frame = listed.render(prep)
     gs, tiles = tiles_of(listed, prep)
     assert tiles is not None and gs.shade_tiles_recorded  # sparse: the list pays, and is kept
     same_bits(frame, every_tile.render(prep))
     same_bits(listed.render(prep), frame)  # a frame again from the same recording
-    # the list's counts: the tiles that show a triangle, counted here, and every other one behind them
-    header = tiles.array(np.uint32, 12)
-    run = gs.plan.shade_run
-    total = -(-prep.height // 8) * -(-prep.width // (8 * run))
-    assert int(header[8]) == shown_tiles(np.asarray(frame.visibility), run)
-    assert int(header[8]) + int(header[9]) == total and 0 < header[8] < total
-    # and the dispatches made from them: one workgroup a listed tile
-    assert tuple(header[0:3]) == (header[8], 1, 1) and tuple(header[4:7]) == (header[9], 1, 1)
+    check_list(gs, tiles, prep, frame)
     if precision == "fp32":
         compare(frame, reference.render(prep), color_tol=1e-4, max_coverage_mismatch=0,
-                name=f"shade_tiles_{name}")
+                name=f"shade_tiles_{name}_{mode}")
+
+
+@pytest.mark.parametrize("mode", ["flat", "phong"])
+def test_flat_and_unlit_phong_list_from_a_million_pixels(listed, every_tile, mode):
+    # 1024 x 1024, Spot over a quarter of it: its small triangles flag the tiles their boxes meet, the
+    # cow's large ones (near the eye) the tiles of their blocks
+    lights = [] if mode == "phong" else LIGHTS
+    prep = prepare(mesh_scene("spot", 1024, 1024, eye=2.5).replace(mode=mode, lights=lights))
+    frame = listed.render(prep)
+    gs, tiles = tiles_of(listed, prep)
+    assert gs.shade_tiles_recorded
+    same_bits(frame, every_tile.render(prep))
+    n, shown = check_list(gs, tiles, prep, frame)
+    assert n < 2 * shown  # flags beyond the tiles that show: those the boxes meet at the cow's outline
+    assert int(gs.chunk_list[0].pieces_pairs[0]) >> L.PAIR_BITS > 0  # raster_large drew pieces too
 
 
 @pytest.mark.parametrize("run", [1, 2, 4, 8, 16])
@@ -129,10 +157,11 @@ def test_a_full_image_is_shaded_over_every_tile_after_its_first_frame(listed, ev
     same_bits(first, every_tile.render(prep))
 
 
-@pytest.mark.parametrize("mode", ["flat", "gouraud"])
-def test_only_where_every_pixel_is_lit(listed, mode):
-    # flat and Gouraud shade a pixel for about what listing its tile costs: no list
-    gs = listed.upload(prepare(mesh_scene("spot").replace(mode=mode)))
+@pytest.mark.parametrize("mode,lights", [("flat", LIGHTS), ("phong", [])])
+def test_not_where_a_pixel_costs_what_its_background_does(listed, mode, lights):
+    # below 1024 x 1024, flat and unlit Phong shade a background pixel for about what storing the
+    # background costs: no list (measured, docs/benchmarks.md "Shade tiles")
+    gs = listed.upload(prepare(mesh_scene("spot").replace(mode=mode, lights=lights)))
     assert "shade_tiles" not in gs.shared and not gs.shade_tiles_recorded
 
 

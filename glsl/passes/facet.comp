@@ -102,6 +102,14 @@ layout(std430, binding = 28) buffer DrawList { uint draw_list[]; };
 // rasterizer "tiled": small triangles go to the tile-binned rasterizer's list
 #include "../tiles/append.glsl"
 #endif
+// MARK_SHADE_TILES 1 (the host's choice, with the shade tiles' list): the shade
+// tiles that a small triangle's box meets are flagged, where it covers a pixel centre
+#ifndef MARK_SHADE_TILES
+#define MARK_SHADE_TILES 0
+#endif
+#if MARK_SHADE_TILES
+#include "../shade/shade_tiles.glsl"
+#endif
 
 DECLARE_PUSH_CONSTANTS;
 
@@ -211,7 +219,8 @@ uint name(inout V r, V sx, V sy, int bw, int rows, int L) { \
 DEFINE_COVERAGE_MASK(coverage_mask64, i64vec3)
 DEFINE_COVERAGE_MASK(coverage_mask32, ivec3)
 
-void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box, bool NARROW) {
+// Returns whether it covered a pixel centre.
+bool raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, ivec4 box, bool NARROW) {
     double area_d = double(area);
     ivec2 p0 = pixel_centre(box.x, box.y);
     // unbiased edge functions at the first pixel centre; the coverage test adds the bias
@@ -230,11 +239,13 @@ void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
     i64vec3 r64 = e + i64vec3(edge_bias(b, c), edge_bias(c, a), edge_bias(a, b));
     ivec3 r32 = ivec3(r64);
     int row0 = 0;  // first row of the chunk, relative to box.y
+    bool covered = false;
     do {
         int rows = min(chunk_rows, bh - row0);
         uint mask;
         if (NARROW) mask = coverage_mask32(r32, sx32, sy32, bw, rows, L);
         else mask = coverage_mask64(r64, sx, sy, bw, rows, L);
+        covered = covered || mask != 0u;
         if (mask != 0u) {
             do {
                 int bit = findLSB(mask);
@@ -253,6 +264,7 @@ void raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
         }
         row0 += rows;
     } while (row0 < bh);
+    return covered;
 }
 
 // A triangle snapped to 1/256 px, counter-clockwise on screen, with its
@@ -301,10 +313,14 @@ void emit_snapped(Snapped t, uint key) {
         // one kind a SIMD group (lavapipe runs both sides of a branch under a lane mask; the
         // side no lane takes costs one masked trip of its loops)
         ivec2 extent = t.hi - t.lo;
+        bool covered;
         if (subgroupAll(NARROW_RASTER != 0 && max(extent.x, extent.y) < NARROW_EXTENT))
-            raster_small(a, b, c, area, z, key, box, true);
+            covered = raster_small(a, b, c, area, z, key, box, true);
         else
-            raster_small(a, b, c, area, z, key, box, false);
+            covered = raster_small(a, b, c, area, z, key, box, false);
+#if MARK_SHADE_TILES
+        if (covered) mark_shade_tiles(box - ivec4(0, pc.band_y0, 0, pc.band_y0), frame.size.x, pc.band_rows);
+#endif
         return;
     }
     // PIECE_TILE = 8: one raster_large lane per 8 x 8 block of the box

@@ -39,6 +39,12 @@
 #ifndef COUNT_PASS
 #define COUNT_PASS 0
 #endif
+// MARK_SHADE_TILES 1 (the host's choice, with the shade tiles' list; not in the
+// count pass): each block that may hold a covered centre flags its shade tile
+// (an 8 x 8 block lies in one: a tile is 8 rows by a multiple of 8 columns)
+#ifndef MARK_SHADE_TILES
+#define MARK_SHADE_TILES 0
+#endif
 
 layout(local_size_x = 64) in;
 
@@ -102,6 +108,10 @@ uint64_t held_key(uint idx) { return packUint2x32(texelFetch(vis_texels, int(idx
 uint64_t held_key(uint idx) { return vis[idx]; }
 #endif
 
+#if MARK_SHADE_TILES && !COUNT_PASS
+#include "../shade/shade_tiles.glsl"
+#endif
+
 DECLARE_PUSH_CONSTANTS;
 
 // The largest and the smallest value of the edge function e + i sx + j sy over
@@ -112,6 +122,14 @@ int64_t edge_max(int64_t e, int64_t sx, int64_t sy, int cols, int rows) {
 
 int64_t edge_min(int64_t e, int64_t sx, int64_t sy, int cols, int rows) {
     return e + min(int64_t(cols - 1) * sx, 0l) + min(int64_t(rows - 1) * sy, 0l);
+}
+
+// Whether the block's pixel centres may hold a covered one: none is covered
+// when one edge is negative at all four corners
+bool block_touched(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, int64_t sx2, int64_t sy0,
+                   int64_t sy1, int64_t sy2, int cols, int rows) {
+    return edge_max(e0, sx0, sy0, cols, rows) >= 0l && edge_max(e1, sx1, sy1, cols, rows) >= 0l
+           && edge_max(e2, sx2, sy2, cols, rows) >= 0l;
 }
 
 #if !COUNT_PASS
@@ -238,10 +256,13 @@ void main() {
     int64_t sx2 = -256l * (int64_t(b.y) - int64_t(a.y)), sy2 = 256l * (int64_t(b.x) - int64_t(a.x));
     int rows = min(PIECE_TILE, pc.band_rows - yb0);
     int cols = min(PIECE_TILE, width - x0);
+#if EXCLUSIVE_BLOCKS || MARK_SHADE_TILES
+    bool touches = block_touched(e0, e1, e2, sx0, sx1, sx2, sy0, sy1, sy2, cols, rows);
+#endif
+#if MARK_SHADE_TILES && !COUNT_PASS
+    if (touches) mark_shade_tiles(ivec4(x0, yb0, x0, yb0), width, pc.band_rows);
+#endif
 #if EXCLUSIVE_BLOCKS
-    // no pixel centre of the block is covered when one edge is negative at all four corners
-    bool touches = edge_max(e0, sx0, sy0, cols, rows) >= 0l && edge_max(e1, sx1, sy1, cols, rows) >= 0l
-                   && edge_max(e2, sx2, sy2, cols, rows) >= 0l;
     uint blocks_x = uint(width + PIECE_TILE - 1) / uint(PIECE_TILE);
     uint slot = uint(yb0 / PIECE_TILE) * blocks_x + uint(x0 / PIECE_TILE);
 #if COUNT_PASS

@@ -37,13 +37,18 @@ SHADE_GROUP = (8, 8)  # lanes per workgroup of the shade passes (x, y)
 # blocks (glsl/passes/setup.comp, its default there too)
 COUNT_MIN_BLOCKS = 64
 # the share of the shade tiles showing a triangle above which the shade pass runs over every tile
-# (glsl/shade/occupancy.comp): measured, the list cost about 3.4 ms at 1024² and saved Phong's
-# shading of each background tile, about 28 ns a pixel (docs/benchmarks.md "Shade tiles")
+# (glsl/shade/occupancy.comp): a tile listed costs its flag's stores and two small passes, and
+# saves the shading of its background pixels where the mesh leaves them (docs/benchmarks.md
+# "Shade tiles"); a scene that fills its image has nothing to save
 SHADE_TILES_MAX_SHOWN = 0.5
 # the passes of the mode's shade shader (over every tile, over the listed ones, the background of
 # the others), and the occupancy shader's, which list the tiles
 SHADE_VARIANTS = ("shade", "shade_listed", "background")
-OCCUPANCY_PASSES = ("occupancy", "occupancy_list", "occupancy_setup")
+OCCUPANCY_PASSES = ("occupancy_list", "occupancy_setup")
+# the rasterizing passes, which flag the shade tiles where they may draw (MARK_SHADE_TILES) in the
+# recordings with the list, and their shaders
+MARKING_PASSES = {"draw": "passes/facet.comp", "clip": "passes/facet.comp",
+                  "raster_large": "passes/raster_large.comp", "raster_atomic": "passes/raster_large.comp"}
 
 
 # What the shade pass gathers per triangle or vertex, read as uniform texel
@@ -176,11 +181,12 @@ class ComputeScene:
         # shader_defines={"POLYSHADE_PAYLOAD": 1 or 0} forcing it on or off
         forced = self.shader_defines.get("POLYSHADE_PAYLOAD")
         # the shade pass over the tiles that show a triangle, a plain pass storing the background of
-        # the others (glsl/shade/occupancy.comp), where the plan has room for their list (lit Phong,
-        # one chunk), on Mesa 22's lavapipe: its Phong pass shaded every background pixel at full cost
-        # (the list 1.19-1.59x faster on the public meshes); Mesa 25's costs half as much there, and
-        # the list made it 0.79-0.88x as fast (docs/benchmarks.md "Shade tiles"); devices not measured
-        # leave it out. shader_defines={"POLYSHADE_SHADE_TILES": 1} forces it on, 0 off (to time it)
+        # the others (glsl/shade/occupancy.comp), where the plan has room for their list (one chunk,
+        # and a scene whose shading at a pixel costs more than its background's store: plan.py
+        # shade_tiles_pay), on Mesa 22's lavapipe, which runs a SIMD group's shading at every
+        # background pixel (the list 1.13-1.73x faster on the public meshes at 1024²); the rest are
+        # to be measured ("Shade tiles", docs/benchmarks.md).
+        # shader_defines={"POLYSHADE_SHADE_TILES": 1} forces it on, 0 off (to time it)
         list_tiles = bool(int(self.shader_defines.get("POLYSHADE_SHADE_TILES",
                                                       ctx.info.type == "cpu" and ctx.info.mesa_major == 22)))
         self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image,
@@ -240,11 +246,10 @@ class ComputeScene:
         if "block_counts" in need:
             shared["block_counts"] = self._buffer(need["block_counts"], (TEXEL,), name="block_counts")
             shared["block_counts"].texel_format = ctx.vk.VK_FORMAT_R32_UINT
-        # the shade tiles' list, where the plan has made room for it (make_plan shade_tiles): only
-        # where a pixel's shading is costly (the lighting model at every pixel, with a lit term), since
-        # reading its keys costs about what flat or Gouraud shading does at a pixel. The first frame
-        # is recorded with it; after a frame whose tiles show a triangle in more than
-        # SHADE_TILES_MAX_SHOWN of the tiles, the scene is recorded without (_shade_tiles_worth)
+        # the shade tiles' list, where the plan has made room for it (make_plan shade_tiles). The
+        # first frame is recorded with it, the rasterizing passes flagging the tiles where they draw
+        # (MARK_SHADE_TILES); after a frame whose tiles show a triangle in more than
+        # SHADE_TILES_MAX_SHOWN of the tiles, the scene is recorded without (_drop_shade_tiles)
         self.shade_tiles = "shade_tiles" in need
         self.shade_tiles_recorded = self.shade_tiles
         if self.shade_tiles:
@@ -331,8 +336,9 @@ class ComputeScene:
                       *(["fan_shade"] if self.screen else []), *shade_binds],
         }
         if self.shade_tiles:  # the shade pass over the listed tiles, and what lists them
-            self._pass_binds.update(occupancy=["frame", "visibility", "shade_tiles"], occupancy_setup=["shade_tiles"],
-                                    occupancy_list=["frame", "shade_tiles"],
+            for name in MARKING_PASSES:
+                self._pass_binds[name] = [*self._pass_binds[name], "shade_tiles"]
+            self._pass_binds.update(occupancy_setup=["shade_tiles"], occupancy_list=["frame", "shade_tiles"],
                                     shade_listed=[*self._pass_binds["shade"], "shade_tiles"],
                                     background=["frame", "color_out", "quantize", "shade_tiles"])
         if self.payload:
@@ -469,6 +475,9 @@ class ComputeScene:
             sampled = self._facet_sampled(name)
             variant.update(FACET_TEXEL_READS=int(bool(sampled)),
                            FACET_TEXEL_POSITIONS=int("shade_positions" in sampled))
+        if name in MARKING_PASSES and self.shade_tiles_recorded:
+            variant.update(MARK_SHADE_TILES=1, SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1],
+                           SHADE_RUN=self.plan.shade_run)
         if name in SHADE_VARIANTS + OCCUPANCY_PASSES:
             variant.update(COLOR_RGBA8=int(self.rgba8), SRGB_OUTPUT=int(self.rgba8 and bool(self.prep.srgb)),
                            QUANTIZE_TABLE=int(self.quantize_table),
@@ -500,10 +509,10 @@ class ComputeScene:
         push = {"facet": L.PUSH.itemsize, "clip": L.PUSH.itemsize, "draw": L.PUSH.itemsize,
                 "raster_large": L.PUSH.itemsize, "count_large": L.PUSH.itemsize, "raster_atomic": L.PUSH.itemsize,
                 "payload": L.PUSH.itemsize,
-                **{name: L.PUSH.itemsize for name in SHADE_VARIANTS + ("occupancy", "occupancy_list")},
+                **{name: L.PUSH.itemsize for name in SHADE_VARIANTS + ("occupancy_list",)},
                 **{name: L.TILE_PUSH.itemsize for name in tiles.PASSES}}
         kinds = {B[k]: ("uniform" if k in self.uniform_buffers else "storage") for k in self._pass_binds[name]}
-        if name in ("shade", "shade_listed", "occupancy") and self.texel_reads:
+        if name in ("shade", "shade_listed") and self.texel_reads:
             for k in TEXEL_READ:
                 if B[k] in kinds:
                     kinds[B[k]] = "sampled"
@@ -742,8 +751,6 @@ class ComputeScene:
                 groups = (-(-W // (SHADE_GROUP[0] * run)), -(-rows // SHADE_GROUP[1]), 1)
                 if self.shade_tiles_recorded:  # one chunk: the tiles that show a triangle, then the others
                     tiles_ = self.shared["shade_tiles"]
-                    rec.dispatch(P["occupancy"], groups, push[0])
-                    rec.barrier()
                     rec.dispatch(P["occupancy_list"], (-(-groups[0] * groups[1] // 64), 1, 1), push[0])
                     rec.barrier()
                     rec.dispatch(P["occupancy_setup"], (1, 1, 1))
@@ -826,8 +833,7 @@ class ComputeScene:
             self.count_recorded = worth
             self._record()
         if self.shade_tiles_recorded and not self._shade_tiles_worth():
-            self.shade_tiles_recorded = False  # the scene is drawn the same way every frame: for good
-            self._record()
+            self._drop_shade_tiles()
         t0 = time.perf_counter()
         if self.rgba8:
             # the packed 8-bit image alone: one copy of 4 bytes a pixel
@@ -848,6 +854,19 @@ class ComputeScene:
             np.copyto(keys_out, vis)
         self.copy_ms = 1e3 * (time.perf_counter() - t0)
         return y0, rgba_out[:, :, :3], keys_out, ms
+
+    def _drop_shade_tiles(self):
+        """Record the scene without the shade tiles' list, for good (it is drawn the same way every
+        frame): the rasterizing passes made again without their flags, then the passes replaced."""
+        self.shade_tiles_recorded = False
+        old = {name: self.passes.pop(name) for name in MARKING_PASSES if name in self.passes}
+        for name in old:
+            self._make_pass(name, MARKING_PASSES[name])
+        self._bind_all(list(old))
+        self._record()
+        for cp in old.values():  # no recording holds them now, and their last frame has completed
+            self._owned.remove(cp)
+            cp.destroy()
 
     def _shade_tiles_worth(self) -> bool:
         """After a frame recorded with the shade tiles: whether few enough of them showed a triangle

@@ -184,6 +184,27 @@ def shade_run_for(pixels: int, faces: int) -> int:
     return 2 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
 
 
+# below this many pixels, flat shading (and Phong without a lit term) costs a background pixel about
+# what storing the background does, and the shade tiles' list does not pay (shade_tiles_pay)
+SHADE_TILES_MIN_PIXELS = 1 << 20
+
+
+def shade_tiles_pay(p: Prepared, lit: bool) -> bool:
+    """Whether the shade tiles' list pays for the scene, where the device runs a SIMD group's
+    branches under a lane mask (glsl/shade/occupancy.comp): the rasterizers flag the tiles where
+    they draw (the atomic rasterizer on the barycentric path), and the list costs two small passes.
+    Measured on Mesa 22's lavapipe (docs/benchmarks.md "Shade tiles"), frame GPU ms without / with
+    on Spot and the Utah teapot: lit Phong 1.29-1.36x at 256², 1.66-1.73x at 1024², Gouraud
+    0.99-1.06x at 256², 1.14-1.27x from 512²; flat 0.89-0.95x at 256², 0.95-1.01x at 512²,
+    1.13-1.27x from 1024². So lit Phong and Gouraud (the light at the vertices: a pixel interpolates
+    their colours) always, the others from SHADE_TILES_MIN_PIXELS."""
+    if p.rasterizer == "tiled" or p.raster != "barycentric":
+        return False
+    mode = MODES[p.mode]
+    costly = mode.light_at == "vertex" or (mode.light_at == "pixel" and lit)
+    return costly or p.width * p.height >= SHADE_TILES_MIN_PIXELS
+
+
 MAX_PAYLOAD_OBJECTS = 1 << 24  # the payload holds the object index as a float32 number
 
 
@@ -295,8 +316,9 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     ``payload``: the per-triangle shade payload on or off where the scene's
     mode has one (default: ``payload_for``). ``shade_tiles``: room for the
     list of the shade tiles that show a triangle (glsl/shade/occupancy.comp)
-    where the lighting model runs at every pixel and the faces are one
-    chunk; the compute backend asks for it on the devices where it pays.
+    where the faces are one chunk and the list pays for the scene
+    (``shade_tiles_pay``); the compute backend asks for it on the devices
+    where it pays.
     """
     mode = MODES[p.mode]
     real_bytes = 8 if p.precision == "fp64" else 4
@@ -390,10 +412,9 @@ def make_plan(p: Prepared, band_rows: int | None = None, specialize: bool = True
     if rgba8 and (bool(p.srgb) if quantize_table is None else quantize_table):
         buffers["quantize"] = 4 * 256
     buffers["readback"] = (4 if rgba8 else 16) * W * band_rows
-    if shade_tiles and len(chunks) == 1 and not color_image and mode.light_at == "pixel" and lit:
-        # the shade tiles of a band that show a triangle and those that do not (glsl/shade/occupancy.comp),
-        # where the lighting model runs at every pixel: one a shade workgroup's pixels, at most one an
-        # 8 x 8 block (a run of one pixel a lane)
+    if shade_tiles and len(chunks) == 1 and not color_image and shade_tiles_pay(p, lit):
+        # the shade tiles of a band that show a triangle and those that do not (glsl/shade/occupancy.comp):
+        # one a shade workgroup's pixels, at most one an 8 x 8 block (a run of one pixel a lane)
         buffers["shade_tiles"] = L.SHADE_TILES_HEADER + 8 * (-(-W // 8)) * (-(-band_rows // 8))  # list, flags
 
     defines = {
