@@ -184,7 +184,7 @@ class ComputeScene:
         # the others (glsl/shade/occupancy.comp), where the plan has room for their list (one chunk,
         # and a scene whose shading at a pixel costs more than its background's store: plan.py
         # shade_tiles_pay), on Mesa 22's lavapipe, which runs a SIMD group's shading at every
-        # background pixel (the list 1.13-1.73x faster on the public meshes at 1024²); the rest are
+        # background pixel (the list 1.01-1.75x faster on the public meshes at 1024²); the rest are
         # to be measured ("Shade tiles", docs/benchmarks.md).
         # shader_defines={"POLYSHADE_SHADE_TILES": 1} forces it on, 0 off (to time it)
         list_tiles = bool(int(self.shader_defines.get("POLYSHADE_SHADE_TILES",

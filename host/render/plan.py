@@ -194,10 +194,10 @@ def shade_tiles_pay(p: Prepared, lit: bool) -> bool:
     branches under a lane mask (glsl/shade/occupancy.comp): the rasterizers flag the tiles where
     they draw (the atomic rasterizer on the barycentric path), and the list costs two small passes.
     Measured on Mesa 22's lavapipe (docs/benchmarks.md "Shade tiles"), frame GPU ms without / with
-    on Spot and the Utah teapot: lit Phong 1.29-1.36x at 256², 1.66-1.73x at 1024², Gouraud
-    0.99-1.06x at 256², 1.14-1.27x from 512²; flat 0.89-0.95x at 256², 0.95-1.01x at 512²,
-    1.13-1.27x from 1024². So lit Phong and Gouraud (the light at the vertices: a pixel interpolates
-    their colours) always, the others from SHADE_TILES_MIN_PIXELS."""
+    on Spot and the Utah teapot: lit Phong 1.23-1.28x at 256², 1.68-1.75x at 1024²; Gouraud
+    0.97-1.04x at 256², 1.18-1.22x at 512² and 1024²; flat 0.89-0.95x at 256², 0.95-1.01x at 512²,
+    1.01-1.21x at 1024², 1.22-1.27x at 4096². So lit Phong and Gouraud (the light at the vertices:
+    a pixel interpolates their colours) always, the others from SHADE_TILES_MIN_PIXELS."""
     if p.rasterizer == "tiled" or p.raster != "barycentric":
         return False
     mode = MODES[p.mode]
