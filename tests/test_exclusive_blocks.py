@@ -278,8 +278,10 @@ def test_no_large_piece_no_count_pass(renderer, atomic):
 @pytest.fixture(scope="module")
 def storage_reads():
     """raster_large reading the keys, the pieces and the block counts from storage buffers (the path before
-    the texel views): POLYSHADE_VIS_TEXEL_READ=0 and POLYSHADE_PIECE_TEXEL_READS=0."""
-    r = Renderer(validation=True, shader_defines={"POLYSHADE_VIS_TEXEL_READ": 0, "POLYSHADE_PIECE_TEXEL_READS": 0})
+    the texel views): POLYSHADE_VIS_TEXEL_READ=0 and POLYSHADE_PIECE_TEXEL_READS=0, and without the row reads
+    before the atomics, which go through the keys' texel view (POLYSHADE_ROW_READS=0)."""
+    r = Renderer(validation=True, shader_defines={"POLYSHADE_VIS_TEXEL_READ": 0, "POLYSHADE_PIECE_TEXEL_READS": 0,
+                                                  "POLYSHADE_ROW_READS": 0})
     yield r
     r.close()
 

@@ -80,6 +80,15 @@ layout(std430, binding = 10) writeonly buffer TriFlags { uint tri_flags[]; };
 layout(std430, binding = 11) writeonly buffer FanShade { SREAL4_WORDS fan_shade[]; };
 #endif
 layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
+// ROW_READS 1 (the host's choice): before a small triangle's atomics, the first
+// key of each row of its box is read through a uniform texel view of the
+// visibility buffer (raster_small, and raster_large.comp's blocks)
+#ifndef ROW_READS
+#define ROW_READS 0
+#endif
+#if ROW_READS && (DRAW_PASS || CLIP_PASS)
+layout(binding = 44) uniform utextureBuffer vis_texels;
+#endif
 layout(std430, binding = 14) writeonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
 #if LIGHT_AT_FACET
@@ -238,6 +247,17 @@ bool raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
     // biased edge functions at the first pixel of the current row
     i64vec3 r64 = e + i64vec3(edge_bias(b, c), edge_bias(c, a), edge_bias(a, b));
     ivec3 r32 = ivec3(r64);
+#if ROW_READS && (DRAW_PASS || CLIP_PASS)
+    // the box's rows brought into the cache before its atomics, their reads in flight together
+    // (raster_large.comp, ROW_READS, says why); the values decide nothing (no band has fewer
+    // than 0 rows), the test keeps the reads from being compiled out
+    uint touched = 0u;
+    int r = 0;
+    do {
+        touched |= texelFetch(vis_texels, int(uint(box.y + r - pc.band_y0) * width + uint(box.x))).x;
+    } while (++r < bh);
+    if (pc.band_rows < 0) area_d = double(touched);
+#endif
     int row0 = 0;  // first row of the chunk, relative to box.y
     bool covered = false;
     do {

@@ -101,8 +101,16 @@ uint block_count(uint slot) { return block_counts[slot]; }
 #ifndef VIS_TEXEL_READ
 #define VIS_TEXEL_READ 0
 #endif
-#if VIS_TEXEL_READ && EXCLUSIVE_BLOCKS && !COUNT_PASS
+// ROW_READS 1 (the host's choice, with POLYSHADE_BLOCK_MASKS): before a
+// block's atomics, its rows' cache lines are read through the same texel view
+// (raster_block_masked).
+#ifndef ROW_READS
+#define ROW_READS 0
+#endif
+#if (VIS_TEXEL_READ && EXCLUSIVE_BLOCKS || ROW_READS) && !COUNT_PASS
 layout(binding = 44) uniform utextureBuffer vis_texels;
+#endif
+#if VIS_TEXEL_READ && EXCLUSIVE_BLOCKS && !COUNT_PASS
 uint64_t held_key(uint idx) { return packUint2x32(texelFetch(vis_texels, int(idx)).xy); }
 #elif !COUNT_PASS
 uint64_t held_key(uint idx) { return vis[idx]; }
@@ -211,6 +219,22 @@ void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_
         e0 += sy0; e1 += sy1; e2 += sy2;
         ++j;
     }
+#if ROW_READS
+    // The block's rows brought into the cache before its atomics: a 64-bit atomic is, on
+    // lavapipe, a loop over the lanes of a load and a locked compare-and-swap, and no load
+    // starts before the locked instruction ahead of it ends, so each atomic that missed the
+    // cache waited for memory alone (a profile put 34% of soup2k's frame on those loads). A
+    // plain read of each row's first key through the texel view, the eight rows' reads in
+    // flight together, brings in the lines the atomics then find in the cache. Its values
+    // decide nothing: the test below is never true (no band has fewer than 0 rows), and keeps
+    // the reads from being compiled out.
+    uint touched = 0u;
+    int r = 0;
+    do {
+        touched |= texelFetch(vis_texels, int(uint(yb0 + r) * width + uint(x0))).x;
+    } while (++r < rows);
+    if (pc.band_rows < 0) mask.x = touched;
+#endif
     if (mask.x != 0u || mask.y != 0u) {
         do {
             bool low = mask.x != 0u;

@@ -298,6 +298,15 @@ class ComputeScene:
         # shader_defines={"POLYSHADE_BLOCK_MASKS": 1} forces them on, 0 off. The same bits either way.
         self.block_masks = bool(int(self.shader_defines.get(
             "POLYSHADE_BLOCK_MASKS", self.ctx.info.type == "cpu" and self.ctx.info.mesa_major == 22)))
+        # the rasterizers read the first key of each row they are about to write with atomics (a
+        # large piece's 8x8 block, a small triangle's box) through the visibility buffer's texel
+        # view first, so that the rows' cache misses overlap where the atomics' own loads wait one
+        # after another (glsl/passes/raster_large.comp ROW_READS): on Mesa 22's lavapipe, with the
+        # masks, frames 1.03-1.37x faster on soup2k, the 5k and 82k spheres and the rock at 1024²;
+        # on Mesa 25's, 0.83-1.13 (docs/benchmarks.md "Row reads before the atomics").
+        # shader_defines={"POLYSHADE_ROW_READS": 1 or 0} forces it. The same bits
+        self.row_reads = (bool(int(self.shader_defines.get("POLYSHADE_ROW_READS", self.block_masks)))
+                          and need["visibility"] // 8 <= ctx.info.max_texel_buffer_elements)
         defines = dict(self.plan.defines, COLOR_IMAGE=int(self.color_image), TILED=int(self.tiled))
         defines.update(row_defines)
         spec = {0: self.plan.spec["N_DIR"], 1: self.plan.spec["N_POINT"]} if self.plan.spec else {}
@@ -320,18 +329,19 @@ class ComputeScene:
             shade_binds = [n for n in shade_binds if n not in MODES[p.mode].payload["replaces"]]
             shade_binds += payload_rows
         records = ["snapped_vertices"] if self.snapped_vertices else []  # written by vertex, read by facet
+        row_reads = ["visibility_texels"] if self.row_reads else []  # the rasterizers' rows read first
         self._pass_binds = {
             "vertex": ["frame", "positions", "clip", *records, *extra.get("vertex", ())],
             "facet": [*facet_binds, *records],
-            "clip": facet_binds,
-            "draw": facet_binds,
+            "clip": [*facet_binds, *row_reads],
+            "draw": [*facet_binds, *row_reads],
             "setup": ["counters"],
             "raster_large": ["frame", "visibility", "pieces", "counters",
                              *(["block_counts"] if self.exclusive else []),
-                             *(["visibility_texels"] if self.vis_texel_read else [])],
+                             *(["visibility_texels"] if self.vis_texel_read or self.row_reads else [])],
             "count_large": ["frame", "pieces", "counters", "block_counts"],
             # raster_large as it was (every covered pixel an atomicMin), for recordings without the count pass
-            "raster_atomic": ["frame", "visibility", "pieces", "counters"],
+            "raster_atomic": ["frame", "visibility", "pieces", "counters", *row_reads],
             "shade": ["frame", "tri_flags", "visibility", "color_out", "quantize",
                       *(["fan_shade"] if self.screen else []), *shade_binds],
         }
@@ -471,6 +481,8 @@ class ComputeScene:
         if name == "vertex":
             sampled = self._vertex_sampled(name)
             variant.update(VERTEX_TEXEL_READS=int(bool(sampled)), VERTEX_TEXEL_SHADING=int("normals" in sampled))
+        if name in ("clip", "draw"):
+            variant.update(ROW_READS=int(self.row_reads))
         if name in ("facet", "clip", "draw"):
             sampled = self._facet_sampled(name)
             variant.update(FACET_TEXEL_READS=int(bool(sampled)),
@@ -494,6 +506,7 @@ class ComputeScene:
                            COUNT_PASS=int(name == "count_large"),
                            VIS_TEXEL_READ=int(self.vis_texel_read and name == "raster_large"),
                            POLYSHADE_BLOCK_MASKS=int(self.block_masks),
+                           ROW_READS=int(self.row_reads and name != "count_large"),
                            PIECE_TEXEL_READS=int(self.piece_texel_reads))
         elif name == "setup":
             variant.update(COUNT_MIN_BLOCKS=self.count_min_blocks)
