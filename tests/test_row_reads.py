@@ -6,8 +6,8 @@ and clip variants the first key of each row of a small triangle's box,
 through the visibility buffer's texel view before their atomics
 (glsl/passes/raster_large.comp): a read that only brings the rows' cache
 lines in. Every scene here is rendered with the reads forced on and forced
-off (the coverage masks forced on in both, so that raster_large's masked
-loop, where the block's reads sit, runs on every Mesa), and the two must
+off, with raster_large's coverage masks forced on (its masked loop) and
+forced off (its loop over every pixel of a block), and the two must
 agree bit for bit in colour and in every visibility key: overlapping large
 triangles of a seeded soup with depth ties, the public meshes (small
 triangles and large ones together), a sphere of small triangles, bands of
@@ -33,6 +33,11 @@ EMPTY = np.uint64(0xFFFFFFFFFFFFFFFF)
 
 reads = switched("reads", {"POLYSHADE_ROW_READS": 1, "POLYSHADE_BLOCK_MASKS": 1}, "The row reads forced on.")
 no_reads = switched("no_reads", {"POLYSHADE_ROW_READS": 0, "POLYSHADE_BLOCK_MASKS": 1}, "The row reads forced off.")
+# raster_large's loop over all 64 pixels of a block (Mesa 25's default), which reads the rows too
+reads_loop = switched("reads_loop", {"POLYSHADE_ROW_READS": 1, "POLYSHADE_BLOCK_MASKS": 0},
+                      "The row reads forced on, the coverage masks off.")
+no_reads_loop = switched("no_reads_loop", {"POLYSHADE_ROW_READS": 0, "POLYSHADE_BLOCK_MASKS": 0},
+                         "The row reads and the coverage masks forced off.")
 
 
 def soup(tmp_path, width, height, n=300, seed=7):
@@ -76,7 +81,10 @@ def frame_and_pieces(renderer, scene, **kw):
 
 @pytest.mark.parametrize("case", ["soup", "spot", "teapot", "sphere", "bands"])
 @pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
-def test_row_reads_give_the_same_bits(reads, no_reads, tmp_path, case, mode):
+@pytest.mark.parametrize("masks", [True, False])
+def test_row_reads_give_the_same_bits(request, tmp_path, case, mode, masks):
+    reads = request.getfixturevalue("reads" if masks else "reads_loop")
+    no_reads = request.getfixturevalue("no_reads" if masks else "no_reads_loop")
     kw = {"mode": mode}
     if case == "soup":
         scene = soup(tmp_path, 203, 157)

@@ -249,7 +249,7 @@ bool raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
     ivec3 r32 = ivec3(r64);
 #if ROW_READS && (DRAW_PASS || CLIP_PASS)
     // the box's rows brought into the cache before its atomics, their reads in flight together
-    // (raster_large.comp, ROW_READS, says why); the values decide nothing (no band has fewer
+    // (raster_large.comp's read_rows says why); the values decide nothing (no band has fewer
     // than 0 rows), the test keeps the reads from being compiled out
     uint touched = 0u;
     int r = 0;

@@ -101,9 +101,9 @@ uint block_count(uint slot) { return block_counts[slot]; }
 #ifndef VIS_TEXEL_READ
 #define VIS_TEXEL_READ 0
 #endif
-// ROW_READS 1 (the host's choice, with POLYSHADE_BLOCK_MASKS): before a
-// block's atomics, its rows' cache lines are read through the same texel view
-// (raster_block_masked).
+// ROW_READS 1 (the host's choice on Mesa 22's lavapipe): before a block's
+// atomics, its rows' cache lines are read through the same texel view
+// (read_rows).
 #ifndef ROW_READS
 #define ROW_READS 0
 #endif
@@ -140,6 +140,25 @@ bool block_touched(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1,
            && edge_max(e2, sx2, sy2, cols, rows) >= 0l;
 }
 
+#if ROW_READS && !COUNT_PASS
+// The block's rows brought into the cache before its atomics: a 64-bit atomic is, on lavapipe,
+// a loop over the lanes of a load and a locked compare-and-swap, and no load starts before the
+// locked instruction ahead of it ends, so each atomic that missed the cache waited for memory
+// alone (a profile put 53% of soup2k's frame on those two instructions). A plain read of each
+// row's first key through the texel view, the rows' reads and the SIMD group's lanes in flight
+// together, brings in the lines the atomics then find in the cache. Its values decide nothing:
+// the caller keeps them under a test that is never true (no band has fewer than 0 rows), so
+// that the reads are not compiled out.
+uint read_rows(int x0, int yb0, int rows, uint width) {
+    uint touched = 0u;
+    int r = 0;
+    do {
+        touched |= texelFetch(vis_texels, int(uint(yb0 + r) * width + uint(x0))).x;
+    } while (++r < rows);
+    return touched;
+}
+#endif
+
 #if !COUNT_PASS
 // The block's pixels: the three biased edge functions at its first pixel
 // centre, stepped by sx (one pixel right) and sy (one row down); the depth
@@ -149,6 +168,12 @@ bool block_touched(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1,
 void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, int64_t sx2, int64_t sy0,
                   int64_t sy1, int64_t sy2, double z00, double dzdx, double dzdy, uint key, int x0, int yb0,
                   int rows, int cols, uint width, bool PLAIN) {
+#if ROW_READS
+    if (!PLAIN) {
+        uint touched = read_rows(x0, yb0, rows, width);
+        if (pc.band_rows < 0) key = touched;  // never (read_rows)
+    }
+#endif
     for (int j = 0; j < PIECE_TILE; ++j) {
         if (j >= rows) break;
         int64_t w0 = e0, w1 = e1, w2 = e2;
@@ -220,20 +245,8 @@ void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_
         ++j;
     }
 #if ROW_READS
-    // The block's rows brought into the cache before its atomics: a 64-bit atomic is, on
-    // lavapipe, a loop over the lanes of a load and a locked compare-and-swap, and no load
-    // starts before the locked instruction ahead of it ends, so each atomic that missed the
-    // cache waited for memory alone (a profile put 34% of soup2k's frame on those loads). A
-    // plain read of each row's first key through the texel view, the eight rows' reads in
-    // flight together, brings in the lines the atomics then find in the cache. Its values
-    // decide nothing: the test below is never true (no band has fewer than 0 rows), and keeps
-    // the reads from being compiled out.
-    uint touched = 0u;
-    int r = 0;
-    do {
-        touched |= texelFetch(vis_texels, int(uint(yb0 + r) * width + uint(x0))).x;
-    } while (++r < rows);
-    if (pc.band_rows < 0) mask.x = touched;
+    uint touched = read_rows(x0, yb0, rows, width);
+    if (pc.band_rows < 0) mask.x = touched;  // never (read_rows)
 #endif
     if (mask.x != 0u || mask.y != 0u) {
         do {
