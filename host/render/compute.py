@@ -870,16 +870,15 @@ class ComputeScene:
 
     def _drop_shade_tiles(self):
         """Record the scene without the shade tiles' list, for good (it is drawn the same way every
-        frame): the rasterizing passes made again without their flags, then the passes replaced."""
+        frame): the rasterizing passes made again without their flags. The passes they replace stay
+        owned by the scene, and are destroyed with it."""
         self.shade_tiles_recorded = False
-        old = {name: self.passes.pop(name) for name in MARKING_PASSES if name in self.passes}
+        old = [name for name in MARKING_PASSES if name in self.passes]
         for name in old:
+            del self.passes[name]
             self._make_pass(name, MARKING_PASSES[name])
-        self._bind_all(list(old))
+        self._bind_all(old)
         self._record()
-        for cp in old.values():  # no recording holds them now, and their last frame has completed
-            self._owned.remove(cp)
-            cp.destroy()
 
     def _shade_tiles_worth(self) -> bool:
         """After a frame recorded with the shade tiles: whether few enough of them showed a triangle
