@@ -88,6 +88,7 @@ layout(std430, binding = 13) buffer Visibility { uint64_t vis[]; };
 #endif
 #if ROW_READS && (DRAW_PASS || CLIP_PASS)
 layout(binding = 44) uniform utextureBuffer vis_texels;
+#include "row_reads.glsl"
 #endif
 layout(std430, binding = 14) writeonly buffer Pieces { Piece pieces[]; };
 layout(std430, binding = 15) buffer CountersBlock { Counters counters; };
@@ -248,15 +249,9 @@ bool raster_small(ivec2 a, ivec2 b, ivec2 c, int64_t area, dvec3 z, uint key, iv
     i64vec3 r64 = e + i64vec3(edge_bias(b, c), edge_bias(c, a), edge_bias(a, b));
     ivec3 r32 = ivec3(r64);
 #if ROW_READS && (DRAW_PASS || CLIP_PASS)
-    // the box's rows brought into the cache before its atomics, their reads in flight together
-    // (raster_large.comp's read_rows says why); the values decide nothing (no band has fewer
-    // than 0 rows), the test keeps the reads from being compiled out
-    uint touched = 0u;
-    int r = 0;
-    do {
-        touched |= texelFetch(vis_texels, int(uint(box.y + r - pc.band_y0) * width + uint(box.x))).x;
-    } while (++r < bh);
-    if (pc.band_rows < 0) area_d = double(touched);
+    // the box's rows brought into the cache before its atomics (glsl/include/row_reads.glsl)
+    uint touched = read_rows(vis_texels, box.x, box.y - pc.band_y0, bh, width);
+    if (pc.band_rows < 0) area_d = double(touched);  // never
 #endif
     int row0 = 0;  // first row of the chunk, relative to box.y
     bool covered = false;

@@ -103,7 +103,7 @@ uint block_count(uint slot) { return block_counts[slot]; }
 #endif
 // ROW_READS 1 (the host's choice on Mesa 22's lavapipe): before a block's
 // atomics, its rows' cache lines are read through the same texel view
-// (read_rows).
+// (glsl/include/row_reads.glsl).
 #ifndef ROW_READS
 #define ROW_READS 0
 #endif
@@ -141,22 +141,7 @@ bool block_touched(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1,
 }
 
 #if ROW_READS && !COUNT_PASS
-// The block's rows brought into the cache before its atomics: a 64-bit atomic is, on lavapipe,
-// a loop over the lanes of a load and a locked compare-and-swap, and no load starts before the
-// locked instruction ahead of it ends, so each atomic that missed the cache waited for memory
-// alone (a profile put 53% of soup2k's frame on those two instructions). A plain read of each
-// row's first key through the texel view, the rows' reads and the SIMD group's lanes in flight
-// together, brings in the lines the atomics then find in the cache. Its values decide nothing:
-// the caller keeps them under a test that is never true (no band has fewer than 0 rows), so
-// that the reads are not compiled out.
-uint read_rows(int x0, int yb0, int rows, uint width) {
-    uint touched = 0u;
-    int r = 0;
-    do {
-        touched |= texelFetch(vis_texels, int(uint(yb0 + r) * width + uint(x0))).x;
-    } while (++r < rows);
-    return touched;
-}
+#include "row_reads.glsl"
 #endif
 
 #if !COUNT_PASS
@@ -170,7 +155,7 @@ void raster_block(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_t sx1, 
                   int rows, int cols, uint width, bool PLAIN) {
 #if ROW_READS
     if (!PLAIN) {
-        uint touched = read_rows(x0, yb0, rows, width);
+        uint touched = read_rows(vis_texels, x0, yb0, rows, width);
         if (pc.band_rows < 0) key = touched;  // never (read_rows)
     }
 #endif
@@ -245,7 +230,7 @@ void raster_block_masked(int64_t e0, int64_t e1, int64_t e2, int64_t sx0, int64_
         ++j;
     }
 #if ROW_READS
-    uint touched = read_rows(x0, yb0, rows, width);
+    uint touched = read_rows(vis_texels, x0, yb0, rows, width);
     if (pc.band_rows < 0) mask.x = touched;  // never (read_rows)
 #endif
     if (mask.x != 0u || mask.y != 0u) {

@@ -301,7 +301,7 @@ class ComputeScene:
         # the rasterizers read the first key of each row they are about to write with atomics (a
         # large piece's 8x8 block, a small triangle's box) through the visibility buffer's texel
         # view first, so that the rows' cache misses overlap where the atomics' own loads wait one
-        # after another (glsl/passes/raster_large.comp ROW_READS): on Mesa 22's lavapipe, with the
+        # after another (ROW_READS, glsl/include/row_reads.glsl): on Mesa 22's lavapipe, with the
         # masks, frames 1.03-1.37x faster on soup2k, the 5k and 82k spheres and the rock at 1024²;
         # on Mesa 25's, 0.83-1.13 (docs/benchmarks.md "Row reads before the atomics").
         # shader_defines={"POLYSHADE_ROW_READS": 1 or 0} forces it. The same bits
