@@ -31,6 +31,7 @@ from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import reference
 from switched import switched
+from objfiles import pixel_camera, write_obj
 
 MESHES = Path(__file__).resolve().parent / "meshes"
 MAT = Material(color=(0.8, 0.3, 0.2), ka=0.2, kd=0.7, ks=0.4, shininess=16.0)
@@ -76,19 +77,6 @@ def assert_same(renderer, atomic, scene, min_covered, exclusive=True, modes=("fl
             assert counts.max() == 0
             assert not backend.count_recorded
     return keys
-
-
-def pixel_camera(width, height):
-    """Orthographic: world x, y are screen pixels (y up), z in [-9, 9] visible."""
-    return Camera(type="orthographic", eye=(width / 2, height / 2, 10.0), target=(width / 2, height / 2, 0.0),
-                  height=float(height), near=1.0, far=20.0)
-
-
-def write_obj(path, vertices, faces):
-    lines = [f"v {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in vertices]
-    lines += ["f " + " ".join(str(int(k) + 1) for k in f) for f in faces]
-    path.write_text("\n".join(lines) + "\n")
-    return str(path)
 
 
 def mesh_scene(tmp_path, vertices, faces, width, height, camera=None, name="m.obj", cull="none"):

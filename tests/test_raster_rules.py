@@ -23,15 +23,9 @@ from polyshade.scene.prepare import prepare
 from polyshade.render.renderer import Renderer
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from rasterizers import renderer  # noqa: F401  (every test over both rasterizers)
+from objfiles import write_obj
 
 MAT = Material(color=(0.8, 0.3, 0.2), ka=0.2, kd=0.7, ks=0.3, shininess=16.0)
-
-
-def write_obj(path, vertices, faces):
-    lines = [f"v {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in vertices]
-    lines += ["f " + " ".join(str(int(k) + 1) for k in f) for f in faces]
-    path.write_text("\n".join(lines) + "\n")
-    return str(path)
 
 
 def pixel_scene(tmp_path, triangles_xy, width, height, name="tris.obj", cull="none", z=None):

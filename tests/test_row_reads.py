@@ -24,6 +24,7 @@ import pytest
 from polyshade.gpu import layouts as L
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
+from objfiles import pixel_camera, write_obj
 from switched import switched
 
 MESHES = Path(__file__).resolve().parent / "meshes"
@@ -48,14 +49,9 @@ def soup(tmp_path, width, height, n=300, seed=7):
     corners = centres[:, None, :] + rng.uniform(-60, 60, (n, 3, 2))
     depth = rng.choice([-0.5, 0.0, 0.5], n)[:, None].repeat(3, axis=1)
     v = np.concatenate([corners, depth[:, :, None]], axis=2).reshape(-1, 3)
-    path = tmp_path / "soup.obj"
-    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in v.tolist()]
-    lines += [f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}" for k in range(n)]
-    path.write_text("\n".join(lines) + "\n")
-    camera = Camera(type="orthographic", eye=(width / 2, height / 2, 10.0), target=(width / 2, height / 2, 0.0),
-                    height=float(height), near=1.0, far=20.0)
-    return Scene(image=Image(width=width, height=height), camera=camera, lights=LIGHTS,
-                 objects=[Object(mesh=str(path), cull="none", material=MAT)])
+    path = write_obj(tmp_path / "soup.obj", v, np.arange(3 * n).reshape(n, 3))
+    return Scene(image=Image(width=width, height=height), camera=pixel_camera(width, height), lights=LIGHTS,
+                 objects=[Object(mesh=path, cull="none", material=MAT)])
 
 
 def mesh(name, width, height, eye):

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
+from objfiles import pixel_camera, write_obj
 
 MESHES = Path(__file__).resolve().parent / "meshes"
 MAT = Material(color=(0.8, 0.3, 0.2), ka=0.2, kd=0.7, ks=0.3, shininess=16.0)
@@ -44,13 +45,6 @@ def assert_same_keys(renderer, scene, min_covered=1, **kw):
     return a
 
 
-def write_obj(path, vertices, faces):
-    lines = [f"v {float(x)!r} {float(y)!r} {float(z)!r}" for x, y, z in vertices]
-    lines += ["f " + " ".join(str(int(k) + 1) for k in f) for f in faces]
-    path.write_text("\n".join(lines) + "\n")
-    return str(path)
-
-
 def mesh_scene(tmp_path, vertices, faces, width, height, camera=None, name="m.obj"):
     path = write_obj(tmp_path / name, vertices, faces)
     return Scene(
@@ -59,12 +53,6 @@ def mesh_scene(tmp_path, vertices, faces, width, height, camera=None, name="m.ob
         lights=[Light(type="directional", direction=(-0.3, -0.2, -1.0))],
         objects=[Object(mesh=path, cull="none", material=MAT)],
     )
-
-
-def pixel_camera(width, height):
-    """Orthographic: world x, y are screen pixels (y up), z in [-9, 9] visible."""
-    return Camera(type="orthographic", eye=(width / 2, height / 2, 10.0), target=(width / 2, height / 2, 0.0),
-                  height=float(height), near=1.0, far=20.0)
 
 
 def random_triangles(rng, n, centre_spread, size):
