@@ -9,6 +9,7 @@
 //   ireal3 weights_at(WeightRows w, ivec2 pixel)              b0 + b1 + b2 = 1 (ireal: real.glsl)
 //   vec4 pixel_value(real3 color), vec4 background_value()   what a pixel is set to
 //   void store_color(ivec2 pixel_band, vec4 value)             one store a pixel
+//   void store_pair(ivec2 pixel_band, vec4 a, vec4 b)           (PAIR_STORES) two pixels, x even, in one store
 // Requires real.glsl, layouts.glsl, raster.glsl.
 #ifndef SHADE_COMMON_GLSL
 #define SHADE_COMMON_GLSL
@@ -82,6 +83,22 @@ uint quantize8(float c) {
 // RGBA32F as two 64-bit words (include/words.glsl: two stores a lane, not four)
 layout(std430, binding = 16) writeonly buffer ColorOut { u64vec2 color_out[]; };
 #endif
+// PAIR_STORES 1 (the host's choice on Mesa 22's lavapipe, for one chunk of faces, an even width and
+// an even run): a lane stores two neighbouring pixels of its run (the first at an even column, so
+// at an even index) at once, through a view of the same buffer in pairs: in runs of 2 and 4 pixels
+// and in the background pass (glsl/shade/run.glsl). A store there is a loop
+// over the SIMD group's lanes, and one trip of it writing both pixels costs less than two trips
+// (docs/benchmarks.md "Stores: their shapes": two colours a store 1.25x faster a colour). Every
+// pixel of a one-chunk scene is written (its triangle's colour or the background), so a pair
+// never covers a pixel another chunk owns. The same bytes either way.
+#ifndef PAIR_STORES
+#define PAIR_STORES 0
+#endif
+#if PAIR_STORES && COLOR_RGBA8
+layout(std430, binding = 16) writeonly buffer ColorPairs { uint64_t color_pairs[]; };
+#elif PAIR_STORES && !COLOR_IMAGE
+layout(std430, binding = 16) writeonly buffer ColorPairs { u64vec4 color_pairs[]; };
+#endif
 
 DECLARE_PUSH_CONSTANTS;
 
@@ -140,16 +157,30 @@ ireal3 weights_at(WeightRows w, ivec2 pixel) {
 #endif
 }
 
+#if COLOR_RGBA8
+uint rgba8_word(vec4 c) { return quantize8(c.x) | (quantize8(c.y) << 8) | (quantize8(c.z) << 16) | 0xFF000000u; }
+#endif
+
 void store_color(ivec2 pb, vec4 c) {
 #if COLOR_IMAGE
     imageStore(color_out, pb, c);
 #elif COLOR_RGBA8
-    color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] =
-        quantize8(c.x) | (quantize8(c.y) << 8) | (quantize8(c.z) << 16) | 0xFF000000u;
+    color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] = rgba8_word(c);
 #else
     color_out[uint(pb.y) * uint(frame.size.x) + uint(pb.x)] = vec4_words(c);
 #endif
 }
+
+#if PAIR_STORES
+void store_pair(ivec2 pb, vec4 a, vec4 b) {
+    uint pair = (uint(pb.y) * uint(frame.size.x) + uint(pb.x)) >> 1;
+#if COLOR_RGBA8
+    color_pairs[pair] = packUint2x32(uvec2(rgba8_word(a), rgba8_word(b)));
+#else
+    color_pairs[pair] = u64vec4(vec4_words(a), vec4_words(b));
+#endif
+}
+#endif
 
 vec4 pixel_value(real3 color) { return vec4(vec3(clamp(color, R(0), R(1))), 1.0); }
 

@@ -26,6 +26,9 @@
 #if SHADE_TILES
 #include "shade_tiles.glsl"
 #endif
+#if PAIR_STORES && (SHADE_RUN % 2 != 0)
+#error "PAIR_STORES needs an even SHADE_RUN"
+#endif
 
 // The first pixel (x, band row) of this lane's run.
 ivec2 lane_origin() {
@@ -47,10 +50,17 @@ void main() {
     if (o.y >= pc.band_rows) return;
     vec4 c = background_value();
     int i = 0;
+#if PAIR_STORES
+    do {  // the width is even and the run starts at an even column: pairs end at the row's end
+        if (o.x + i >= frame.size.x) break;
+        store_pair(ivec2(o.x + i, o.y), c, c);
+    } while ((i += 2) < SHADE_RUN);
+#else
     do {
         if (o.x + i >= frame.size.x) break;
         store_color(ivec2(o.x + i, o.y), c);
     } while (++i < SHADE_RUN);
+#endif
 }
 #else
 
@@ -88,6 +98,9 @@ void main() {
     uint loaded = 0xFFFFFFFFu;  // no key: the first visible pixel loads
     TriangleData d;
     int i = 0;
+#if PAIR_STORES
+    vec4 held;  // the value of the run's last even pixel, stored with the odd one after it
+#endif
     do {
         ivec2 pb = ivec2(x0 + i, y);
         if (pb.x >= frame.size.x) break;
@@ -104,9 +117,17 @@ void main() {
             }
             c = pixel_value(shade_pixel(d, ivec2(pb.x, pb.y + pc.band_y0)));
         }
+#if PAIR_STORES
+        // every pixel is this chunk's (one chunk): an even pixel's value is held and stored with the
+        // odd one's after it (runs start at an even column of an even width: no pair straddles a row)
+        if ((i & 1) == 0) store_pair(ivec2(pb.x - 1, y), held, c); else held = c;
+#else
         if (shown || background) store_color(pb, c);
+#endif
     } while (i < SHADE_RUN);
 #else
+    // one pixel a store: pairs held across this loop's reloads cost more than the trips they save
+    // (the full-screen pair's flat shade pass 60 -> 71 ms at 4096², docs/benchmarks.md "Two pixels a store")
     int i = 0;
     do {
         // the triangle of the run's next pixel (none: the background, another

@@ -198,6 +198,16 @@ class ComputeScene:
             if shade_run not in (1, 2, 4, 8, 16):
                 raise InputError(f"shade_run {shade_run!r}: one of 1, 2, 4, 8, 16")
             self.plan.shade_run = shade_run
+        # the shade passes store two neighbouring pixels at once where every pixel is theirs to write
+        # (one chunk of faces), the pairs line up with the buffer (an even width, even runs) and the
+        # colours go to a buffer (glsl/shade/common.glsl PAIR_STORES): on Mesa 22's lavapipe, where a
+        # store is a loop over the lanes and a trip writing both costs less than two (docs/benchmarks.md
+        # "Two pixels a store"); not on Mesa 25's, where two colours a store were 0.90x a colour.
+        # shader_defines={"POLYSHADE_PAIR_STORES": 1 or 0} forces it where it applies. The same bytes
+        self.pair_stores = (bool(int(self.shader_defines.get(
+            "POLYSHADE_PAIR_STORES", ctx.info.type == "cpu" and ctx.info.mesa_major == 22)))
+            and not self.color_image and len(self.plan.chunks) == 1 and W % 2 == 0
+            and self.plan.shade_run % 2 == 0)
         if len(self.plan.chunks) > 1 and p.raster == "scanline":
             raise InputError(f"raster scanline: {nf} triangles need {len(self.plan.chunks)} chunks of buffers; "
                              f"the scanline path draws at most {self.plan.chunks[0]['faces']} (use raster "
@@ -496,7 +506,7 @@ class ComputeScene:
                            QUANTIZE_TEXEL_READS=int(self.quantize_texel_reads),
                            SHADE_GROUP_X=SHADE_GROUP[0], SHADE_GROUP_Y=SHADE_GROUP[1], SHADE_RUN=self.plan.shade_run,
                            TEXEL_READS=int(self.texel_reads), SUBGROUP_EARLY_OUT=int(self.early_out),
-                           PAYLOAD=int(self.payload),
+                           PAYLOAD=int(self.payload), PAIR_STORES=int(self.pair_stores),
                            SHADE_TILES={"shade_listed": 1, "background": 2}.get(name, 0),
                            SETUP=int(name == "occupancy_setup"), LIST=int(name == "occupancy_list"))
         elif name == "payload":
