@@ -22,6 +22,7 @@ import pytest
 
 from imagecheck import compare
 from switched import switched
+from polyshade.render.plan import make_plan
 from polyshade.render.renderer import Renderer
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
@@ -43,6 +44,13 @@ def mesh_scene(name, width=318, height=241, eye=2.2, background=(0.0, 0.0, 0.0))
                  camera=Camera(eye=(0.0, 0.4, eye), fov_y=45.0), lights=LIGHTS,
                  objects=[Object(mesh=str(MESHES / f"{name}.obj"), cull=cull, rotate=(10.0, 210.0, 0.0),
                                  material=MATERIAL)])
+
+
+def plane_scene(width=256, height=64):
+    """A plane over every pixel: two triangles, 8192 px each, for which the plan gives runs of 8."""
+    return Scene(image=Image(width=width, height=height),
+                 camera=Camera(type="orthographic", eye=(0.0, 0.0, 3.0), height=2.0),
+                 lights=LIGHTS, objects=[Object(primitive="plane", params={"size": 40.0}, material=MATERIAL)])
 
 
 def same_bytes(a, b):
@@ -110,8 +118,7 @@ def test_eight_bit_output(pairs, singles, srgb, run):
 
 def test_an_image_one_plane_covers(pairs, singles):
     # every pixel shows the plane (no background pixel, no shade tiles' list after the first frame)
-    scene = Scene(image=Image(width=250, height=64), camera=Camera(type="orthographic", eye=(0.0, 0.0, 3.0), height=2.0),
-                  lights=LIGHTS, objects=[Object(primitive="plane", params={"size": 40.0}, material=MATERIAL)])
+    scene = plane_scene(250, 64)
     for mode in ("flat", "gouraud", "phong"):
         prep = prepare(scene.replace(mode=mode))
         a = pairs.render(prep)
@@ -143,9 +150,24 @@ def test_not_where_a_pair_could_cross_what_is_not_its_own(pairs, singles, why):
     same_bytes(pairs.render(prep, **kw), singles.render(prep, **kw))
 
 
+@pytest.mark.parametrize("mode,run", [("flat", 4), ("gouraud", 4), ("phong", 8)])
+def test_flat_and_gouraud_shade_runs_of_four_with_the_pairs(pairs, singles, mode, run):
+    # the plan's runs of 8 (8192 px a triangle): with the pairs, flat and Gouraud shade runs of 4,
+    # where the pairs are made; Phong keeps its 8 (docs/benchmarks.md "Two pixels a store")
+    prep = prepare(plane_scene().replace(mode=mode))
+    assert make_plan(prep).shade_run == 8
+    gs = pairs.upload(prep)
+    assert gs.plan.shade_run == run and gs.pair_stores
+    assert singles.upload(prep).plan.shade_run == 8
+    assert pairs.upload(prep, shade_run=8).plan.shade_run == 8  # a run given stands
+    same_bytes(pairs.render(prep), singles.render(prep))
+
+
 def test_by_default_on_mesa_22s_lavapipe(renderer):
     # measured on Mesa 22.3's lavapipe (docs/benchmarks.md "Two pixels a store"); on Mesa 25.0's two
     # colours a store were slower than one
     info = renderer.ctx.info
+    mesa22 = info.type == "cpu" and info.mesa_major == 22
     gs = renderer.upload(prepare(mesh_scene("spot").replace(mode="phong")))
-    assert gs.pair_stores == (info.type == "cpu" and info.mesa_major == 22)
+    assert gs.pair_stores == mesa22
+    assert renderer.upload(prepare(plane_scene().replace(mode="flat"))).plan.shade_run == (4 if mesa22 else 8)

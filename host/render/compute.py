@@ -204,10 +204,19 @@ class ComputeScene:
         # store is a loop over the lanes and a trip writing both costs less than two (docs/benchmarks.md
         # "Two pixels a store"); not on Mesa 25's, where two colours a store were 0.90x a colour.
         # shader_defines={"POLYSHADE_PAIR_STORES": 1 or 0} forces it where it applies. The same bytes
-        self.pair_stores = (bool(int(self.shader_defines.get(
+        pairs = (bool(int(self.shader_defines.get(
             "POLYSHADE_PAIR_STORES", ctx.info.type == "cpu" and ctx.info.mesa_major == 22)))
-            and not self.color_image and len(self.plan.chunks) == 1 and W % 2 == 0
-            and self.plan.shade_run % 2 == 0)
+            and not self.color_image and len(self.plan.chunks) == 1 and W % 2 == 0)
+        # with the pairs, flat and Gouraud shade runs of 4 pixels where the plan says 8 or 16: the
+        # pairs are made in the runs of 2 and 4 (glsl/shade/run.glsl), whose one loop costs these
+        # modes' cheap per-triangle reads less than the nested loops save (shade pass 1.28-1.91x faster
+        # in flat at 4096², 1.12-1.20x in Gouraud, the full-screen pair's Gouraud 0.99-1.05; Phong,
+        # whose reads cost more, keeps its runs of 8: "Two pixels a store"). A shade_run given stands;
+        # shader_defines={"POLYSHADE_PAIR_RUNS": 0} keeps the plan's (to time it)
+        if (pairs and shade_run is None and p.mode in ("flat", "gouraud") and self.plan.shade_run > 4
+                and bool(int(self.shader_defines.get("POLYSHADE_PAIR_RUNS", 1)))):
+            self.plan.shade_run = 4
+        self.pair_stores = pairs and self.plan.shade_run % 2 == 0
         if len(self.plan.chunks) > 1 and p.raster == "scanline":
             raise InputError(f"raster scanline: {nf} triangles need {len(self.plan.chunks)} chunks of buffers; "
                              f"the scanline path draws at most {self.plan.chunks[0]['faces']} (use raster "
