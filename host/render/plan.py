@@ -454,7 +454,10 @@ def describe(plan: Plan, names: list | None = None) -> str:
            f"interpolation {plan.interpolation}" + (f", arithmetic {plan.arithmetic}" if plan.arithmetic != "exact" else "")]
     c = plan.counts
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
-    out.append(f"shade pass: {plan.shade_run} pixel(s) a lane; clip pass: "
+    paired = plan.mode in ("flat", "gouraud") and plan.shade_run > 4 and len(plan.chunks) == 1
+    out.append(f"shade pass: {plan.shade_run} pixel(s) a lane"
+               + (" (4 where the device stores two pixels at once: Mesa 22's lavapipe, an even width)"
+                  if paired else "") + "; clip pass: "
                + ("yes (a triangle may cross near, far or the guard band)" if plan.clip_pass else "not needed"))
     if plan.planes:
         out.append("shade payload: plane equations (interpolants planes: the payload pass sets up each drawn "
