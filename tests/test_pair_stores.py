@@ -22,7 +22,7 @@ import pytest
 
 from imagecheck import compare
 from switched import switched
-from polyshade.render.plan import make_plan
+from polyshade.render.plan import describe, make_plan
 from polyshade.render.renderer import Renderer
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
@@ -161,6 +161,9 @@ def test_flat_and_gouraud_shade_runs_of_four_with_the_pairs(pairs, singles, mode
     assert singles.upload(prep).plan.shade_run == 8
     assert pairs.upload(prep, shade_run=8).plan.shade_run == 8  # a run given stands
     same_bytes(pairs.render(prep), singles.render(prep))
+    # `polyshade plan` (no device) says so where it applies
+    note = "8 pixel(s) a lane (4 where the device stores two pixels at once"
+    assert (note in describe(make_plan(prep))) == (run == 4)
 
 
 def test_by_default_on_mesa_22s_lavapipe(renderer):
