@@ -153,16 +153,20 @@ def test_not_where_a_pair_could_cross_what_is_not_its_own(pairs, singles, why):
 @pytest.mark.parametrize("mode,run", [("flat", 4), ("gouraud", 4), ("phong", 8)])
 def test_flat_and_gouraud_shade_runs_of_four_with_the_pairs(pairs, singles, mode, run):
     # the plan's runs of 8 (8192 px a triangle): with the pairs, flat and Gouraud shade runs of 4,
-    # where the pairs are made; Phong keeps its 8 (docs/benchmarks.md "Two pixels a store")
+    # where the pairs are made (and on Mesa 25's lavapipe without them); Phong keeps its 8
+    # (docs/benchmarks.md "Two pixels a store")
     prep = prepare(plane_scene().replace(mode=mode))
     assert make_plan(prep).shade_run == 8
     gs = pairs.upload(prep)
     assert gs.plan.shade_run == run and gs.pair_stores
-    assert singles.upload(prep).plan.shade_run == 8
+    info = singles.ctx.info
+    # without the pairs, runs of 4 on Mesa 25's lavapipe only (measured there without them)
+    assert singles.upload(prep).plan.shade_run == (4 if run == 4 and info.type == "cpu" and info.mesa_major >= 25
+                                                   else 8)
     assert pairs.upload(prep, shade_run=8).plan.shade_run == 8  # a run given stands
     same_bytes(pairs.render(prep), singles.render(prep))
     # `polyshade plan` (no device) says so where it applies
-    note = "8 pixel(s) a lane (4 where the device stores two pixels at once"
+    note = "8 pixel(s) a lane (4 on lavapipe: Mesa 25's, and Mesa 22's where it stores two pixels at once"
     assert (note in describe(make_plan(prep))) == (run == 4)
 
 
@@ -173,4 +177,5 @@ def test_by_default_on_mesa_22s_lavapipe(renderer):
     mesa22 = info.type == "cpu" and info.mesa_major == 22
     gs = renderer.upload(prepare(mesh_scene("spot").replace(mode="phong")))
     assert gs.pair_stores == mesa22
-    assert renderer.upload(prepare(plane_scene().replace(mode="flat"))).plan.shade_run == (4 if mesa22 else 8)
+    lavapipe = info.type == "cpu" and (info.mesa_major == 22 or info.mesa_major >= 25)
+    assert renderer.upload(prepare(plane_scene().replace(mode="flat"))).plan.shade_run == (4 if lavapipe else 8)

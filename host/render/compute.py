@@ -213,7 +213,10 @@ class ComputeScene:
         # in flat at 4096², 1.12-1.20x in Gouraud, the full-screen pair's Gouraud 0.99-1.05; Phong,
         # whose reads cost more, keeps its runs of 8: "Two pixels a store"). A shade_run given stands;
         # shader_defines={"POLYSHADE_PAIR_RUNS": 0} keeps the plan's (to time it)
-        if (pairs and shade_run is None and p.mode in ("flat", "gouraud") and self.plan.shade_run > 4
+        # On Mesa 25's lavapipe, without the pairs, the runs of 4 paid as well (flat 1.04-1.40x, Gouraud
+        # 0.90-1.55x the shade pass of the runs of 8 at 4096² and the full-screen pair at 1024²)
+        runs_of_four = pairs or (ctx.info.type == "cpu" and ctx.info.mesa_major >= 25)
+        if (runs_of_four and shade_run is None and p.mode in ("flat", "gouraud") and self.plan.shade_run > 4
                 and bool(int(self.shader_defines.get("POLYSHADE_PAIR_RUNS", 1)))):
             self.plan.shade_run = 4
         self.pair_stores = pairs and self.plan.shade_run % 2 == 0

@@ -454,10 +454,10 @@ def describe(plan: Plan, names: list | None = None) -> str:
            f"interpolation {plan.interpolation}" + (f", arithmetic {plan.arithmetic}" if plan.arithmetic != "exact" else "")]
     c = plan.counts
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
-    paired = plan.mode in ("flat", "gouraud") and plan.shade_run > 4 and len(plan.chunks) == 1
+    fours = plan.mode in ("flat", "gouraud") and plan.shade_run > 4  # ComputeScene's choice by device
     out.append(f"shade pass: {plan.shade_run} pixel(s) a lane"
-               + (" (4 where the device stores two pixels at once: Mesa 22's lavapipe, an even width)"
-                  if paired else "") + "; clip pass: "
+               + (" (4 on lavapipe: Mesa 25's, and Mesa 22's where it stores two pixels at once: one chunk, "
+                  "an even width)" if fours else "") + "; clip pass: "
                + ("yes (a triangle may cross near, far or the guard band)" if plan.clip_pass else "not needed"))
     if plan.planes:
         out.append("shade payload: plane equations (interpolants planes: the payload pass sets up each drawn "
