@@ -27,7 +27,7 @@ from polyshade.render import tiles
 from polyshade.render.backend import UPLOADED
 from polyshade.render.chunks import grown, split
 from polyshade.render.frame import quantize_thresholds
-from polyshade.render.plan import FAN_CAPACITY, make_plan, piece_capacity, plane_buffers
+from polyshade.render.plan import FAN_CAPACITY, make_plan, piece_capacity, plane_buffers, short_run_for
 from polyshade.render.uniform_rows import uniform_rows_defines
 from polyshade.scene.prepared import Prepared
 from polyshade.shading.modes import MODES
@@ -157,6 +157,9 @@ class ComputeScene:
             raise DeviceError(f"precision fp16: {ctx.info.name} has no shaderFloat16")
         W, H = p.width, p.height
         self.mode = p.mode
+        # the devices the Mesa-specific choices below were measured on: Mesa 22's and Mesa 25's lavapipe
+        lavapipe22 = ctx.info.type == "cpu" and ctx.info.mesa_major == 22
+        lavapipe25 = ctx.info.type == "cpu" and ctx.info.mesa_major >= 25
         # "tiled": the tile-binned rasterizer (polyshade.render.tiles) replaces the per-pixel atomics
         self.tiled = p.rasterizer == "tiled"
         real = np.float64 if p.precision == "fp64" else np.float32
@@ -187,8 +190,7 @@ class ComputeScene:
         # background pixel (the list 1.01-1.75x faster on the public meshes at 1024²); the rest are
         # to be measured ("Shade tiles", docs/benchmarks.md).
         # shader_defines={"POLYSHADE_SHADE_TILES": 1} forces it on, 0 off (to time it)
-        list_tiles = bool(int(self.shader_defines.get("POLYSHADE_SHADE_TILES",
-                                                      ctx.info.type == "cpu" and ctx.info.mesa_major == 22)))
+        list_tiles = bool(int(self.shader_defines.get("POLYSHADE_SHADE_TILES", lavapipe22)))
         self.plan = make_plan(p, band_rows=rows, specialize=self.specialize, color_image=self.color_image,
                               rgba8=self.rgba8, quantize_table=self.quantize_table, parts=parts,
                               payload=None if forced is None else bool(int(forced)), shade_tiles=list_tiles)
@@ -204,21 +206,20 @@ class ComputeScene:
         # store is a loop over the lanes and a trip writing both costs less than two (docs/benchmarks.md
         # "Two pixels a store"); not on Mesa 25's, where two colours a store were 0.90x a colour.
         # shader_defines={"POLYSHADE_PAIR_STORES": 1 or 0} forces it where it applies. The same bytes
-        pairs = (bool(int(self.shader_defines.get(
-            "POLYSHADE_PAIR_STORES", ctx.info.type == "cpu" and ctx.info.mesa_major == 22)))
-            and not self.color_image and len(self.plan.chunks) == 1 and W % 2 == 0)
+        pairs = (bool(int(self.shader_defines.get("POLYSHADE_PAIR_STORES", lavapipe22)))
+                 and not self.color_image and len(self.plan.chunks) == 1 and W % 2 == 0)
         # with the pairs, flat and Gouraud shade runs of 4 pixels where the plan says 8 or 16: the
         # pairs are made in the runs of 2 and 4 (glsl/shade/run.glsl), whose one loop costs these
         # modes' cheap per-triangle reads less than the nested loops save (shade pass 1.28-1.91x faster
         # in flat at 4096², 1.12-1.20x in Gouraud, the full-screen pair's Gouraud 0.99-1.05; Phong,
         # whose reads cost more, keeps its runs of 8: "Two pixels a store"). A shade_run given stands;
-        # shader_defines={"POLYSHADE_PAIR_RUNS": 0} keeps the plan's (to time it)
-        # On Mesa 25's lavapipe, without the pairs, the runs of 4 paid as well (flat 1.04-1.40x, Gouraud
-        # 0.90-1.55x the shade pass of the runs of 8 at 4096² and the full-screen pair at 1024²)
-        runs_of_four = pairs or (ctx.info.type == "cpu" and ctx.info.mesa_major >= 25)
-        if (runs_of_four and shade_run is None and p.mode in ("flat", "gouraud") and self.plan.shade_run > 4
+        # shader_defines={"POLYSHADE_PAIR_RUNS": 0} keeps the plan's (to time it). On Mesa 25's
+        # lavapipe, without the pairs, the runs of 4 paid as well (flat 1.04-1.40x, Gouraud 0.90-1.55x
+        # the shade pass of the runs of 8 at 4096² and the full-screen pair at 1024²)
+        short = short_run_for(p.mode, self.plan.shade_run)
+        if ((pairs or lavapipe25) and shade_run is None and short
                 and bool(int(self.shader_defines.get("POLYSHADE_PAIR_RUNS", 1)))):
-            self.plan.shade_run = 4
+            self.plan.shade_run = short
         self.pair_stores = pairs and self.plan.shade_run % 2 == 0
         if len(self.plan.chunks) > 1 and p.raster == "scanline":
             raise InputError(f"raster scanline: {nf} triangles need {len(self.plan.chunks)} chunks of buffers; "
@@ -318,8 +319,7 @@ class ComputeScene:
         # faster at 1024² with the masks); not on Mesa 25's, where the masks were 0.85-1.02x, nor on
         # devices not measured (docs/benchmarks.md "Covered pixels only in raster_large");
         # shader_defines={"POLYSHADE_BLOCK_MASKS": 1} forces them on, 0 off. The same bits either way.
-        self.block_masks = bool(int(self.shader_defines.get(
-            "POLYSHADE_BLOCK_MASKS", self.ctx.info.type == "cpu" and self.ctx.info.mesa_major == 22)))
+        self.block_masks = bool(int(self.shader_defines.get("POLYSHADE_BLOCK_MASKS", lavapipe22)))
         # the rasterizers read the first key of each row they are about to write with atomics (a
         # large piece's 8x8 block, a small triangle's box) through the visibility buffer's texel
         # view first, so that the rows' cache misses overlap where the atomics' own loads wait one

@@ -184,6 +184,17 @@ def shade_run_for(pixels: int, faces: int) -> int:
     return 2 if per_triangle < 32 else (4 if per_triangle < 1024 else 8)
 
 
+# the longest run flat and Gouraud shade on lavapipe (polyshade.render.compute: Mesa 25's, and Mesa
+# 22's where it stores two pixels at once), whose cheap per-triangle reads cost the short runs' one
+# loop less than the long runs' nested loops save (docs/benchmarks.md "Two pixels a store")
+SHORT_RUN = 4
+
+
+def short_run_for(mode: str, run: int) -> int | None:
+    """The run a lavapipe device shades in place of the plan's ``run``, or None where the plan's stands."""
+    return SHORT_RUN if mode in ("flat", "gouraud") and run > SHORT_RUN else None
+
+
 # below this many pixels, flat shading (and Phong without a lit term) costs a background pixel about
 # what storing the background does, and the shade tiles' list does not pay (shade_tiles_pay)
 SHADE_TILES_MIN_PIXELS = 1 << 20
@@ -454,10 +465,10 @@ def describe(plan: Plan, names: list | None = None) -> str:
            f"interpolation {plan.interpolation}" + (f", arithmetic {plan.arithmetic}" if plan.arithmetic != "exact" else "")]
     c = plan.counts
     out.append(f"{c['vertices']} vertices, {c['faces']} faces, {c['pixels']} pixels in {c['bands']} band(s)")
-    fours = plan.mode in ("flat", "gouraud") and plan.shade_run > 4  # ComputeScene's choice by device
+    short = short_run_for(plan.mode, plan.shade_run)  # the compute backend's choice by device
     out.append(f"shade pass: {plan.shade_run} pixel(s) a lane"
-               + (" (4 on lavapipe: Mesa 25's, and Mesa 22's where it stores two pixels at once: one chunk, "
-                  "an even width)" if fours else "") + "; clip pass: "
+               + (f" ({short} on lavapipe: Mesa 25's, and Mesa 22's where it stores two pixels at once: one "
+                  "chunk, an even width)" if short else "") + "; clip pass: "
                + ("yes (a triangle may cross near, far or the guard band)" if plan.clip_pass else "not needed"))
     if plan.planes:
         out.append("shade payload: plane equations (interpolants planes: the payload pass sets up each drawn "
