@@ -23,7 +23,6 @@ import pytest
 from imagecheck import compare
 from switched import switched
 from polyshade.render.plan import describe, make_plan
-from polyshade.render.renderer import Renderer
 from polyshade.scene.format import Camera, Image, Light, Material, Object, Scene
 from polyshade.scene.prepare import prepare
 from polyshade.science import reference
@@ -35,6 +34,10 @@ MATERIAL = Material(color=(0.8, 0.3, 0.2), ka=0.1, kd=0.7, ks=0.5, shininess=32.
 
 pairs = switched("pairs", {"POLYSHADE_PAIR_STORES": 1}, "Two pixels a store, on whatever the device.")
 singles = switched("singles", {"POLYSHADE_PAIR_STORES": 0}, "One pixel a store: the baseline.")
+pairs_listed = switched("pairs_listed", {"POLYSHADE_PAIR_STORES": 1, "POLYSHADE_SHADE_TILES": 1},
+                        "Two pixels a store and the shade tiles' list, on whatever the device.")
+singles_listed = switched("singles_listed", {"POLYSHADE_PAIR_STORES": 0, "POLYSHADE_SHADE_TILES": 1},
+                          "One pixel a store with the shade tiles' list: the baseline.")
 
 
 def mesh_scene(name, width=318, height=241, eye=2.2, background=(0.0, 0.0, 0.0)):
@@ -84,18 +87,15 @@ def test_every_precision(pairs, singles, precision, mode):
 
 
 @pytest.mark.parametrize("mode", ["gouraud", "phong"])
-def test_the_background_pass_stores_pairs(pairs, singles, mode):
+def test_the_background_pass_stores_pairs(pairs_listed, singles_listed, mode):
     # Spot small in a 1024 x 512 image: the shade tiles' list pays (Gouraud and lit Phong on Mesa 22's
     # lavapipe; forced here on any device), and most tiles are the background pass's
     scene = mesh_scene("spot", 1024, 512, eye=5.0, background=(0.25, 0.5, 0.75)).replace(mode=mode)
     prep = prepare(scene)
-    tiles_on = {"POLYSHADE_SHADE_TILES": 1}
-    with Renderer(validation=True, shader_defines={"POLYSHADE_PAIR_STORES": 1, **tiles_on}) as on, \
-            Renderer(validation=True, shader_defines={"POLYSHADE_PAIR_STORES": 0, **tiles_on}) as off:
-        a = on.render(prep)
-        gs = on.upload(prep)
-        assert gs.pair_stores and gs.shade_tiles_recorded
-        same_bytes(a, off.render(prep))
+    a = pairs_listed.render(prep)
+    gs = pairs_listed.upload(prep)
+    assert gs.pair_stores and gs.shade_tiles_recorded
+    same_bytes(a, singles_listed.render(prep))
     empty = np.asarray(a.visibility) < 0
     assert empty.mean() > 0.6
     # the background as given, float32, at every empty pixel
